@@ -1,0 +1,165 @@
+"""Backtracking along the travel-time field (Algorithm 1) and tip refinement along the ridge of D.
+
+The hot loops are compiled with numba: a frame needs a few hundred RK2 steps per arm, and a Python
+loop over them would cost more than the fast-marching solve itself.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .fields import BOUNDARY_D
+
+#: status codes returned by :func:`descend`
+REACHED, STALLED, STEP_CAP = 0, 1, 2
+
+
+@numba.njit(cache=True, nogil=True)
+def _bilinear(field, x, y):
+    h, w = field.shape
+    x = min(max(x, 0.0), w - 1.000001)
+    y = min(max(y, 0.0), h - 1.000001)
+    c, r = int(x), int(y)
+    fx, fy = x - c, y - r
+    return ((1 - fy) * ((1 - fx) * field[r, c] + fx * field[r, c + 1])
+            + fy * ((1 - fx) * field[r + 1, c] + fx * field[r + 1, c + 1]))
+
+
+@numba.njit(cache=True, nogil=True)
+def _unit_descent(gx, gy, x, y):
+    ux, uy = -_bilinear(gx, x, y), -_bilinear(gy, x, y)
+    norm = np.sqrt(ux * ux + uy * uy)
+    if norm == 0.0:
+        return 0.0, 0.0
+    return ux / norm, uy / norm
+
+
+@numba.njit(cache=True, nogil=True)
+def descend(gx, gy, T, start_x, start_y, goal_x, goal_y, delta, stop_distance, max_steps, patience):
+    """RK2 (midpoint) descent of T from ``start`` until within ``stop_distance`` of ``goal``.
+
+    Each step has length ``delta`` along -grad T (bilinear gradient). The walk stops with STALLED
+    when T has not reached a new minimum for ``patience`` steps (the path circles near the source,
+    where the gradient is ill-defined, or is stuck on a flat patch), and with STEP_CAP after
+    ``max_steps`` steps.
+
+    Returns
+    -------
+    path : float64 [n, 2], (x, y) from the start towards the goal (the goal itself not included).
+    status : REACHED, STALLED or STEP_CAP.
+    """
+    path = np.empty((max_steps + 1, 2))
+    x, y = start_x, start_y
+    best = np.inf
+    since_best = 0
+    for i in range(max_steps + 1):
+        path[i, 0], path[i, 1] = x, y
+        if np.hypot(x - goal_x, y - goal_y) <= stop_distance:
+            return path[:i + 1], REACHED
+        t = _bilinear(T, x, y)
+        if t < best:
+            best, since_best = t, 0
+        else:
+            since_best += 1
+            if since_best > patience:
+                return path[:i + 1], STALLED
+        k1x, k1y = _unit_descent(gx, gy, x, y)
+        k2x, k2y = _unit_descent(gx, gy, x + 0.5 * delta * k1x, y + 0.5 * delta * k1y)
+        if k2x == 0.0 and k2y == 0.0:
+            return path[:i + 1], STALLED
+        x, y = x + delta * k2x, y + delta * k2y
+    return path, STEP_CAP
+
+
+@numba.njit(cache=True, nogil=True)
+def ridge_to_boundary(D, start_x, start_y, dir_x, dir_y, delta, max_steps):
+    """Walk from ``start`` along the ridge of D in direction ``dir`` until D falls to the boundary.
+
+    Each step moves ``delta`` forward, then nudges the point across the walking direction towards
+    the maximum of D (a parabola through samples at -1, 0, +1 px across; the nudge is capped at a
+    fifth of a step so that the flat top of a discrete D cannot steer the walk). On a round end cap the
+    ridge ends at the cap's centre; past it D falls at a slope near one and the walk goes straight
+    on (no nudging), so it leaves the body at
+    the extreme point of the cap rather than anywhere on its rim, where the raw maximum of the
+    travel time can sit.
+
+    Returns float64 [n, 2] points (x, y), the last one on the boundary (D = BOUNDARY_D), or an
+    empty array when the boundary was not reached within ``max_steps``.
+    """
+    out = np.empty((max_steps + 1, 2))
+    norm = np.hypot(dir_x, dir_y)
+    tx, ty = dir_x / norm, dir_y / norm
+    x, y = start_x, start_y
+    out[0, 0], out[0, 1] = x, y
+    d_prev = _bilinear(D, x, y)
+    for i in range(1, max_steps + 1):
+        nx, ny = x + delta * tx, y + delta * ty
+        d_here = _bilinear(D, nx, ny)
+        if d_here <= BOUNDARY_D:
+            # boundary crossed within this step: linear interpolation of D for the exit point
+            f = (d_prev - BOUNDARY_D) / max(d_prev - d_here, 1e-12)
+            out[i, 0], out[i, 1] = x + f * delta * tx, y + f * delta * ty
+            return out[:i + 1]
+        if d_prev - d_here > 0.5 * delta:
+            # D falls faster than any taper: past the ridge's end, inside the end cap; go straight on
+            x, y, d_prev = nx, ny, d_here
+            out[i, 0], out[i, 1] = x, y
+            continue
+        # nudge across the walking direction towards the ridge
+        px, py = -ty, tx
+        dm = _bilinear(D, nx - px, ny - py)
+        dp = _bilinear(D, nx + px, ny + py)
+        denom = dm - 2.0 * d_here + dp
+        if denom < 0.0:
+            cap = 0.2 * delta
+            s = min(max(0.5 * (dm - dp) / denom, -cap), cap)
+            nx, ny = nx + s * px, ny + s * py
+        sx, sy = nx - x, ny - y
+        sn = np.hypot(sx, sy)
+        # keep the direction smooth: blend the new heading in
+        tx, ty = 0.7 * tx + 0.3 * sx / sn, 0.7 * ty + 0.3 * sy / sn
+        tn = np.hypot(tx, ty)
+        tx, ty = tx / tn, ty / tn
+        x, y = nx, ny
+        d_prev = _bilinear(D, x, y)
+        out[i, 0], out[i, 1] = x, y
+    return out[:0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _ridge_join(D, path):
+    """Index and arc length of the first path point whose arc length from the start exceeds
+    twice its distance to the boundary plus one pixel (-1 if none)."""
+    arc = 0.0
+    for i in range(1, path.shape[0]):
+        arc += np.hypot(path[i, 0] - path[i - 1, 0], path[i, 1] - path[i - 1, 1])
+        if arc >= 2.0 * _bilinear(D, path[i, 0], path[i, 1]) + 1.0:
+            return i, arc
+    return -1, arc
+
+
+def refine_end(path: np.ndarray, D: np.ndarray, delta: float, from_start: bool = False) -> np.ndarray:
+    """Replace the first part of ``path`` (its end cap) by a walk along the ridge of D to the boundary.
+
+    ``path`` runs from the end to be refined towards the body ([n, 2], x, y). The walk starts where
+    the backtracked path has joined the ridge (see :func:`_ridge_join`), heading back towards the
+    end along the direction of the ridge there. With ``from_start`` the walk starts at the first
+    point itself (already on the ridge, e.g. the source of the travel time) and extends the path.
+    Returns the new path, starting on the boundary.
+    """
+    if len(path) < 3:
+        return path
+    j, arc = (0, 0.0) if from_start else _ridge_join(D, path)
+    if j < 0 or (j == 0 and not from_start):
+        return path
+    # heading: the chord of the ridge just beyond the join, about one body radius long
+    ahead = min(len(path) - 1, j + max(2, int(round(_bilinear(D, path[j, 0], path[j, 1]) / delta))))
+    heading = path[j] - path[ahead]
+    if not np.any(heading):
+        return path
+    walk = ridge_to_boundary(D, path[j, 0], path[j, 1], heading[0], heading[1], delta,
+                             int(2 * (arc + 2 * D.max() + 4) / delta) + 10)
+    if len(walk) == 0:
+        return path
+    return np.concatenate((walk[::-1], path[j + 1:]))
+

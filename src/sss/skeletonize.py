@@ -1,0 +1,545 @@
+"""The per-frame loop: segment, fields, basal point, travel time, tips, backtrack, curve.
+
+``skeletonize_video`` streams a video through :class:`Tracker` (the only place that carries state
+from frame to frame) and writes ``skeleton.npz``, ``frames.csv`` and ``preview.png``
+(see docs/formats.md).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import time
+from collections import deque
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from . import backtrack as bt
+from .curve import curve_length, moving_average, resample
+from .errors import InputError
+from .fields import descent_field, distance_field, travel_time
+from .segment import MedianBackground, Mog2Background, body_mask, foreground
+from .tracking import (argmax_in, basal_max_distance, basal_on_line, farthest_tips, snap_inside,
+                       track_tips)
+from .video import open_frames
+
+BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
+
+
+@dataclass
+class SkeletonParams:
+    """Every parameter of the skeletonizer (the paper's symbols in brackets).
+
+    arms : number of skeletal curves (arms) to extract, N.
+    basal : first-frame basal point s(0) as (x, y) px; None for the automatic start.
+    tips : first-frame tip points d^n(0), one (x, y) per arm; None for the automatic start.
+    basal_mode : how s(t) follows the body: "max-distance" (eq. A1-A2), "fixed-row" / "fixed-column"
+        (eq. A3-A4, e.g. an arm hanging from a motor), "track" (read from ``basal_track``), "end"
+        (the basal point is an end of the body, for worms and fish with no annotated head), or
+        "auto" ("end" for one arm, "max-distance" for several).
+    basal_track : CSV with columns frame, x, y (the annotated basal point; mode "track").
+    threshold : grey level or "otsu".
+    polarity : "auto", "dark" (body darker than background) or "bright".
+    background : "none", "median" (median image of frames spread over the video) or "mog2".
+    alpha : convexity of the speed F = exp(alpha D) (eq. 1).
+    delta : backtracking step, px (Algorithm 1).
+    smooth : half-width K of the moving average (eq. 5).
+    n_points : points per curve, N_dim.
+    epsilon : search radius for s(t) and d^n(t) around their previous positions, px.
+    frames : (start, stop) frame range, or None for all.
+    roi : (x, y, w, h) region of interest, or None.
+    channel : "gray", "blue", "green" or "red".
+    min_area : smallest body, px; smaller components are specks.
+    max_length_change : flag a curve whose length differs from the recent median by more than this fraction.
+    max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: epsilon).
+    max_hole_fraction : flag the frame when filling holes added more than this fraction of the area
+        (the body touches itself, e.g. a coiled worm).
+    stop_distance : backtracking stops this close to s(t), px.
+    fmm_order : 1 or 2, order of scikit-fmm's travel-time solver.
+    refine_ends : move each tip from the raw maximum of T to where the ridge of D leaves the body.
+    """
+
+    arms: int = 1
+    basal: tuple[float, float] | None = None
+    tips: list[tuple[float, float]] | None = None
+    basal_mode: str = "auto"
+    basal_track: str | None = None
+    threshold: float | str = "otsu"
+    polarity: str = "auto"
+    background: str = "none"
+    alpha: float = 0.5
+    delta: float = 0.5
+    smooth: int = 4
+    n_points: int = 1000
+    epsilon: float = 20.0
+    frames: tuple[int | None, int | None] | None = None
+    roi: tuple[int, int, int, int] | None = None
+    channel: str = "gray"
+    min_area: int = 50
+    max_length_change: float = 0.25
+    max_tip_jump: float | None = None
+    max_hole_fraction: float = 0.02
+    stop_distance: float = 2.0
+    fmm_order: int = 2
+    refine_ends: bool = True
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise InputError naming the parameter when a value has the wrong type or range."""
+        def need(ok, name, what):
+            if not ok:
+                raise InputError(f"parameter {name}={getattr(self, name)!r}: {what}")
+
+        need(_is_int(self.arms) and self.arms >= 1, "arms", "must be an integer >= 1")
+        need(self.basal_mode in BASAL_MODES, "basal_mode", f"must be one of {', '.join(BASAL_MODES)}")
+        need(self.polarity in ("auto", "dark", "bright"), "polarity", "must be auto, dark or bright")
+        need(self.background in ("none", "median", "mog2"), "background", "must be none, median or mog2")
+        need(self.threshold == "otsu" or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
+             "threshold", "must be 'otsu' or a grey level in [0, 255]")
+        for name in ("alpha", "delta", "epsilon", "stop_distance", "max_length_change", "max_hole_fraction"):
+            need(_is_number(getattr(self, name)) and getattr(self, name) > 0, name, "must be a positive number")
+        need(_is_int(self.smooth) and self.smooth >= 0, "smooth", "must be an integer >= 0")
+        need(_is_int(self.n_points) and self.n_points >= 2, "n_points", "must be an integer >= 2")
+        need(_is_int(self.min_area) and self.min_area >= 1, "min_area", "must be an integer >= 1")
+        need(self.fmm_order in (1, 2), "fmm_order", "must be 1 or 2")
+        need(self.max_tip_jump is None or (_is_number(self.max_tip_jump) and self.max_tip_jump > 0),
+             "max_tip_jump", "must be a positive number or null")
+        need(self.basal is None or _is_point(self.basal), "basal", "must be [x, y] in pixels")
+        if self.tips is not None:
+            need(isinstance(self.tips, (list, tuple)) and all(_is_point(t) for t in self.tips),
+                 "tips", "must be a list of [x, y] points")
+            need(len(self.tips) == self.arms, "tips", f"must hold one point per arm ({self.arms})")
+        need(self.basal_mode != "track" or self.basal_track, "basal_track",
+             "basal_mode 'track' needs a CSV file with columns frame, x, y")
+        need(self.roi is None or (len(self.roi) == 4 and all(_is_int(v) for v in self.roi)), "roi",
+             "must be [x, y, w, h] integers")
+
+    def resolved_mode(self) -> str:
+        if self.basal_mode != "auto":
+            return self.basal_mode
+        return "end" if self.arms == 1 else "max-distance"
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "SkeletonParams":
+        """Build from a dict (a config entry, a JSON blob); unknown keys are an error."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise InputError(f"unknown skeletonize parameter(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        return cls(**values)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
+def _is_point(v) -> bool:
+    return isinstance(v, (list, tuple, np.ndarray)) and len(v) == 2 and all(_is_number(c) for c in v)
+
+
+@dataclass
+class FrameResult:
+    """The skeleton of one frame: curves [arms, N, 2], basal [2], tips [arms, 2] in frame pixels (x, y)."""
+
+    points: np.ndarray
+    basal: np.ndarray
+    tips: np.ndarray
+    reasons: list[list[str]]
+    lengths: np.ndarray
+    mask_area: int
+    ms: float = 0.0
+    mask: np.ndarray | None = None
+    box: tuple[int, int, int, int] | None = None
+
+    @property
+    def ok(self) -> np.ndarray:
+        return np.array([not r for r in self.reasons])
+
+
+class Tracker:
+    """Skeletonizes frames one after another, carrying s(t-1) and d^n(t-1) between them."""
+
+    def __init__(self, params: SkeletonParams, track: dict | None = None):
+        self.p = params
+        self.mode = params.resolved_mode()
+        self.track = track
+        self.basal = None if params.basal is None else np.asarray(params.basal, float)
+        self.tips = None if params.tips is None else np.asarray(params.tips, float)
+        self.anchor = self.basal  # a point on the body near its basal end (mode "end")
+        self.polarity = params.polarity
+        self.background = None
+        self.recent_lengths = [deque(maxlen=25) for _ in range(params.arms)]
+        self.start_points = None
+
+    # -- segmentation ------------------------------------------------------------------------
+    def segment(self, gray):
+        p = self.p
+        image, polarity = gray, self.polarity
+        if self.background is not None:
+            image, polarity = self.background(gray), "bright"
+        seed = self._seed_point()
+        fg, used = foreground(image, p.threshold, polarity, seed)
+        if self.polarity == "auto" and self.background is None:
+            self.polarity = used  # decided once, on the first frame
+        return body_mask(fg, seed, min_area=p.min_area)
+
+    def _seed_point(self):
+        for point in (self.anchor, self.basal):
+            if point is not None:
+                return point
+        return None
+
+    # -- one frame ----------------------------------------------------------------------------
+    def __call__(self, gray: np.ndarray, index: int) -> FrameResult:
+        p = self.p
+        seg = self.segment(gray)
+        if seg is None:
+            return self._flagged("empty_mask", 0)
+        x0, y0 = seg.box[:2]
+        offset = np.array([x0, y0], float)
+        mask, D = seg.mask, distance_field(seg.mask)
+        if self.start_points is None:
+            if self.mode == "track" and self.basal is None:
+                if index not in self.track:
+                    raise InputError(f"the basal track has no entry for the first frame ({index})")
+                self.basal = np.asarray(self.track[index], float)
+            self._start(mask, D, offset)
+        source = self._basal_source(mask, D, offset, index)
+        if source is None:
+            return self._flagged("basal_lost", seg.area, seg)
+        T = travel_time(mask, D, source, p.alpha, p.fmm_order)
+        gx, gy = descent_field(T, mask)
+        tips, at_edge = track_tips(T, mask, self.tips - offset, p.epsilon)
+        result = self._curves(D, T, gx, gy, source, tips, at_edge, seg, offset)
+        if self.mode == "end" and np.isfinite(result.points[0, 0, 0]):
+            self.anchor = anchor_point(D, result.points[0] - offset) + offset
+        self._update(result)
+        return result
+
+    def _flagged(self, reason, area, seg=None):
+        arms, n = self.p.arms, self.p.n_points
+        return FrameResult(np.full((arms, n, 2), np.nan), np.full(2, np.nan), np.full((arms, 2), np.nan),
+                           [[reason] for _ in range(arms)], np.zeros(arms), area,
+                           mask=None if seg is None else seg.mask, box=None if seg is None else seg.box)
+
+    def _basal_source(self, mask, D, offset, index):
+        """s(t) in box coordinates, from the mode's rule; None when lost."""
+        p, mode = self.p, self.mode
+        if mode == "track":
+            if index not in self.track:
+                return None
+            point = snap_inside(D, np.asarray(self.track[index]) - offset, radius=3.0)
+        elif mode == "end":
+            point = snap_inside(D, self.anchor - offset, radius=max(3.0, p.epsilon / 4))
+        elif mode == "max-distance":
+            point = basal_max_distance(D, mask, self.basal - offset, p.epsilon)
+        else:
+            point = basal_on_line(D, mask, self.basal - offset, p.epsilon,
+                                  "row" if mode == "fixed-row" else "column")
+        return point
+
+    def _curves(self, D, T, gx, gy, source, tips, at_edge, seg, offset):
+        p = self.p
+        h, w = D.shape
+        max_steps = int(4 * (h + w) / p.delta)
+        patience = int(np.ceil(10.0 / p.delta))
+        points = np.full((p.arms, p.n_points, 2), np.nan)
+        out_tips = np.full((p.arms, 2), np.nan)
+        lengths = np.zeros(p.arms)
+        reasons = []
+        basal_out = source + offset
+        for arm in range(p.arms):
+            why = []
+            if seg.touches_border:
+                why.append("touches_border")
+            if seg.hole_area > p.max_hole_fraction * seg.area:
+                why.append("self_contact")
+            if np.isnan(tips[arm, 0]):
+                reasons.append(why + ["tip_lost"])
+                continue
+            if at_edge[arm]:
+                why.append("tip_at_search_edge")
+            path, status = bt.descend(gx, gy, T, tips[arm, 0], tips[arm, 1], source[0], source[1],
+                                      p.delta, p.stop_distance, max_steps, patience)
+            end_gap = np.hypot(*(path[-1] - source))
+            if status != bt.REACHED and end_gap > 3 * p.stop_distance:
+                reasons.append(why + ["backtrack_stalled" if status == bt.STALLED else "backtrack_step_cap"])
+                continue
+            path = np.vstack((path, source))
+            if p.refine_ends:
+                path = bt.refine_end(path, D, p.delta)
+                if self.mode == "end":
+                    path = bt.refine_end(path[::-1], D, p.delta, from_start=True)[::-1]
+            curve = resample(moving_average(path[::-1], p.smooth), p.n_points) + offset
+            points[arm] = curve
+            out_tips[arm] = path[0] + offset
+            if self.mode == "end":
+                basal_out = path[-1] + offset
+            lengths[arm] = curve_length(curve)
+            why += self._length_and_jump_flags(arm, lengths[arm], out_tips[arm])
+            reasons.append(why)
+        return FrameResult(points, basal_out, out_tips, reasons, lengths, seg.area, mask=seg.mask, box=seg.box)
+
+    def _length_and_jump_flags(self, arm, length, tip):
+        why = []
+        recent = self.recent_lengths[arm]
+        if len(recent) >= 3:
+            reference = float(np.median(recent))
+            if abs(length - reference) > self.p.max_length_change * reference:
+                why.append("length_change")
+        jump = self.p.max_tip_jump or self.p.epsilon
+        if np.hypot(*(tip - self.tips[arm])) > jump:
+            why.append("tip_jump")
+        return why
+
+    def _update(self, result: FrameResult):
+        """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect."""
+        if np.isfinite(result.basal).all():
+            self.basal = result.basal.copy()
+        for arm, why in enumerate(result.reasons):
+            if not ({"tip_lost", "tip_jump", "backtrack_stalled", "backtrack_step_cap"} & set(why)):
+                self.tips[arm] = result.tips[arm]
+            if not why:
+                self.recent_lengths[arm].append(result.lengths[arm])
+
+    # -- first frame ----------------------------------------------------------------------------
+    def _start(self, mask, D, offset):
+        """Check the user's first-frame points, or choose them (see :func:`automatic_start`)."""
+        for name, point in [("basal", self.basal)] + [(f"tip {i + 1}", t) for i, t in enumerate(
+                [] if self.tips is None else self.tips)]:
+            if point is not None and self.mode != "track" and snap_inside(D, point - offset, 3.0) is None:
+                raise InputError(f"the {name} point ({point[0]:.1f}, {point[1]:.1f}) is outside the body in the "
+                                 f"first frame; pick a point on the body or leave it out for the automatic start")
+        if self.tips is None or self.basal is None:
+            given = None if self.basal is None else self.basal - offset
+            basal, anchor, tips = automatic_start(mask, D, self.p.arms, self.p.alpha, self.mode, given)
+            if self.tips is not None:  # tips given, basal chosen: keep the user's tips
+                tips = self.tips - offset
+            self.basal, self.anchor, self.tips = basal + offset, anchor + offset, tips + offset
+        elif self.mode == "end":
+            self.anchor = snap_inside(D, self.basal - offset, 3.0) + offset
+        self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
+
+
+def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
+    """First-frame basal point, basal anchor and tips with no clicks.
+
+    One arm: the two ends of the longest geodesic path through the body (the farthest point, in
+    travel time, from the farthest point from the deepest point); the thicker end is the basal
+    end (a fish's head). Several arms: the basal point at the maximum of D, the tips at the ``arms``
+    highest well-separated maxima of the travel time from it, numbered clockwise from the top.
+
+    Returns (basal [2], anchor [2], tips [arms, 2]) in the coordinates of ``mask``.
+    """
+    deepest = argmax_in(D, mask)
+    if arms > 1 or given_basal is not None:
+        basal = deepest if given_basal is None else given_basal
+        T = travel_time(mask, D, basal, alpha)
+        tips = farthest_tips(T, mask, arms, min_separation=max(2.0 * float(D.max()), 5.0), source_xy=basal)
+        if tips is None:
+            raise InputError(f"automatic start found fewer than {arms} separate arm ends in the first frame; "
+                             "give --basal and --tip points, or fewer --arms")
+        return basal, basal, tips
+    end_a = argmax_in(travel_time(mask, D, deepest, alpha), mask)
+    T_a = travel_time(mask, D, end_a, alpha)
+    end_b = argmax_in(T_a, mask)
+    gx, gy = descent_field(T_a, mask)
+    path, _ = bt.descend(gx, gy, T_a, end_b[0], end_b[1], end_a[0], end_a[1], 0.5, 1.0,
+                         int(8 * sum(mask.shape)), 40)
+    depth = D[np.clip(path[:, 1].round().astype(int), 0, D.shape[0] - 1),
+              np.clip(path[:, 0].round().astype(int), 0, D.shape[1] - 1)]
+    fifth = max(1, len(path) // 5)
+    b_is_thicker = depth[:fifth].mean() > depth[-fifth:].mean()
+    # ``path`` runs from end_b to end_a; orient it from the basal (thicker) end to the tip
+    basal_end, tip_end = (end_b, end_a) if b_is_thicker else (end_a, end_b)
+    from_basal = np.ascontiguousarray(path if b_is_thicker else path[::-1])
+    anchor = anchor_point(D, from_basal)
+    if mode == "end":
+        return basal_end, anchor, tip_end[None]
+    return anchor, anchor, tip_end[None]
+
+
+def anchor_point(D, curve):
+    """A point on ``curve`` [n, 2] a little way in from its first end, where the ridge is well defined."""
+    j, _ = bt._ridge_join(D, np.ascontiguousarray(curve))
+    return curve[max(j, 1)] if j >= 0 else curve[len(curve) // 10]
+
+
+# -- the video loop ------------------------------------------------------------------------------
+
+def read_track(path) -> dict[int, tuple[float, float]]:
+    """Annotated basal points from a CSV with columns frame, x, y; linear between annotated frames."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"basal track not found: {path} (a CSV with columns frame, x, y)")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    try:
+        data = np.array([[float(r["frame"]), float(r["x"]), float(r["y"])] for r in rows])
+    except (KeyError, ValueError) as exc:
+        raise InputError(f"basal track {path} must have numeric columns frame, x, y ({exc})") from None
+    if len(data) == 0:
+        raise InputError(f"basal track {path} has no rows")
+    data = data[np.argsort(data[:, 0])]
+    frames = np.arange(int(data[0, 0]), int(data[-1, 0]) + 1)
+    xs, ys = np.interp(frames, data[:, 0], data[:, 1]), np.interp(frames, data[:, 0], data[:, 2])
+    return {int(f): (float(x), float(y)) for f, x, y in zip(frames, xs, ys)}
+
+
+CSV_COLUMNS = ["frame", "arm", "status", "reason", "length_px", "mask_area_px",
+               "basal_x", "basal_y", "tip_x", "tip_y", "ms"]
+
+
+class SkeletonWriter:
+    """Streams results to OUTDIR: frames.csv row by row, the curves to a raw file, then skeleton.npz.
+
+    Memory stays bounded on long videos: only the small per-frame arrays are kept in memory; the
+    curves go to disk as they come and are copied into the npz in chunks at the end.
+    """
+
+    def __init__(self, outdir, arms: int, n_points: int):
+        self.outdir = Path(outdir)
+        self.outdir.mkdir(parents=True, exist_ok=True)
+        self.arms, self.n_points = arms, n_points
+        self.raw_path = self.outdir / "points.partial"
+        self.raw = open(self.raw_path, "wb")
+        self.csv_file = open(self.outdir / "frames.csv", "w", newline="")
+        self.csv = csv.writer(self.csv_file)
+        self.csv.writerow(CSV_COLUMNS)
+        self.basal, self.tips, self.ok, self.frames = [], [], [], []
+
+    def add(self, index: int, r: FrameResult) -> None:
+        self.raw.write(r.points.astype(np.float32).tobytes())
+        self.basal.append(r.basal)
+        self.tips.append(r.tips)
+        self.ok.append(r.ok)
+        self.frames.append(index)
+        for arm in range(self.arms):
+            why = r.reasons[arm]
+            self.csv.writerow([index, arm + 1, "flagged" if why else "ok", ";".join(why),
+                               f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
+                               f"{r.ms:.2f}"])
+
+    def close(self, fps: float, params: dict) -> Path:
+        """Write skeleton.npz (also after a failure part-way, with what was computed) and return its path."""
+        self.raw.close()
+        self.csv_file.close()
+        n = len(self.frames)
+        arrays = {
+            "basal": np.array(self.basal, np.float32).reshape(n, 2),
+            "tips": np.array(self.tips, np.float32).reshape(n, self.arms, 2),
+            "ok": np.array(self.ok, bool).reshape(n, self.arms),
+            "frame": np.array(self.frames, np.int64),
+            "fps": np.float64(fps),
+            "params": np.array(json.dumps(params)),
+        }
+        path = self.outdir / "skeleton.npz"
+        _write_npz(path, arrays, ("points", self.raw_path, (n, self.arms, self.n_points, 2)))
+        self.raw_path.unlink()
+        return path
+
+
+def _fmt(xy):
+    return [f"{v:.3f}" if np.isfinite(v) else "" for v in xy]
+
+
+def _write_npz(path: Path, arrays: dict, raw: tuple) -> None:
+    """np.savez, plus one float32 array copied from a raw file in chunks (never whole in memory)."""
+    import zipfile
+
+    name, raw_path, shape = raw
+    tmp = path.with_suffix(".npz.partial")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+        with zf.open(f"{name}.npy", "w", force_zip64=True) as out:
+            np.lib.format.write_array_header_2_0(
+                out, {"descr": np.lib.format.dtype_to_descr(np.dtype(np.float32)),
+                      "fortran_order": False, "shape": shape})
+            with open(raw_path, "rb") as src:
+                while chunk := src.read(1 << 24):
+                    out.write(chunk)
+        for key, value in arrays.items():
+            with zf.open(f"{key}.npy", "w", force_zip64=True) as out:
+                np.lib.format.write_array(out, np.asanyarray(value))
+    tmp.replace(path)
+
+
+def skeletonize_video(source, outdir, params: SkeletonParams | None = None, progress: bool = True,
+                      preview: bool = True) -> Path:
+    """Skeletonize every frame of ``source`` (video, image folder, TIFF, image) into ``outdir``.
+
+    Writes skeleton.npz, frames.csv and preview.png (docs/formats.md) and returns the npz path.
+    If a frame raises an unexpected error, what was computed so far is still written.
+    """
+    from tqdm import tqdm
+
+    params = params or SkeletonParams()
+    frames = open_frames(source, params.roi, params.frames, params.channel)
+    track = read_track(params.basal_track) if params.resolved_mode() == "track" else None
+    tracker = Tracker(params, track)
+    tracker.background = _background_model(params, source)
+    writer = SkeletonWriter(outdir, params.arms, params.n_points)
+    first = None
+    try:
+        bar = tqdm(frames, total=len(frames), unit="frame", disable=not progress or len(frames) < 200,
+                   mininterval=1.0, desc="skeletonize")
+        for index, gray in _prefetch(bar):
+            start = time.perf_counter()
+            result = tracker(gray, index)
+            result.ms = 1e3 * (time.perf_counter() - start)
+            writer.add(index, result)
+            if first is None:
+                first = (gray, result)
+    finally:
+        used = asdict(params)
+        used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
+                    source=str(source), complete=first is not None)
+        path = writer.close(frames.fps, used)
+    if first is None:
+        raise InputError(f"no frame of {source} could be read in the range {params.frames}")
+    if preview:
+        from .plots.preview import save_preview
+        save_preview(Path(outdir) / "preview.png", *first)
+    return path
+
+
+def _background_model(params: SkeletonParams, source):
+    if params.background == "none":
+        return None
+    if params.background == "mog2":
+        return Mog2Background()
+    frames = open_frames(source, params.roi, params.frames, params.channel)
+    count = min(len(frames), 10**6)
+    picks = np.unique(np.linspace(frames.start, frames.start + count - 1, 50).astype(int))
+    sample = [gray for pick in picks
+              for _, gray in open_frames(source, params.roi, (pick, pick + 1), params.channel)]
+    return MedianBackground(sample)
+
+
+def _prefetch(iterable, depth: int = 8):
+    """Iterate in a background thread, so decoding (OpenCV releases the GIL) overlaps the solve."""
+    import queue
+    import threading
+
+    q: queue.Queue = queue.Queue(maxsize=depth)
+    done = object()
+
+    def worker():
+        try:
+            for item in iterable:
+                q.put(item)
+        except BaseException as exc:  # handed to the consumer
+            q.put(exc)
+        q.put(done)
+
+    threading.Thread(target=worker, daemon=True).start()
+    while (item := q.get()) is not done:
+        if isinstance(item, BaseException):
+            raise item
+        yield item

@@ -1,0 +1,138 @@
+"""Basal and tip points: the paper's epsilon-neighbourhood rules, arm identity, and automatic start."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import maximum_filter
+from scipy.optimize import linear_sum_assignment
+
+from .fields import subpixel_peak
+
+
+def disc(shape, centre_xy, radius: float) -> np.ndarray:
+    """Bool [h, w]: pixels whose centre lies within ``radius`` of ``centre_xy`` (x, y)."""
+    h, w = shape
+    yy, xx = np.ogrid[:h, :w]
+    return (xx - centre_xy[0]) ** 2 + (yy - centre_xy[1]) ** 2 < radius ** 2
+
+
+def argmax_in(field: np.ndarray, region: np.ndarray):
+    """Sub-pixel (x, y) of the maximum of ``field`` over a bool ``region`` (None if empty)."""
+    if not region.any():
+        return None
+    masked = np.where(region, field, -np.inf)
+    row, col = np.unravel_index(int(np.argmax(masked)), field.shape)
+    return np.array(subpixel_peak(np.where(region, field, np.nan), row, col))
+
+
+def basal_max_distance(D, mask, previous_xy, epsilon):
+    """Eq. A1-A2: the maximum of D within ``epsilon`` of the previous basal point."""
+    return argmax_in(D, mask & disc(D.shape, previous_xy, epsilon))
+
+
+def basal_on_line(D, mask, previous_xy, epsilon, axis: str):
+    """Eq. A3-A4: the maximum of D on the fixed row (axis="row") or column through ``previous_xy``."""
+    line = np.zeros_like(mask)
+    if axis == "row":
+        y0 = int(round(previous_xy[1]))
+        if not 0 <= y0 < D.shape[0]:
+            return None
+        line[y0, :] = True
+    else:
+        x0 = int(round(previous_xy[0]))
+        if not 0 <= x0 < D.shape[1]:
+            return None
+        line[:, x0] = True
+    point = argmax_in(D, mask & line & disc(D.shape, previous_xy, epsilon))
+    if point is not None:  # keep the fixed coordinate exact
+        point[1 if axis == "row" else 0] = previous_xy[1 if axis == "row" else 0]
+    return point
+
+
+def snap_inside(D, point_xy, radius: float):
+    """The point itself if it lies on the body, else the deepest body pixel within ``radius``."""
+    x, y = int(round(point_xy[0])), int(round(point_xy[1]))
+    h, w = D.shape
+    if 0 <= x < w and 0 <= y < h and D[y, x] >= 1.0:
+        return np.asarray(point_xy, float)
+    return argmax_in(D, (D >= 1.0) & disc(D.shape, point_xy, radius))
+
+
+def local_maxima(field: np.ndarray, mask: np.ndarray, size: int = 5):
+    """(rows, cols) of the local maxima of ``field`` on the body (NaN outside)."""
+    filled = np.where(mask, field, -np.inf)
+    peaks = (filled == maximum_filter(filled, size=size, mode="constant", cval=-np.inf)) & mask
+    return np.nonzero(peaks)
+
+
+def track_tips(T, mask, previous_tips, epsilon):
+    """Tip points: the maximum of T within ``epsilon`` of each previous tip, arm identity kept.
+
+    With several arms, candidates are the local maxima of T inside each arm's neighbourhood plus
+    that neighbourhood's maximum; a linear assignment picks one candidate per arm, highest travel
+    time first, so two arms never take the same tip.
+
+    Returns
+    -------
+    tips : float [arms, 2] (x, y), NaN for an arm with no candidate.
+    at_edge : bool [arms], the tip sits on the rim of the search disc (the body end moved farther
+        than epsilon, or the arm is lost).
+    """
+    previous_tips = np.asarray(previous_tips, float)
+    arms = len(previous_tips)
+    regions = [mask & disc(T.shape, p, epsilon) for p in previous_tips]
+    if arms == 1:
+        tip = argmax_in(T, regions[0])
+        tips = np.full((1, 2), np.nan) if tip is None else tip[None]
+    else:
+        rows, cols = local_maxima(T, mask)
+        candidates = {(r, c) for r, c in zip(rows, cols)}
+        for region in regions:
+            if region.any():
+                candidates.add(np.unravel_index(int(np.argmax(np.where(region, T, -np.inf))), T.shape))
+        candidates = np.array(sorted(candidates)) if candidates else np.zeros((0, 2), int)
+        tips = np.full((arms, 2), np.nan)
+        if len(candidates):
+            xy = candidates[:, ::-1].astype(float)
+            dist = np.hypot(*(xy[None] - previous_tips[:, None]).transpose(2, 0, 1))
+            value = T[candidates[:, 0], candidates[:, 1]]
+            scale = np.nanmax(value) if np.nanmax(value) > 0 else 1.0
+            cost = np.where(dist < epsilon, -value / scale + 1e-3 * dist / epsilon, 1e6)
+            arm_idx, cand_idx = linear_sum_assignment(cost)
+            for a, c in zip(arm_idx, cand_idx):
+                if cost[a, c] < 1e6:
+                    r, col = candidates[c]
+                    tips[a] = subpixel_peak(np.where(mask, T, np.nan), int(r), int(col))
+    at_edge = np.array([bool(np.isnan(t[0])) or np.hypot(*(t - p)) > epsilon - 1.5
+                        for t, p in zip(tips, previous_tips)])
+    return tips, at_edge
+
+
+def farthest_tips(T, mask, arms: int, min_separation: float, source_xy):
+    """Automatic start for a many-armed body: the ``arms`` highest well-separated maxima of T.
+
+    Returns float [arms, 2] (x, y), ordered clockwise starting from the arm nearest to "up"
+    (the paper numbers the brittle star's arms clockwise from the upper one), or None if fewer
+    than ``arms`` separated maxima exist.
+    """
+    rows, cols = local_maxima(T, mask, size=3)
+    order = np.argsort(-T[rows, cols])
+    chosen = []
+    for i in order:
+        xy = np.array([cols[i], rows[i]], float)
+        if all(np.hypot(*(xy - c)) >= min_separation for c in chosen):
+            chosen.append(xy)
+            if len(chosen) == arms:
+                break
+    if len(chosen) < arms:
+        return None
+    chosen = np.array([subpixel_peak(np.where(mask, T, np.nan), int(y), int(x)) for x, y in chosen])
+    return order_clockwise(chosen, source_xy)
+
+
+def order_clockwise(tips, centre_xy):
+    """Order points clockwise (image y points down) starting with the one nearest to straight up."""
+    d = np.asarray(tips) - np.asarray(centre_xy)
+    angle = np.mod(np.arctan2(d[:, 0], -d[:, 1]), 2 * np.pi)  # 0 = up, increasing clockwise
+    first = int(np.argmin(np.minimum(angle, 2 * np.pi - angle)))
+    order = np.argsort(np.mod(angle - angle[first], 2 * np.pi))
+    return np.asarray(tips)[order]
