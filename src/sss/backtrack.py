@@ -26,18 +26,32 @@ def _bilinear(field, x, y):
 
 
 @numba.njit(cache=True, nogil=True)
-def _unit_descent(gx, gy, x, y):
-    ux, uy = -_bilinear(gx, x, y), -_bilinear(gy, x, y)
-    norm = np.sqrt(ux * ux + uy * uy)
+def _unit_descent(T, x, y):
+    """Unit vector along -grad T at (x, y): bilinear interpolation of central differences."""
+    h, w = T.shape
+    x = min(max(x, 1.0), w - 2.000001)
+    y = min(max(y, 1.0), h - 2.000001)
+    c, r = int(x), int(y)
+    fx, fy = x - c, y - r
+    gx = 0.0
+    gy = 0.0
+    for dr in range(2):
+        for dc in range(2):
+            weight = (fy if dr else 1.0 - fy) * (fx if dc else 1.0 - fx)
+            rr, cc = r + dr, c + dc
+            gx += weight * 0.5 * (T[rr, min(cc + 1, w - 1)] - T[rr, cc - 1])
+            gy += weight * 0.5 * (T[min(rr + 1, h - 1), cc] - T[rr - 1, cc])
+    norm = np.sqrt(gx * gx + gy * gy)
     if norm == 0.0:
         return 0.0, 0.0
-    return ux / norm, uy / norm
+    return -gx / norm, -gy / norm
 
 
 @numba.njit(cache=True, nogil=True)
-def descend(gx, gy, T, start_x, start_y, goal_x, goal_y, delta, stop_distance, max_steps, patience):
+def descend(T, start_x, start_y, goal_x, goal_y, delta, stop_distance, max_steps, patience):
     """RK2 (midpoint) descent of T from ``start`` until within ``stop_distance`` of ``goal``.
 
+    ``T`` is the travel time extended outside the body (:func:`sss.fields.extend_outside`).
     Each step has length ``delta`` along -grad T (bilinear gradient). The walk stops with STALLED
     when T has not reached a new minimum for ``patience`` steps (the path circles near the source,
     where the gradient is ill-defined, or is stuck on a flat patch), and with STEP_CAP after
@@ -63,8 +77,8 @@ def descend(gx, gy, T, start_x, start_y, goal_x, goal_y, delta, stop_distance, m
             since_best += 1
             if since_best > patience:
                 return path[:i + 1], STALLED
-        k1x, k1y = _unit_descent(gx, gy, x, y)
-        k2x, k2y = _unit_descent(gx, gy, x + 0.5 * delta * k1x, y + 0.5 * delta * k1y)
+        k1x, k1y = _unit_descent(T, x, y)
+        k2x, k2y = _unit_descent(T, x + 0.5 * delta * k1x, y + 0.5 * delta * k1y)
         if k2x == 0.0 and k2y == 0.0:
             return path[:i + 1], STALLED
         x, y = x + delta * k2x, y + delta * k2y

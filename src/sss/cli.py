@@ -16,12 +16,12 @@ def _frame_range(text: str):
 
 
 def _threshold(text: str):
-    if text == "otsu":
+    if text in ("otsu", "triangle"):
         return text
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a grey level or 'otsu', got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a grey level, 'otsu' or 'triangle', got {text!r}") from None
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -40,7 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--basal-mode", default="auto",
                     choices=["auto", "end", "max-distance", "fixed-row", "fixed-column", "track"])
     sk.add_argument("--basal-track", help="CSV frame,x,y of the annotated basal point")
-    sk.add_argument("--threshold", type=_threshold, default="otsu", help="grey level or 'otsu'")
+    sk.add_argument("--threshold", type=_threshold, default="otsu", help="grey level, 'otsu' or 'triangle'")
     sk.add_argument("--polarity", default="auto", choices=["auto", "dark", "bright"])
     sk.add_argument("--background", default="none", choices=["none", "median", "mog2"])
     sk.add_argument("--alpha", type=float, default=0.5, help="speed convexity (eq. 1)")

@@ -28,30 +28,47 @@ def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order:
     """
     h, w = mask.shape
     sx, sy = source_xy
-    yy, xx = np.ogrid[:h, :w]
-    phi = np.hypot(xx - sx, yy - sy) - 1.0
-    speed = np.exp(alpha * D.astype(np.float64))
+    # phi: the signed distance to the source disc, needed exactly only near its zero contour
+    phi = np.ones((h, w))
+    r0, r1 = max(int(sy) - 3, 0), min(int(sy) + 5, h)
+    c0, c1 = max(int(sx) - 3, 0), min(int(sx) + 5, w)
+    yy, xx = np.ogrid[r0:r1, c0:c1]
+    phi[r0:r1, c0:c1] = np.hypot(xx - sx, yy - sy) - 1.0
+    # the body pixel nearest to the source is inside the front, even on a body one pixel wide
+    row, col = _nearest_body_pixel(mask, sx, sy)
+    phi[row, col] = min(phi[row, col], -0.25)
+    speed = np.exp(alpha * D, dtype=np.float64)
     T = skfmm.travel_time(np.ma.MaskedArray(phi, ~mask), speed, order=order)
-    return np.ma.filled(T.astype(np.float64), np.nan)
+    return np.ma.filled(T, np.nan)
 
 
-def descent_field(T: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Gradient (gx, gy) of T, float64 [h, w], with T extended outside the body.
+def _nearest_body_pixel(mask, x, y):
+    h, w = mask.shape
+    best, best_d = None, np.inf
+    for row in range(int(np.floor(y)) - 1, int(np.floor(y)) + 3):
+        for col in range(int(np.floor(x)) - 1, int(np.floor(x)) + 3):
+            if 0 <= row < h and 0 <= col < w and mask[row, col] and (col - x) ** 2 + (row - y) ** 2 < best_d:
+                best, best_d = (row, col), (col - x) ** 2 + (row - y) ** 2
+    if best is None:
+        raise ValueError(f"source ({x:.1f}, {y:.1f}) is not on the body")
+    return best
 
-    Outside the body T takes the value of the nearest body pixel plus the distance to it, so the
-    gradient near the boundary points into the body and the descent never leaves it.
+
+def extend_outside(T: np.ndarray, mask: np.ndarray, band: int = 3) -> np.ndarray:
+    """T with a band of ``band`` pixels around the body filled in, rising outwards.
+
+    Each outside pixel of the band takes the largest neighbouring value plus one (the slowness of
+    the body's rim, where F ~ 1), so the descent direction near the boundary points into the body.
+    Farther out the value is the band's maximum. Returns float64 [h, w] without NaN.
     """
-    filled = np.where(mask, T, 0.0)
-    outside = ~mask
-    if outside.any():
-        dist, labels = cv2.distanceTransformWithLabels(outside.view(np.uint8), cv2.DIST_L2,
-                                                       cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL)
-        # labels number the zero pixels of ``outside`` (the body) in row-major order from 1;
-        # a unit slope outside is the slowness of the body's rim (F ~ 1 where D ~ 0)
-        filled[outside] = T[mask][labels[outside] - 1] + dist[outside]
-    filled = np.nan_to_num(filled, nan=np.nanmax(filled) if np.isfinite(filled).any() else 0.0)
-    gy, gx = np.gradient(filled)
-    return np.ascontiguousarray(gx), np.ascontiguousarray(gy)
+    filled = np.where(mask, T, -np.inf)
+    kernel = np.ones((3, 3), np.uint8)
+    for _ in range(band):
+        grown = cv2.dilate(filled, kernel) + 1.0
+        filled = np.where(np.isneginf(filled), grown, filled)
+    top = filled[np.isfinite(filled)].max() if np.isfinite(filled).any() else 0.0
+    filled[~np.isfinite(filled)] = top + 1.0
+    return filled
 
 
 def subpixel_peak(field: np.ndarray, row: int, col: int) -> tuple[float, float]:

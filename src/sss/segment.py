@@ -24,14 +24,15 @@ class Segmentation:
     mask : bool [h, w], the body inside ``box``.
     box : (x0, y0, x1, y1), the bounding box of the body plus a margin, in frame pixels (x1, y1 exclusive).
     area : number of body pixels (after hole filling).
-    hole_area : pixels that hole filling added (a large value means the body touches itself).
+    largest_hole : pixels of the largest hole that hole filling closed (a hole much larger than
+        the body's width squared means the body touches itself, e.g. a coiled worm).
     touches_border : the body reaches the edge of the frame.
     """
 
     mask: np.ndarray
     box: tuple[int, int, int, int]
     area: int
-    hole_area: int
+    largest_hole: int
     touches_border: bool
 
 
@@ -41,13 +42,16 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
     Parameters
     ----------
     gray : uint8 [H, W].
-    threshold : a grey level in [0, 255] (the paper's fixed threshold) or "otsu".
+    threshold : a grey level in [0, 255] (the paper's fixed threshold), "otsu" (two classes of
+        similar spread), or "triangle" (a small body on a dominant, uniform background, e.g. a
+        masked background at 0 or a body with its own dark and bright parts).
     polarity : "dark" (body darker than background), "bright", or "auto": the class that holds
         ``seed_xy`` when it is given, else the minority class (bodies are smaller than backgrounds).
     seed_xy : optional (x, y) point known to lie on the body.
     """
-    if threshold == "otsu":
-        level, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    if threshold in ("otsu", "triangle"):
+        method = cv2.THRESH_OTSU if threshold == "otsu" else cv2.THRESH_TRIANGLE
+        level, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | method)
     else:
         level, bright = cv2.threshold(gray, float(threshold), 255, cv2.THRESH_BINARY)
     if polarity == "auto":
@@ -67,19 +71,25 @@ def _auto_polarity(bright: np.ndarray, seed_xy) -> str:
     return "bright" if cv2.countNonZero(bright) < bright.size / 2 else "dark"
 
 
-def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20) -> Segmentation | None:
+def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
+              origin=(0, 0), frame_shape=None) -> Segmentation | None:
     """The connected component of ``fg`` that holds ``seed_xy`` (else the largest), holes filled.
 
+    ``fg`` may be a window of the frame whose top-left corner is ``origin`` (x, y) in a frame of
+    ``frame_shape`` (H, W); ``seed_xy`` and the returned box are in frame coordinates.
     Returns None when no component of at least ``min_area`` pixels exists (an empty mask).
     Components smaller than ``min_area`` (specks) are never chosen.
     """
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
+    ox, oy = origin
+    H, W = frame_shape or fg.shape
+    # 4-connectivity: the fast-marching stencil cannot cross a diagonal-only link
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
     if n <= 1:
         return None
     areas = stats[1:, cv2.CC_STAT_AREA]
     label = 0
     if seed_xy is not None:
-        label = _label_near(labels, seed_xy, radius=3)
+        label = _label_near(labels, (seed_xy[0] - ox, seed_xy[1] - oy), radius=3)
         if label and stats[label, cv2.CC_STAT_AREA] < min_area:
             label = 0
     if not label:
@@ -87,14 +97,24 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20)
         if areas[label - 1] < min_area:
             return None
     x, y, w, h = stats[label, :4]
-    H, W = fg.shape
+    x, y = x + ox, y + oy
     touches = x == 0 or y == 0 or x + w == W or y + h == H
     x0, y0 = max(x - margin, 0), max(y - margin, 0)
     x1, y1 = min(x + w + margin, W), min(y + h + margin, H)
-    component = labels[y0:y1, x0:x1] == label
+    window = labels[max(y0 - oy, 0):y1 - oy, max(x0 - ox, 0):x1 - ox] == label
+    component = np.zeros((y1 - y0, x1 - x0), bool)
+    component[max(oy - y0, 0):max(oy - y0, 0) + window.shape[0],
+              max(ox - x0, 0):max(ox - x0, 0) + window.shape[1]] = window
     filled = fill_holes(component)
     area = int(np.count_nonzero(filled))
-    return Segmentation(filled, (x0, y0, x1, y1), area, area - int(stats[label, cv2.CC_STAT_AREA]), bool(touches))
+    return Segmentation(filled, (x0, y0, x1, y1), area, _largest_hole(filled & ~component), bool(touches))
+
+
+def _largest_hole(holes: np.ndarray) -> int:
+    if not holes.any():
+        return 0
+    _, _, stats, _ = cv2.connectedComponentsWithStats(holes.view(np.uint8), connectivity=4)
+    return int(stats[1:, cv2.CC_STAT_AREA].max())
 
 
 def _label_near(labels: np.ndarray, xy, radius: int) -> int:

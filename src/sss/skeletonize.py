@@ -18,11 +18,14 @@ import numpy as np
 from . import backtrack as bt
 from .curve import curve_length, moving_average, resample
 from .errors import InputError
-from .fields import descent_field, distance_field, travel_time
+from .fields import distance_field, extend_outside, travel_time
 from .segment import MedianBackground, Mog2Background, body_mask, foreground
 from .tracking import (argmax_in, basal_max_distance, basal_on_line, farthest_tips, snap_inside,
                        track_tips)
 from .video import open_frames
+
+#: reasons that mean an end was lost, not just that the frame looks unusual
+LOST = {"tip_lost", "tip_jump", "basal_jump", "tip_at_search_edge", "backtrack_stalled", "backtrack_step_cap"}
 
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
@@ -39,7 +42,7 @@ class SkeletonParams:
         (the basal point is an end of the body, for worms and fish with no annotated head), or
         "auto" ("end" for one arm, "max-distance" for several).
     basal_track : CSV with columns frame, x, y (the annotated basal point; mode "track").
-    threshold : grey level or "otsu".
+    threshold : grey level, "otsu" or "triangle" (see :func:`sss.segment.foreground`).
     polarity : "auto", "dark" (body darker than background) or "bright".
     background : "none", "median" (median image of frames spread over the video) or "mog2".
     alpha : convexity of the speed F = exp(alpha D) (eq. 1).
@@ -53,8 +56,9 @@ class SkeletonParams:
     min_area : smallest body, px; smaller components are specks.
     max_length_change : flag a curve whose length differs from the recent median by more than this fraction.
     max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: epsilon).
-    max_hole_fraction : flag the frame when filling holes added more than this fraction of the area
-        (the body touches itself, e.g. a coiled worm).
+    max_hole_fraction : flag the frame ("self_contact") when hole filling closed a hole larger than
+        this fraction of the area and than four times the body's squared half-width (the body
+        touches itself, e.g. a coiled worm).
     stop_distance : backtracking stops this close to s(t), px.
     fmm_order : 1 or 2, order of scikit-fmm's travel-time solver.
     refine_ends : move each tip from the raw maximum of T to where the ridge of D leaves the body.
@@ -97,8 +101,8 @@ class SkeletonParams:
         need(self.basal_mode in BASAL_MODES, "basal_mode", f"must be one of {', '.join(BASAL_MODES)}")
         need(self.polarity in ("auto", "dark", "bright"), "polarity", "must be auto, dark or bright")
         need(self.background in ("none", "median", "mog2"), "background", "must be none, median or mog2")
-        need(self.threshold == "otsu" or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
-             "threshold", "must be 'otsu' or a grey level in [0, 255]")
+        need(self.threshold in ("otsu", "triangle") or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
+             "threshold", "must be 'otsu', 'triangle' or a grey level in [0, 255]")
         for name in ("alpha", "delta", "epsilon", "stop_distance", "max_length_change", "max_hole_fraction"):
             need(_is_number(getattr(self, name)) and getattr(self, name) > 0, name, "must be a positive number")
         need(_is_int(self.smooth) and self.smooth >= 0, "smooth", "must be an integer >= 0")
@@ -177,18 +181,38 @@ class Tracker:
         self.background = None
         self.recent_lengths = [deque(maxlen=25) for _ in range(params.arms)]
         self.start_points = None
+        self.last_box = None
 
     # -- segmentation ------------------------------------------------------------------------
     def segment(self, gray):
+        """The body mask, searched first in a window around the previous body (fast), else everywhere."""
         p = self.p
         image, polarity = gray, self.polarity
         if self.background is not None:
             image, polarity = self.background(gray), "bright"
         seed = self._seed_point()
+        window = self._search_window(gray.shape)
+        if window is not None:
+            x0, y0, x1, y1 = window
+            fg, _ = foreground(image[y0:y1, x0:x1], p.threshold, polarity, None)
+            seg = body_mask(fg, seed, min_area=p.min_area, origin=(x0, y0), frame_shape=gray.shape)
+            if seg is not None and _inside(seg.box, window, gray.shape):
+                self.last_box = seg.box
+                return seg
         fg, used = foreground(image, p.threshold, polarity, seed)
         if self.polarity == "auto" and self.background is None:
             self.polarity = used  # decided once, on the first frame
-        return body_mask(fg, seed, min_area=p.min_area)
+        seg = body_mask(fg, seed, min_area=p.min_area)
+        self.last_box = None if seg is None else seg.box
+        return seg
+
+    def _search_window(self, shape):
+        if self.last_box is None or self.polarity == "auto":
+            return None
+        grow = int(self.p.epsilon) + 10
+        x0, y0, x1, y1 = self.last_box
+        H, W = shape
+        return max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
 
     def _seed_point(self):
         for point in (self.anchor, self.basal):
@@ -212,14 +236,27 @@ class Tracker:
                 self.basal = np.asarray(self.track[index], float)
             self._start(mask, D, offset)
         source = self._basal_source(mask, D, offset, index)
+        if source is None and self.mode == "end":
+            source = self._restart(mask, D, offset)
         if source is None:
             return self._flagged("basal_lost", seg.area, seg)
-        T = travel_time(mask, D, source, p.alpha, p.fmm_order)
-        gx, gy = descent_field(T, mask)
-        tips, at_edge = track_tips(T, mask, self.tips - offset, p.epsilon)
-        result = self._curves(D, T, gx, gy, source, tips, at_edge, seg, offset)
-        if self.mode == "end" and np.isfinite(result.points[0, 0, 0]):
-            self.anchor = anchor_point(D, result.points[0] - offset) + offset
+        try:
+            T = travel_time(mask, D, source, p.alpha, p.fmm_order)
+        except ValueError as exc:  # scikit-fmm: no front inside the body
+            return self._flagged(f"travel_time_failed ({exc})", seg.area, seg)
+        T = extend_outside(T, mask)
+        if self.mode == "end":
+            result = self._end_to_end(D, T, mask, source, seg, offset)
+            if LOST & set(result.reasons[0]):
+                # tracking slipped (after a coil, a fast turn): find both ends afresh, once
+                source = self._restart(mask, D, offset)
+                if source is not None:
+                    T = extend_outside(travel_time(mask, D, source, p.alpha, p.fmm_order), mask)
+                    result = self._end_to_end(D, T, mask, source, seg, offset)
+        else:
+            tips, at_edge = track_tips(np.where(mask, T, np.nan), mask,
+                                       self.tips - offset, p.epsilon)
+            result = self._arm_curves(D, T, source, tips, at_edge, seg, offset)
         self._update(result)
         return result
 
@@ -230,7 +267,7 @@ class Tracker:
                            mask=None if seg is None else seg.mask, box=None if seg is None else seg.box)
 
     def _basal_source(self, mask, D, offset, index):
-        """s(t) in box coordinates, from the mode's rule; None when lost."""
+        """s(t) in box coordinates, from the mode's rule (mode "end": the body's middle); None when lost."""
         p, mode = self.p, self.mode
         if mode == "track":
             if index not in self.track:
@@ -245,47 +282,89 @@ class Tracker:
                                   "row" if mode == "fixed-row" else "column")
         return point
 
-    def _curves(self, D, T, gx, gy, source, tips, at_edge, seg, offset):
+    def _frame_flags(self, seg, D):
+        why = []
+        if seg.touches_border:
+            why.append("touches_border")
+        if seg.largest_hole > max(self.p.max_hole_fraction * seg.area, 4 * float(D.max()) ** 2):
+            why.append("self_contact")
+        return why
+
+    def _path(self, D, T, start, source):
+        """Backtracked, end-refined path [n, 2] from ``start`` (a tip) to ``source``, or (None, reason)."""
         p = self.p
         h, w = D.shape
-        max_steps = int(4 * (h + w) / p.delta)
-        patience = int(np.ceil(10.0 / p.delta))
+        path, status = bt.descend(T, start[0], start[1], source[0], source[1], p.delta, p.stop_distance,
+                                  int(4 * (h + w) / p.delta), int(np.ceil(10.0 / p.delta)))
+        if status != bt.REACHED and np.hypot(*(path[-1] - source)) > 3 * p.stop_distance:
+            return None, "backtrack_stalled" if status == bt.STALLED else "backtrack_step_cap"
+        path = np.vstack((path, source))
+        return (bt.refine_end(path, D, p.delta) if p.refine_ends else path), None
+
+    def _curve(self, path_from_basal, offset):
+        curve = resample(moving_average(path_from_basal, self.p.smooth), self.p.n_points) + offset
+        return curve, curve_length(curve)
+
+    def _arm_curves(self, D, T, source, tips, at_edge, seg, offset):
+        """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
+        p = self.p
         points = np.full((p.arms, p.n_points, 2), np.nan)
         out_tips = np.full((p.arms, 2), np.nan)
         lengths = np.zeros(p.arms)
         reasons = []
-        basal_out = source + offset
         for arm in range(p.arms):
-            why = []
-            if seg.touches_border:
-                why.append("touches_border")
-            if seg.hole_area > p.max_hole_fraction * seg.area:
-                why.append("self_contact")
+            why = self._frame_flags(seg, D)
             if np.isnan(tips[arm, 0]):
                 reasons.append(why + ["tip_lost"])
                 continue
             if at_edge[arm]:
                 why.append("tip_at_search_edge")
-            path, status = bt.descend(gx, gy, T, tips[arm, 0], tips[arm, 1], source[0], source[1],
-                                      p.delta, p.stop_distance, max_steps, patience)
-            end_gap = np.hypot(*(path[-1] - source))
-            if status != bt.REACHED and end_gap > 3 * p.stop_distance:
-                reasons.append(why + ["backtrack_stalled" if status == bt.STALLED else "backtrack_step_cap"])
+            path, failure = self._path(D, T, tips[arm], source)
+            if failure:
+                reasons.append(why + [failure])
                 continue
-            path = np.vstack((path, source))
-            if p.refine_ends:
-                path = bt.refine_end(path, D, p.delta)
-                if self.mode == "end":
-                    path = bt.refine_end(path[::-1], D, p.delta, from_start=True)[::-1]
-            curve = resample(moving_average(path[::-1], p.smooth), p.n_points) + offset
-            points[arm] = curve
+            points[arm], lengths[arm] = self._curve(path[::-1], offset)
             out_tips[arm] = path[0] + offset
-            if self.mode == "end":
-                basal_out = path[-1] + offset
-            lengths[arm] = curve_length(curve)
-            why += self._length_and_jump_flags(arm, lengths[arm], out_tips[arm])
-            reasons.append(why)
-        return FrameResult(points, basal_out, out_tips, reasons, lengths, seg.area, mask=seg.mask, box=seg.box)
+            reasons.append(why + self._length_and_jump_flags(arm, lengths[arm], out_tips[arm]))
+        return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area,
+                           mask=seg.mask, box=seg.box)
+
+    def _end_to_end(self, D, T, mask, source, seg, offset):
+        """Mode "end": the travel time starts in the body's middle, both ends are found like tips
+        (identity kept by assignment) and the two backtracked halves are joined through the middle.
+
+        Near the source the two halves converge onto one point that may sit off the ridge, so the
+        stretch within the source's depth plus the stop distance is left to the cubic curve.
+        """
+        p = self.p
+        previous = np.vstack((self.basal, self.tips[0])) - offset
+        ends, at_edge = track_tips(np.where(mask, T, np.nan), mask, previous, p.epsilon)
+        why = self._frame_flags(seg, D)
+        if np.isnan(ends).any():
+            return self._flagged_with(why + ["tip_lost"], seg)
+        halves = []
+        for end in ends:
+            path, failure = self._path(D, T, end, source)
+            if failure:
+                return self._flagged_with(why + [failure], seg)
+            gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
+            halves.append(path[gap] if gap.sum() >= 2 else path)
+        if at_edge.any():
+            why.append("tip_at_search_edge")
+        curve, length = self._curve(np.vstack((halves[0], halves[1][::-1])), offset)
+        basal, tip = halves[0][0] + offset, halves[1][0] + offset
+        why += self._length_and_jump_flags(0, length, tip)
+        if np.hypot(*(basal - self.basal)) > (p.max_tip_jump or p.epsilon):
+            why.append("basal_jump")
+        if not why or not ({"tip_jump", "basal_jump"} & set(why)):
+            self.anchor = _midpoint(curve)
+        return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area,
+                           mask=seg.mask, box=seg.box)
+
+    def _flagged_with(self, why, seg):
+        result = self._flagged(why[0], seg.area, seg)
+        result.reasons = [list(why)]
+        return result
 
     def _length_and_jump_flags(self, arm, length, tip):
         why = []
@@ -301,13 +380,26 @@ class Tracker:
 
     def _update(self, result: FrameResult):
         """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect."""
-        if np.isfinite(result.basal).all():
+        if np.isfinite(result.basal).all() and "basal_jump" not in result.reasons[0]:
             self.basal = result.basal.copy()
         for arm, why in enumerate(result.reasons):
-            if not ({"tip_lost", "tip_jump", "backtrack_stalled", "backtrack_step_cap"} & set(why)):
+            if not (LOST - {"tip_at_search_edge"}) & set(why):
                 self.tips[arm] = result.tips[arm]
             if not why:
                 self.recent_lengths[arm].append(result.lengths[arm])
+
+    def _restart(self, mask, D, offset):
+        """Mode "end", middle lost: find both ends afresh, keeping the last frame's orientation."""
+        try:
+            basal, anchor, tips = automatic_start(mask, D, 1, self.p.alpha, "end")
+        except (InputError, ValueError):
+            return None
+        basal, tip = basal + offset, tips[0] + offset
+        if np.hypot(*(tip - self.basal)) + np.hypot(*(basal - self.tips[0])) < \
+                np.hypot(*(basal - self.basal)) + np.hypot(*(tip - self.tips[0])):
+            basal, tip = tip, basal
+        self.basal, self.tips, self.anchor = basal, tip[None], anchor + offset
+        return anchor
 
     # -- first frame ----------------------------------------------------------------------------
     def _start(self, mask, D, offset):
@@ -324,8 +416,22 @@ class Tracker:
                 tips = self.tips - offset
             self.basal, self.anchor, self.tips = basal + offset, anchor + offset, tips + offset
         elif self.mode == "end":
-            self.anchor = snap_inside(D, self.basal - offset, 3.0) + offset
+            path = geodesic(mask, D, snap_inside(D, self.basal - offset, 3.0),
+                            snap_inside(D, self.tips[0] - offset, 3.0), self.p.alpha)
+            self.anchor = path[len(path) // 2] + offset
         self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
+
+
+def _midpoint(curve):
+    """The point halfway along a curve [n, 2] by arc length (curves are equally spaced)."""
+    return curve[len(curve) // 2].copy()
+
+
+def _inside(box, window, shape) -> bool:
+    """The body's box lies inside the search window (or the window reaches the frame edge there)."""
+    H, W = shape
+    return all((b > w or w == 0) for b, w in ((box[0], window[0]), (box[1], window[1]))) and \
+        all((b < w or w == e) for b, w, e in ((box[2], window[2], W), (box[3], window[3], H)))
 
 
 def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
@@ -348,22 +454,24 @@ def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
                              "give --basal and --tip points, or fewer --arms")
         return basal, basal, tips
     end_a = argmax_in(travel_time(mask, D, deepest, alpha), mask)
-    T_a = travel_time(mask, D, end_a, alpha)
-    end_b = argmax_in(T_a, mask)
-    gx, gy = descent_field(T_a, mask)
-    path, _ = bt.descend(gx, gy, T_a, end_b[0], end_b[1], end_a[0], end_a[1], 0.5, 1.0,
-                         int(8 * sum(mask.shape)), 40)
+    end_b = argmax_in(travel_time(mask, D, end_a, alpha), mask)
+    path = geodesic(mask, D, end_a, end_b, alpha)  # from end_b to end_a
     depth = D[np.clip(path[:, 1].round().astype(int), 0, D.shape[0] - 1),
               np.clip(path[:, 0].round().astype(int), 0, D.shape[1] - 1)]
     fifth = max(1, len(path) // 5)
     b_is_thicker = depth[:fifth].mean() > depth[-fifth:].mean()
-    # ``path`` runs from end_b to end_a; orient it from the basal (thicker) end to the tip
     basal_end, tip_end = (end_b, end_a) if b_is_thicker else (end_a, end_b)
-    from_basal = np.ascontiguousarray(path if b_is_thicker else path[::-1])
-    anchor = anchor_point(D, from_basal)
     if mode == "end":
-        return basal_end, anchor, tip_end[None]
+        return basal_end, path[len(path) // 2], tip_end[None]
+    anchor = anchor_point(D, np.ascontiguousarray(path if b_is_thicker else path[::-1]))
     return anchor, anchor, tip_end[None]
+
+
+def geodesic(mask, D, source, start, alpha):
+    """The minimal path [n, 2] (x, y) from ``start`` to ``source`` through the body (eq. 3)."""
+    T = extend_outside(travel_time(mask, D, source, alpha), mask)
+    path, _ = bt.descend(T, start[0], start[1], source[0], source[1], 0.5, 1.0, int(8 * sum(mask.shape)), 40)
+    return np.vstack((path, source))
 
 
 def anchor_point(D, curve):
@@ -528,18 +636,29 @@ def _prefetch(iterable, depth: int = 8):
     import threading
 
     q: queue.Queue = queue.Queue(maxsize=depth)
-    done = object()
+    done, stop = object(), threading.Event()
 
     def worker():
         try:
             for item in iterable:
+                if stop.is_set():
+                    return
                 q.put(item)
         except BaseException as exc:  # handed to the consumer
             q.put(exc)
         q.put(done)
 
-    threading.Thread(target=worker, daemon=True).start()
-    while (item := q.get()) is not done:
-        if isinstance(item, BaseException):
-            raise item
-        yield item
+    thread = threading.Thread(target=worker, daemon=True)
+    thread.start()
+    try:
+        while (item := q.get()) is not done:
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        stop.set()
+        while thread.is_alive():  # let the reader see the stop and release the video
+            try:
+                q.get(timeout=0.1)
+            except queue.Empty:
+                pass

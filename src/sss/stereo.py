@@ -23,6 +23,8 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import make_interp_spline
 
+from .errors import InputError
+
 __all__ = ["view_spline", "monotone_align", "align_views", "reconstruct_frame",
            "reconstruct_3d", "write_outputs", "run"]
 
@@ -247,7 +249,7 @@ def _load(src):
     if p.is_dir():
         p = p / "skeleton.npz"
     if not p.is_file():
-        raise ValueError(f"{src}: no skeleton.npz found (run `sss skeletonize` on this view first)")
+        raise InputError(f"{src}: no skeleton.npz found (run `sss skeletonize` on this view first)")
     with np.load(p, allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
 
@@ -376,12 +378,12 @@ def run(front_dir, side_dir, outdir, n_points=1000, **kw):
 
     Raises
     ------
-    ValueError
+    sss.errors.InputError (a ValueError)
         If a directory lacks ``skeleton.npz``.
     """
     for name, d in (("front", front_dir), ("side", side_dir)):
         if not (Path(d) / "skeleton.npz").is_file():
-            raise ValueError(f"{name} directory {d} has no skeleton.npz "
+            raise InputError(f"{name} directory {d} has no skeleton.npz "
                              f"(run `sss skeletonize VIDEO -o {d}` first)")
     result = reconstruct_3d(front_dir, side_dir, n_points=n_points, **kw)
     write_outputs(result, outdir)
