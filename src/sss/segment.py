@@ -24,8 +24,10 @@ class Segmentation:
     mask : bool [h, w], the body inside ``box``.
     box : (x0, y0, x1, y1), the bounding box of the body plus a margin, in frame pixels (x1, y1 exclusive).
     area : number of body pixels (after hole filling).
-    largest_hole : pixels of the largest hole that hole filling closed (a hole much larger than
-        the body's width squared means the body touches itself, e.g. a coiled worm).
+    largest_hole : pixels of the largest hole that hole filling closed.
+    self_contact : that hole is larger than ``hole_fraction`` of the area and than four times the
+        squared half-width of the body before filling: the body touches itself (a coiled worm),
+        rather than showing a little internal texture.
     touches_border : the body reaches the edge of the frame.
     """
 
@@ -34,6 +36,7 @@ class Segmentation:
     area: int
     largest_hole: int
     touches_border: bool
+    self_contact: bool = False
 
 
 def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None) -> tuple[np.ndarray, str]:
@@ -72,7 +75,7 @@ def _auto_polarity(bright: np.ndarray, seed_xy) -> str:
 
 
 def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
-              origin=(0, 0), frame_shape=None) -> Segmentation | None:
+              origin=(0, 0), frame_shape=None, hole_fraction: float = 0.02) -> Segmentation | None:
     """The connected component of ``fg`` that holds ``seed_xy`` (else the largest), holes filled.
 
     ``fg`` may be a window of the frame whose top-left corner is ``origin`` (x, y) in a frame of
@@ -107,7 +110,12 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
               max(ox - x0, 0):max(ox - x0, 0) + window.shape[1]] = window
     filled = fill_holes(component)
     area = int(np.count_nonzero(filled))
-    return Segmentation(filled, (x0, y0, x1, y1), area, _largest_hole(filled & ~component), bool(touches))
+    hole = _largest_hole(filled & ~component)
+    contact = False
+    if hole > hole_fraction * area:
+        half_width = cv2.distanceTransform(component.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max()
+        contact = hole > 4 * float(half_width) ** 2
+    return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact)
 
 
 def _largest_hole(holes: np.ndarray) -> int:

@@ -195,14 +195,15 @@ class Tracker:
         if window is not None:
             x0, y0, x1, y1 = window
             fg, _ = foreground(image[y0:y1, x0:x1], p.threshold, polarity, None)
-            seg = body_mask(fg, seed, min_area=p.min_area, origin=(x0, y0), frame_shape=gray.shape)
+            seg = body_mask(fg, seed, min_area=p.min_area, origin=(x0, y0), frame_shape=gray.shape,
+                            hole_fraction=p.max_hole_fraction)
             if seg is not None and _inside(seg.box, window, gray.shape):
                 self.last_box = seg.box
                 return seg
         fg, used = foreground(image, p.threshold, polarity, seed)
         if self.polarity == "auto" and self.background is None:
             self.polarity = used  # decided once, on the first frame
-        seg = body_mask(fg, seed, min_area=p.min_area)
+        seg = body_mask(fg, seed, min_area=p.min_area, hole_fraction=p.max_hole_fraction)
         self.last_box = None if seg is None else seg.box
         return seg
 
@@ -234,7 +235,7 @@ class Tracker:
                 if index not in self.track:
                     raise InputError(f"the basal track has no entry for the first frame ({index})")
                 self.basal = np.asarray(self.track[index], float)
-            self._start(mask, D, offset)
+            self._start(mask, D, offset, gray.shape)
         source = self._basal_source(mask, D, offset, index)
         if source is None and self.mode == "end":
             source = self._restart(mask, D, offset)
@@ -286,7 +287,7 @@ class Tracker:
         why = []
         if seg.touches_border:
             why.append("touches_border")
-        if seg.largest_hole > max(self.p.max_hole_fraction * seg.area, 4 * float(D.max()) ** 2):
+        if seg.self_contact:
             why.append("self_contact")
         return why
 
@@ -402,8 +403,13 @@ class Tracker:
         return anchor
 
     # -- first frame ----------------------------------------------------------------------------
-    def _start(self, mask, D, offset):
+    def _start(self, mask, D, offset, frame_shape):
         """Check the user's first-frame points, or choose them (see :func:`automatic_start`)."""
+        x0, y0 = offset.astype(int)
+        if x0 == 0 and y0 == 0 and mask.shape == tuple(frame_shape):
+            seed = "" if self._seed_point() is None else " (does the basal point lie on the background?)"
+            raise InputError(f"the body fills the first frame from edge to edge: the segmentation took the "
+                             f"background for the body{seed}; set --polarity dark or bright, or --threshold")
         for name, point in [("basal", self.basal)] + [(f"tip {i + 1}", t) for i, t in enumerate(
                 [] if self.tips is None else self.tips)]:
             if point is not None and self.mode != "track" and snap_inside(D, point - offset, 3.0) is None:

@@ -118,7 +118,7 @@ def _probe(path: Path) -> tuple[float, int]:
         return 0.0, cv2.imcount(str(path))
     if path.suffix.lower() in IMAGE_SUFFIXES:
         return 0.0, 1
-    cap = cv2.VideoCapture(str(path))
+    cap = _capture(path)
     try:
         if not cap.isOpened():
             raise InputError(f"cannot open video {path}: not a video OpenCV can decode (corrupt or unknown codec?)")
@@ -147,8 +147,13 @@ def _raw_frames(path: Path, start: int, stop: int) -> Iterator[tuple[int, np.nda
         yield from _video_frames(path, start, stop)
 
 
+def _capture(path: Path):
+    # FFmpeg only: OpenCV's fallback AVI parser prints raw messages on stderr for broken files
+    return cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
+
+
 def _video_frames(path: Path, start: int, stop: int):
-    cap = cv2.VideoCapture(str(path))
+    cap = _capture(path)
     try:
         if start:
             cap.set(cv2.CAP_PROP_POS_FRAMES, start)
