@@ -54,7 +54,7 @@ def _nearest_body_pixel(mask, x, y):
     return best
 
 
-def extend_outside(T: np.ndarray, mask: np.ndarray, band: int = 3) -> np.ndarray:
+def extend_outside(T: np.ndarray, mask: np.ndarray, band: int = 2) -> np.ndarray:
     """T with a band of ``band`` pixels around the body filled in, rising outwards.
 
     Each outside pixel of the band takes the largest neighbouring value plus one (the slowness of

@@ -245,18 +245,17 @@ class Tracker:
             T = travel_time(mask, D, source, p.alpha, p.fmm_order)
         except ValueError as exc:  # scikit-fmm: no front inside the body
             return self._flagged(f"travel_time_failed ({exc})", seg.area, seg)
-        T = extend_outside(T, mask)
+        T, T_raw = extend_outside(T, mask), T
         if self.mode == "end":
-            result = self._end_to_end(D, T, mask, source, seg, offset)
+            result = self._end_to_end(D, T, T_raw, mask, source, seg, offset)
             if LOST & set(result.reasons[0]):
                 # tracking slipped (after a coil, a fast turn): find both ends afresh, once
                 source = self._restart(mask, D, offset)
                 if source is not None:
-                    T = extend_outside(travel_time(mask, D, source, p.alpha, p.fmm_order), mask)
-                    result = self._end_to_end(D, T, mask, source, seg, offset)
+                    T_raw = travel_time(mask, D, source, p.alpha, p.fmm_order)
+                    result = self._end_to_end(D, extend_outside(T_raw, mask), T_raw, mask, source, seg, offset)
         else:
-            tips, at_edge = track_tips(np.where(mask, T, np.nan), mask,
-                                       self.tips - offset, p.epsilon)
+            tips, at_edge = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
             result = self._arm_curves(D, T, source, tips, at_edge, seg, offset)
         self._update(result)
         return result
@@ -303,7 +302,12 @@ class Tracker:
         return (bt.refine_end(path, D, p.delta) if p.refine_ends else path), None
 
     def _curve(self, path_from_basal, offset):
-        curve = resample(moving_average(path_from_basal, self.p.smooth), self.p.n_points) + offset
+        """Eq. 5 smoothing, then the cubic curve through about one smoothed point per pixel."""
+        smoothed = moving_average(path_from_basal, self.p.smooth)
+        step = max(1, int(round(1.0 / self.p.delta)))
+        if step > 1 and len(smoothed) > 2 * step:
+            smoothed = np.vstack((smoothed[:-1:step], smoothed[-1:]))
+        curve = resample(smoothed, self.p.n_points) + offset
         return curve, curve_length(curve)
 
     def _arm_curves(self, D, T, source, tips, at_edge, seg, offset):
@@ -330,7 +334,7 @@ class Tracker:
         return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area,
                            mask=seg.mask, box=seg.box)
 
-    def _end_to_end(self, D, T, mask, source, seg, offset):
+    def _end_to_end(self, D, T, T_raw, mask, source, seg, offset):
         """Mode "end": the travel time starts in the body's middle, both ends are found like tips
         (identity kept by assignment) and the two backtracked halves are joined through the middle.
 
@@ -339,7 +343,7 @@ class Tracker:
         """
         p = self.p
         previous = np.vstack((self.basal, self.tips[0])) - offset
-        ends, at_edge = track_tips(np.where(mask, T, np.nan), mask, previous, p.epsilon)
+        ends, at_edge = track_tips(T_raw, mask, previous, p.epsilon)
         why = self._frame_flags(seg, D)
         if np.isnan(ends).any():
             return self._flagged_with(why + ["tip_lost"], seg)

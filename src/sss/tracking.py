@@ -24,9 +24,22 @@ def argmax_in(field: np.ndarray, region: np.ndarray):
     return np.array(subpixel_peak(np.where(region, field, np.nan), row, col))
 
 
+def argmax_in_disc(field: np.ndarray, mask: np.ndarray, centre_xy, radius: float):
+    """:func:`argmax_in` over the body pixels within ``radius`` of ``centre_xy``, computed on the
+    disc's bounding square only (the search neighbourhood is small next to the body)."""
+    h, w = field.shape
+    x0, y0 = max(int(np.floor(centre_xy[0] - radius)), 0), max(int(np.floor(centre_xy[1] - radius)), 0)
+    x1, y1 = min(int(np.ceil(centre_xy[0] + radius)) + 1, w), min(int(np.ceil(centre_xy[1] + radius)) + 1, h)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    region = mask[y0:y1, x0:x1] & disc((y1 - y0, x1 - x0), (centre_xy[0] - x0, centre_xy[1] - y0), radius)
+    point = argmax_in(field[y0:y1, x0:x1], region)
+    return None if point is None else point + (x0, y0)
+
+
 def basal_max_distance(D, mask, previous_xy, epsilon):
     """Eq. A1-A2: the maximum of D within ``epsilon`` of the previous basal point."""
-    return argmax_in(D, mask & disc(D.shape, previous_xy, epsilon))
+    return argmax_in_disc(D, mask, previous_xy, epsilon)
 
 
 def basal_on_line(D, mask, previous_xy, epsilon, axis: str):
@@ -54,7 +67,7 @@ def snap_inside(D, point_xy, radius: float):
     h, w = D.shape
     if 0 <= x < w and 0 <= y < h and D[y, x] >= 1.0:
         return np.asarray(point_xy, float)
-    return argmax_in(D, (D >= 1.0) & disc(D.shape, point_xy, radius))
+    return argmax_in_disc(D, D >= 1.0, point_xy, radius)
 
 
 def local_maxima(field: np.ndarray, mask: np.ndarray, size: int = 5):
@@ -79,32 +92,39 @@ def track_tips(T, mask, previous_tips, epsilon):
     """
     previous_tips = np.asarray(previous_tips, float)
     arms = len(previous_tips)
-    regions = [mask & disc(T.shape, p, epsilon) for p in previous_tips]
     if arms == 1:
-        tip = argmax_in(T, regions[0])
+        tip = argmax_in_disc(T, mask, previous_tips[0], epsilon)
         tips = np.full((1, 2), np.nan) if tip is None else tip[None]
     else:
-        rows, cols = local_maxima(T, mask)
-        candidates = {(r, c) for r, c in zip(rows, cols)}
-        for region in regions:
-            if region.any():
-                candidates.add(np.unravel_index(int(np.argmax(np.where(region, T, -np.inf))), T.shape))
-        candidates = np.array(sorted(candidates)) if candidates else np.zeros((0, 2), int)
-        tips = np.full((arms, 2), np.nan)
-        if len(candidates):
-            xy = candidates[:, ::-1].astype(float)
-            dist = np.hypot(*(xy[None] - previous_tips[:, None]).transpose(2, 0, 1))
-            value = T[candidates[:, 0], candidates[:, 1]]
-            scale = np.nanmax(value) if np.nanmax(value) > 0 else 1.0
-            cost = np.where(dist < epsilon, -value / scale + 1e-3 * dist / epsilon, 1e6)
-            arm_idx, cand_idx = linear_sum_assignment(cost)
-            for a, c in zip(arm_idx, cand_idx):
-                if cost[a, c] < 1e6:
-                    r, col = candidates[c]
-                    tips[a] = subpixel_peak(np.where(mask, T, np.nan), int(r), int(col))
+        tips = _assign_tips(T, mask, previous_tips, epsilon)
     at_edge = np.array([bool(np.isnan(t[0])) or np.hypot(*(t - p)) > epsilon - 1.5
                         for t, p in zip(tips, previous_tips)])
     return tips, at_edge
+
+
+def _assign_tips(T, mask, previous_tips, epsilon):
+    """One candidate per arm (local maxima of T and each neighbourhood's maximum), by assignment."""
+    arms = len(previous_tips)
+    rows, cols = local_maxima(T, mask)
+    candidates = {(r, c) for r, c in zip(rows, cols)}
+    for p in previous_tips:
+        best = argmax_in_disc(T, mask, p, epsilon)
+        if best is not None:
+            candidates.add((int(round(best[1])), int(round(best[0]))))
+    tips = np.full((arms, 2), np.nan)
+    if not candidates:
+        return tips
+    candidates = np.array(sorted(candidates))
+    xy = candidates[:, ::-1].astype(float)
+    dist = np.hypot(*(xy[None] - previous_tips[:, None]).transpose(2, 0, 1))
+    value = T[candidates[:, 0], candidates[:, 1]]
+    scale = np.nanmax(value) if np.nanmax(value) > 0 else 1.0
+    cost = np.where(dist < epsilon, -value / scale + 1e-3 * dist / epsilon, 1e6)
+    arm_idx, cand_idx = linear_sum_assignment(cost)
+    for a, c in zip(arm_idx, cand_idx):
+        if cost[a, c] < 1e6:
+            tips[a] = subpixel_peak(T, int(candidates[c, 0]), int(candidates[c, 1]))
+    return tips
 
 
 def farthest_tips(T, mask, arms: int, min_separation: float, source_xy):
