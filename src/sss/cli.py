@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .errors import InputError
@@ -51,6 +52,8 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--frames", type=_frame_range, help="frame range START:STOP")
     sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"), help="region of interest")
     sk.add_argument("--channel", default="gray", choices=["gray", "blue", "green", "red"])
+    sk.add_argument("--workers", type=int, default=None,
+                    help="parallel processes for long videos (default: the CPU cores available, at most 4)")
     sk.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     sy = sub.add_parser("synth", help="generate a synthetic case study with ground truth")
@@ -78,7 +81,8 @@ def _skeletonize(args) -> None:
         background=args.background, alpha=args.alpha, delta=args.delta, smooth=args.smooth,
         n_points=args.n_points, epsilon=args.epsilon, frames=args.frames,
         roi=tuple(args.roi) if args.roi else None, channel=args.channel)
-    path = skeletonize_video(args.input, args.outdir, params, progress=not args.no_progress)
+    workers = args.workers if args.workers is not None else min(4, len(os.sched_getaffinity(0)))
+    path = skeletonize_video(args.input, args.outdir, params, progress=not args.no_progress, workers=workers)
     _summary(path)
 
 

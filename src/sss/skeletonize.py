@@ -7,7 +7,6 @@ from frame to frame) and writes ``skeleton.npz``, ``frames.csv`` and ``preview.p
 from __future__ import annotations
 
 import csv
-import json
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, field, fields
@@ -511,120 +510,213 @@ def read_track(path) -> dict[int, tuple[float, float]]:
     return {int(f): (float(x), float(y)) for f, x, y in zip(frames, xs, ys)}
 
 
-CSV_COLUMNS = ["frame", "arm", "status", "reason", "length_px", "mask_area_px",
-               "basal_x", "basal_y", "tip_x", "tip_y", "ms"]
-
-
-class SkeletonWriter:
-    """Streams results to OUTDIR: frames.csv row by row, the curves to a raw file, then skeleton.npz.
-
-    Memory stays bounded on long videos: only the small per-frame arrays are kept in memory; the
-    curves go to disk as they come and are copied into the npz in chunks at the end.
-    """
-
-    def __init__(self, outdir, arms: int, n_points: int):
-        self.outdir = Path(outdir)
-        self.outdir.mkdir(parents=True, exist_ok=True)
-        self.arms, self.n_points = arms, n_points
-        self.raw_path = self.outdir / "points.partial"
-        self.raw = open(self.raw_path, "wb")
-        self.csv_file = open(self.outdir / "frames.csv", "w", newline="")
-        self.csv = csv.writer(self.csv_file)
-        self.csv.writerow(CSV_COLUMNS)
-        self.basal, self.tips, self.ok, self.frames = [], [], [], []
-
-    def add(self, index: int, r: FrameResult) -> None:
-        self.raw.write(r.points.astype(np.float32).tobytes())
-        self.basal.append(r.basal)
-        self.tips.append(r.tips)
-        self.ok.append(r.ok)
-        self.frames.append(index)
-        for arm in range(self.arms):
-            why = r.reasons[arm]
-            self.csv.writerow([index, arm + 1, "flagged" if why else "ok", ";".join(why),
-                               f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
-                               f"{r.ms:.2f}"])
-
-    def close(self, fps: float, params: dict) -> Path:
-        """Write skeleton.npz (also after a failure part-way, with what was computed) and return its path."""
-        self.raw.close()
-        self.csv_file.close()
-        n = len(self.frames)
-        arrays = {
-            "basal": np.array(self.basal, np.float32).reshape(n, 2),
-            "tips": np.array(self.tips, np.float32).reshape(n, self.arms, 2),
-            "ok": np.array(self.ok, bool).reshape(n, self.arms),
-            "frame": np.array(self.frames, np.int64),
-            "fps": np.float64(fps),
-            "params": np.array(json.dumps(params)),
-        }
-        path = self.outdir / "skeleton.npz"
-        _write_npz(path, arrays, ("points", self.raw_path, (n, self.arms, self.n_points, 2)))
-        self.raw_path.unlink()
-        return path
-
-
-def _fmt(xy):
-    return [f"{v:.3f}" if np.isfinite(v) else "" for v in xy]
-
-
-def _write_npz(path: Path, arrays: dict, raw: tuple) -> None:
-    """np.savez, plus one float32 array copied from a raw file in chunks (never whole in memory)."""
-    import zipfile
-
-    name, raw_path, shape = raw
-    tmp = path.with_suffix(".npz.partial")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
-        with zf.open(f"{name}.npy", "w", force_zip64=True) as out:
-            np.lib.format.write_array_header_2_0(
-                out, {"descr": np.lib.format.dtype_to_descr(np.dtype(np.float32)),
-                      "fortran_order": False, "shape": shape})
-            with open(raw_path, "rb") as src:
-                while chunk := src.read(1 << 24):
-                    out.write(chunk)
-        for key, value in arrays.items():
-            with zf.open(f"{key}.npy", "w", force_zip64=True) as out:
-                np.lib.format.write_array(out, np.asanyarray(value))
-    tmp.replace(path)
-
-
 def skeletonize_video(source, outdir, params: SkeletonParams | None = None, progress: bool = True,
-                      preview: bool = True) -> Path:
+                      preview: bool = True, workers: int = 1) -> Path:
     """Skeletonize every frame of ``source`` (video, image folder, TIFF, image) into ``outdir``.
 
     Writes skeleton.npz, frames.csv and preview.png (docs/formats.md) and returns the npz path.
     If a frame raises an unexpected error, what was computed so far is still written.
+
+    With ``workers`` > 1 a long video is cut into that many consecutive chunks tracked in parallel
+    processes (the fast-marching solver holds the GIL). Each chunk after the first starts with the
+    automatic start a few frames early; on those overlapping frames its arms are matched to the
+    previous chunk's (and, for an end-to-end body, its orientation), so arm identity runs through
+    the whole video. A chunk that cannot be matched is tracked again from the previous chunk's points.
     """
+    params = params or SkeletonParams()
+    frames = open_frames(source, params.roi, params.frames, params.channel)
+    if params.resolved_mode() == "track":
+        read_track(params.basal_track)  # fail early on a bad track file
+    background = _background_model(params, source)
+    ranges = _chunk_ranges(frames, workers)
+    if len(ranges) == 1:
+        return _track_range(source, params, frames.start, frames.stop, outdir, background,
+                            progress=progress, preview=preview, final=True)["path"]
+    return _track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps)
+
+
+#: frames tracked twice at a chunk boundary, to match the arms of neighbouring chunks
+OVERLAP = 12
+MIN_CHUNK = 400
+
+
+def _chunk_ranges(frames, workers: int):
+    """[(start, stop), ...] consecutive ranges; stop of chunk k is the start of chunk k+1."""
+    n = len(frames)
+    if workers <= 1 or n > 10**9 or n < 2 * MIN_CHUNK:
+        return [(frames.start, frames.start + n if n < 10**9 else frames.stop)]
+    workers = min(workers, n // MIN_CHUNK)
+    edges = np.linspace(frames.start, frames.start + n, workers + 1).round().astype(int)
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def _track_range(source, params, start, stop, outdir, background, progress=True, preview=True,
+                 final=False, counter=None):
+    """Track frames [start, stop) into ``outdir``: skeleton.npz when ``final``, else the raw curves
+    and the per-frame records (a chunk of a parallel run). Returns a summary dict."""
     from tqdm import tqdm
 
-    params = params or SkeletonParams()
+    from .output import SkeletonWriter
+
+    params = SkeletonParams.from_dict({**asdict(params), "frames": (start, stop)})
     frames = open_frames(source, params.roi, params.frames, params.channel)
     track = read_track(params.basal_track) if params.resolved_mode() == "track" else None
     tracker = Tracker(params, track)
-    tracker.background = _background_model(params, source)
+    tracker.background = background
     writer = SkeletonWriter(outdir, params.arms, params.n_points)
-    first = None
+    first, complete = None, False
     try:
-        bar = tqdm(frames, total=len(frames), unit="frame", disable=not progress or len(frames) < 200,
-                   mininterval=1.0, desc="skeletonize")
+        bar = tqdm(frames, total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
+                   disable=not progress or len(frames) < 200)
         for index, gray in _prefetch(bar):
-            start = time.perf_counter()
+            tick = time.perf_counter()
             result = tracker(gray, index)
-            result.ms = 1e3 * (time.perf_counter() - start)
+            result.ms = 1e3 * (time.perf_counter() - tick)
             writer.add(index, result)
             if first is None:
                 first = (gray, result)
+                if preview:
+                    from .plots.preview import save_preview
+                    save_preview(Path(outdir) / "preview.png", *first)
+            if counter is not None and len(writer.records) % 25 == 0:
+                counter.value += 25
+        complete = True
     finally:
         used = asdict(params)
         used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
-                    source=str(source), complete=first is not None)
-        path = writer.close(frames.fps, used)
+                    source=str(source), complete=complete)
+        summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir)}
+        if final:
+            summary["path"] = writer.close(frames.fps, used)
+        else:
+            writer.raw.close()
+            writer.csv_file.close()
     if first is None:
-        raise InputError(f"no frame of {source} could be read in the range {params.frames}")
-    if preview:
-        from .plots.preview import save_preview
-        save_preview(Path(outdir) / "preview.png", *first)
-    return path
+        raise InputError(f"no frame of {source} could be read in the range {start}:{stop}")
+    return summary
+
+
+def _chunk_worker(source, params, start, stop, outdir, background, counter, given):
+    """One chunk of a parallel run, in its own process (``given``: first-frame points or None)."""
+    if given is not None:
+        params = SkeletonParams.from_dict({**asdict(params), **given})
+    elif params.resolved_mode() not in ("fixed-row", "fixed-column"):
+        params = SkeletonParams.from_dict({**asdict(params), "basal": None, "tips": None})
+    else:
+        params = SkeletonParams.from_dict({**asdict(params), "tips": None})
+    return _track_range(source, params, start, stop, outdir, background, progress=False,
+                        preview=start == 0, counter=counter)
+
+
+def _track_parallel(source, params, ranges, outdir, background, progress, preview, fps):
+    import multiprocessing as mp
+    import shutil
+    import tempfile
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tqdm import tqdm
+
+    from .output import SkeletonWriter, read_raw_frame
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    # the first frame fixes the start points every chunk must agree with (and fails early)
+    probe = _track_range(source, params, ranges[0][0], ranges[0][0] + 1, tempfile.mkdtemp(dir=outdir),
+                         background, progress=False, preview=False)
+    shutil.rmtree(probe["dir"])
+    fixed = {k: probe["params"][k] for k in ("basal", "tips") if probe["params"].get(k) is not None}
+    fixed["basal_mode"] = probe["params"]["basal_mode"]
+    params = SkeletonParams.from_dict({**asdict(params), **fixed})
+    work = Path(tempfile.mkdtemp(prefix="chunks-", dir=outdir))
+    jobs = [(start if k == 0 else start - OVERLAP, stop) for k, (start, stop) in enumerate(ranges)]
+    total = ranges[-1][1] - ranges[0][0]
+    try:
+        with mp.Manager() as manager, ProcessPoolExecutor(len(jobs), mp_context=mp.get_context("spawn")) as pool:
+            counter = manager.Value("i", 0)
+            futures = [pool.submit(_chunk_worker, source, params, a, b, work / f"chunk{k}", background,
+                                   counter, None) for k, (a, b) in enumerate(jobs)]
+            with tqdm(total=total, unit="frame", desc="skeletonize", disable=not progress, mininterval=1.0) as bar:
+                while not all(f.done() for f in futures):
+                    time.sleep(0.5)
+                    bar.n = min(counter.value, total)
+                    bar.refresh()
+            chunks = []
+            for k, future in enumerate(futures):
+                try:
+                    chunks.append(future.result())
+                except InputError:
+                    chunks.append(None)
+        writer = SkeletonWriter(outdir, params.arms, params.n_points)
+        previous = None
+        for k, ((start, stop), chunk) in enumerate(zip(ranges, chunks)):
+            mapping = None if chunk is None else (_identity(previous, chunk, params) if k else _IDENTITY)
+            if mapping is None:  # no match at the boundary: track this chunk on from the last one
+                chunk = _track_range(source, SkeletonParams.from_dict({**asdict(params), **_points_of(
+                    previous["records"][-OVERLAP - 1 if len(previous["records"]) > OVERLAP else -1])}),
+                    start - OVERLAP, stop, work / f"retry{k}", background, progress=False, preview=False)
+                mapping = _IDENTITY
+            for i, record in enumerate(chunk["records"]):
+                if k and record[0] < start:
+                    continue
+                curves = read_raw_frame(chunk["raw"], i, params.arms, params.n_points)
+                writer.add(record[0], _relabel(record, curves, mapping))
+            previous = chunk
+        if preview and (work / "chunk0" / "preview.png").exists():
+            shutil.move(work / "chunk0" / "preview.png", outdir / "preview.png")
+        used = {**chunks[0]["params"], "frames": [int(ranges[0][0]), int(ranges[-1][1])], "workers": len(ranges),
+                "complete": all(c is not None and c["params"]["complete"] for c in chunks)}
+        return writer.close(fps, used)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+_IDENTITY = (None, False)
+
+
+def _points_of(record):
+    """First-frame points (for SkeletonParams) from a record of the frame before a chunk."""
+    _, basal, tips, *_ = record
+    return {"basal": tuple(map(float, basal)), "tips": [tuple(map(float, t)) for t in tips]}
+
+
+def _identity(previous, chunk, params, tolerance: float = 3.0):
+    """(arm permutation, flipped) that maps ``chunk``'s arms onto ``previous``'s on their overlap.
+
+    Returns None when no overlapping frame is ok in both, or the match is worse than ``tolerance`` px.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    if previous is None:
+        return None
+    before = {r[0]: r for r in previous["records"]}
+    for record in chunk["records"][:OVERLAP]:
+        old = before.get(record[0])
+        if old is None or not all(not w for w in old[3]) or not all(not w for w in record[3]):
+            continue
+        cost = np.hypot(*(old[2][:, None] - record[2][None]).transpose(2, 0, 1))
+        rows, perm = linear_sum_assignment(cost)
+        if params.resolved_mode() == "end":
+            straight = np.hypot(*(old[1] - record[1])) + cost[0, 0]
+            flipped = np.hypot(*(old[1] - record[2][0])) + np.hypot(*(old[2][0] - record[1]))
+            if min(straight, flipped) / 2 > tolerance:
+                return None
+            return (None, flipped < straight)
+        if cost[rows, perm].max() > tolerance:
+            return None
+        return (perm, False)
+    return None
+
+
+def _relabel(record, curves, mapping):
+    """A FrameResult from a chunk's record with its arms permuted / its orientation flipped."""
+    index, basal, tips, reasons, lengths, area, ms = record
+    perm, flipped = mapping
+    if perm is not None:
+        curves, tips, lengths = curves[perm], tips[perm], lengths[perm]
+        reasons = [reasons[a] for a in perm]
+    if flipped:
+        curves, basal, tips = curves[:, ::-1], tips[0].copy(), basal[None].copy()
+    return FrameResult(curves, basal, tips, reasons, lengths, area, ms)
 
 
 def _background_model(params: SkeletonParams, source):

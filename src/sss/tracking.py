@@ -80,9 +80,10 @@ def local_maxima(field: np.ndarray, mask: np.ndarray, size: int = 5):
 def track_tips(T, mask, previous_tips, epsilon):
     """Tip points: the maximum of T within ``epsilon`` of each previous tip, arm identity kept.
 
-    With several arms, candidates are the local maxima of T inside each arm's neighbourhood plus
-    that neighbourhood's maximum; a linear assignment picks one candidate per arm, highest travel
-    time first, so two arms never take the same tip.
+    Each arm takes the maximum of its own neighbourhood. When two arms would share a point (their
+    neighbourhoods overlap), the candidates become the local maxima of T plus each neighbourhood's
+    maximum, and a linear assignment picks one per arm, highest travel time first, so two arms
+    never take the same tip.
 
     Returns
     -------
@@ -92,14 +93,21 @@ def track_tips(T, mask, previous_tips, epsilon):
     """
     previous_tips = np.asarray(previous_tips, float)
     arms = len(previous_tips)
-    if arms == 1:
-        tip = argmax_in_disc(T, mask, previous_tips[0], epsilon)
-        tips = np.full((1, 2), np.nan) if tip is None else tip[None]
-    else:
+    found = [argmax_in_disc(T, mask, p, epsilon) for p in previous_tips]
+    tips = np.array([np.full(2, np.nan) if t is None else t for t in found])
+    if arms > 1 and _any_shared(tips):
         tips = _assign_tips(T, mask, previous_tips, epsilon)
     at_edge = np.array([bool(np.isnan(t[0])) or np.hypot(*(t - p)) > epsilon - 1.5
                         for t, p in zip(tips, previous_tips)])
     return tips, at_edge
+
+
+def _any_shared(tips, distance: float = 2.0) -> bool:
+    """Two arms took (nearly) the same point, or an arm found nothing."""
+    if np.isnan(tips).any():
+        return True
+    gaps = np.hypot(*(tips[:, None] - tips[None]).transpose(2, 0, 1))
+    return bool((gaps[np.triu_indices(len(tips), 1)] < distance).any())
 
 
 def _assign_tips(T, mask, previous_tips, epsilon):
