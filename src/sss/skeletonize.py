@@ -631,7 +631,9 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
     jobs = [(start if k == 0 else start - OVERLAP, stop) for k, (start, stop) in enumerate(ranges)]
     total = ranges[-1][1] - ranges[0][0]
     try:
-        with mp.Manager() as manager, ProcessPoolExecutor(len(jobs), mp_context=mp.get_context("spawn")) as pool:
+        # fork where the platform has it: the workers start at once, with the library already loaded
+        context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        with mp.Manager() as manager, ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
             counter = manager.Value("i", 0)
             futures = [pool.submit(_chunk_worker, source, params, a, b, work / f"chunk{k}", background,
                                    counter, None) for k, (a, b) in enumerate(jobs)]
