@@ -53,7 +53,8 @@ class SkeletonParams:
     roi : (x, y, w, h) region of interest, or None.
     channel : "gray", "blue", "green" or "red".
     min_area : smallest body, px; smaller components are specks.
-    max_length_change : flag a curve whose length differs from the recent median by more than this fraction.
+    max_length_change : flag a curve whose length differs from the median of the last 9 good frames by
+        more than this fraction (a sudden change: an end lost or a coil; slow growth passes).
     max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: epsilon).
     max_hole_fraction : flag the frame ("self_contact") when hole filling closed a hole larger than
         this fraction of the area and than four times the body's squared half-width (the body
@@ -178,7 +179,7 @@ class Tracker:
         self.anchor = self.basal  # a point on the body near its basal end (mode "end")
         self.polarity = params.polarity
         self.background = None
-        self.recent_lengths = [deque(maxlen=25) for _ in range(params.arms)]
+        self.recent_lengths = [deque(maxlen=9) for _ in range(params.arms)]
         self.start_points = None
         self.last_box = None
 
