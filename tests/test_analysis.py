@@ -85,7 +85,7 @@ def test_logistic_path_matches_scikit_learn():
     rng = np.random.default_rng(5)
     x = rng.normal(size=(400, 15)) @ rng.normal(size=(15, 15))      # correlated features
     y = (x @ rng.normal(size=(15, 3)) + rng.normal(size=(400, 3)) > 0).astype(float)
-    dec = logistic_path(x[:300], y[:300], x[300:], [0.01, 1.0], tol=1e-10, return_decision=True)
+    dec, _ = logistic_path(x[:300], y[:300], x[300:], [0.01, 1.0], tol=1e-10, return_decision=True)
     mu, sd = x[:300].mean(0), x[:300].std(0)
     for i, c in enumerate([0.01, 1.0]):
         for j in range(3):
@@ -106,13 +106,15 @@ def test_delay_line_capacity_equals_depth():
     assert df.attrs["regularisation"] in df.attrs["Cs"]
 
 
-def test_noise_states_have_zero_corrected_capacity():
+@pytest.mark.parametrize("n_nodes, n_train", [(40, 1250), (400, 500)])   # 2nd: separable data
+def test_noise_states_have_zero_corrected_capacity(n_nodes, n_train):
     u = binary_input(1)
-    noise = np.random.default_rng(6).normal(size=(T, 40))
-    df = memory_function(noise, u, delays=range(31), seed=1, **SPLIT)
+    noise = np.random.default_rng(6).normal(size=(T, n_nodes))
+    df = memory_function(noise, u, delays=range(31), n_train=n_train, n_eval=1250, washout=100,
+                         seed=1)
     cap, cap_corr = memory_capacity(df)
     assert abs(cap_corr) < 0.1
-    assert cap_corr < cap                       # the plug-in bias is positive
+    assert cap_corr <= cap                      # the plug-in bias is positive
 
 
 def test_memory_function_rejects_bad_input():

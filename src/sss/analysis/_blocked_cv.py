@@ -105,7 +105,8 @@ def cv_predictions(fit_path, x, y, grid, n_folds):
     Parameters
     ----------
     fit_path : callable
-        ``fit_path(x_train, y_train, x_new, grid) -> [len(grid), n_new, m]`` predictions.
+        ``fit_path(x_train, y_train, x_new, grid, start=state) -> (predictions [len(grid), n_new, m],
+        state)``; ``state`` (None on the first fold) lets a fold warm-start from the previous one.
     x : ndarray [n, d]
     y : ndarray [n, m]
     grid : sequence of float
@@ -113,10 +114,13 @@ def cv_predictions(fit_path, x, y, grid, n_folds):
 
     Returns
     -------
-    ndarray [len(grid), n, m]
+    predictions : ndarray [len(grid), n, m]
         Prediction for every training sample from the model fitted without its block.
+    state : object
+        The state returned by the last fold.
     """
     out = np.empty((len(grid),) + y.shape)
+    state = None
     for tr, va in blocked_folds(len(x), n_folds):
-        out[:, va] = fit_path(x[tr], y[tr], x[va], grid)
-    return out
+        out[:, va], state = fit_path(x[tr], y[tr], x[va], grid, start=state)
+    return out, state

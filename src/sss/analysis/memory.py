@@ -7,16 +7,20 @@ y(t') against the target by the mutual information MI_n in bits. The capacity is
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pandas as pd
 from scipy.optimize import minimize
-from scipy.special import expit, log_expit
 
 from ._blocked_cv import as_matrix, cv_predictions, eigen_basis, split_parts, standardise
 
 #: Default grid of the inverse regularisation strength C (scikit-learn convention: the loss is
 #: C * sum of log-losses + ||w||^2 / 2, on standardised features).
 DEFAULT_CS = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
+#: L-BFGS tolerance of the cross-validation fits (the final fit uses 1e-6); the thresholded outputs
+#: agree with a fully converged fit on > 99.9 % of the samples.
+CV_TOL = 1e-5
 
 
 def mutual_information(a, b):
@@ -49,32 +53,37 @@ def _lbfgs_logistic(z, y, penalty, a0, tol, max_iter):
     """All columns of ``y`` at once: min_a sum log-loss(y, z @ a) + sum penalty * a**2 / 2.
 
     The problems are independent; they share one L-BFGS run on the stacked parameters, so every
-    iteration is two matrix products ``[n, r] x [r, m]``.
+    iteration is two matrix products ``[n, r] x [r, m]``, done in float32 (the objective and the
+    L-BFGS state stay float64).
     """
-    sign = 2.0 * y - 1.0
+    sign = (2.0 * y - 1.0).astype(np.float32)
+    z32 = z.astype(np.float32)
     shape = a0.shape
 
     def fun(flat):
         a = flat.reshape(shape)
-        margin = sign * (z @ a)
-        resid = -sign * expit(-margin)
-        grad = z.T @ resid + penalty[:, None] * a
-        return -log_expit(margin).sum() + 0.5 * (penalty[:, None] * a * a).sum(), grad.ravel()
+        margin = sign * (z32 @ a.astype(np.float32))
+        e = np.exp(-np.abs(margin))                       # log-loss and its derivative, stably
+        loss = np.log1p(e, dtype=np.float64).sum() + np.maximum(-margin, 0).sum(dtype=np.float64)
+        resid = -sign * np.where(margin > 0, e, 1.0) / (1.0 + e)
+        grad = (z32.T @ resid).astype(float) + penalty[:, None] * a
+        return loss + 0.5 * (penalty[:, None] * a * a).sum(), grad.ravel()
 
     res = minimize(fun, a0.ravel(), jac=True, method="L-BFGS-B",
                    options={"maxiter": max_iter, "ftol": tol, "gtol": 1e-5, "maxcor": 20})
     return res.x.reshape(shape)
 
 
-def logistic_path(x_train, y_train, x_new, Cs, tol=1e-6, max_iter=2000, return_decision=False):
+def logistic_path(x_train, y_train, x_new, Cs, tol=1e-6, max_iter=2000, return_decision=False,
+                  start=None):
     """L2 logistic regression (intercept not penalised) for every column of ``y_train``, along ``Cs``.
 
     Features are standardised with the statistics of ``x_train``. The problem is solved in the
     eigenbasis of the training features, each coordinate scaled by the inverse square root of its
-    Hessian bound (s^2/4 + 1/C), which removes the ill-conditioning of correlated features; the fit
-    for each C warm-starts from the previous one (``Cs`` are visited in ascending order, i.e. from
-    strong to weak regularisation). Equivalent to scikit-learn's ``LogisticRegression(C=C)`` run to
-    convergence.
+    Hessian bound (s^2/4 + 1/C), which removes the ill-conditioning of correlated features. Each fit
+    starts from ``start`` (e.g. the solution of a neighbouring cross-validation fold) or else from
+    the previous C (``Cs`` are visited in ascending order, i.e. from strong to weak penalty).
+    Equivalent to scikit-learn's ``LogisticRegression(C=C)`` run to convergence.
 
     Parameters
     ----------
@@ -88,11 +97,15 @@ def logistic_path(x_train, y_train, x_new, Cs, tol=1e-6, max_iter=2000, return_d
         1e-10 on > 99.9 % of the thresholded outputs).
     return_decision : bool
         Return the decision function instead of the thresholded output.
+    start : list of ndarray [d + 1, m] or None
+        Initial weights for each C (standardised features, intercept last), as returned.
 
     Returns
     -------
-    ndarray [k, n_new, m]
+    out : ndarray [k, n_new, m]
         Output y = 1 where p > 1/2 (bool), or the decision function (float), in the order of ``Cs``.
+    weights : list of ndarray [d + 1, m]
+        Fitted weights on the standardised features, intercept in the last row, for each C.
     """
     x_train, x_new = standardise(x_train, x_new)
     n = len(x_train)
@@ -102,14 +115,17 @@ def logistic_path(x_train, y_train, x_new, Cs, tol=1e-6, max_iter=2000, return_d
     curv = np.r_[s2, n] / 4.0                          # Hessian bound of each coordinate
     w = np.zeros((z.shape[1], y_train.shape[1]))
     out = np.empty((len(Cs), len(x_new), y_train.shape[1]))
-    order = np.argsort(Cs)
-    for i in order:
+    weights = [None] * len(Cs)
+    for i in np.argsort(Cs):
+        if start is not None:                          # into this fold's eigenbasis
+            w = np.vstack([v.T @ start[i][:-1], start[i][-1:]])
         pen = np.r_[np.full(len(s2), 1.0 / Cs[i]), 0.0]
         scale = 1.0 / np.sqrt(curv + pen)
         a = _lbfgs_logistic(z * scale, y_train, pen * scale ** 2, w / scale[:, None], tol, max_iter)
         w = a * scale[:, None]
         out[i] = z_new @ w
-    return out if return_decision else out > 0
+        weights[i] = np.vstack([v @ w[:-1], w[-1:]])
+    return (out if return_decision else out > 0), weights
 
 
 def _binary(u):
@@ -135,10 +151,11 @@ def memory_function(states, u, delays=range(31), n_train=1250, n_eval=1250, wash
     Logistic regression from x(t') to u(t' - n) for each delay n, on standardised features. One
     regularisation C (shared by all delays) is chosen by ``n_folds``-fold cross-validation on
     contiguous blocks of the training part, maximising the summed MI of the pooled out-of-fold
-    outputs (ties go to the strongest regularisation). The model refitted on the whole training part
-    is scored on the evaluation part. The bias of the plug-in MI is the mean MI between the output and
-    the evaluation target circularly shifted by ``n_shifts`` random lags in [n_eval/4, 3 n_eval/4]
-    (far from any memory of the system), which keeps both marginals and autocorrelations.
+    outputs (ties go to the strongest regularisation); each fold warm-starts from the previous one.
+    The model refitted on the whole training part is scored on the evaluation part. The bias of the
+    plug-in MI is the mean MI between the output and the evaluation target circularly shifted by
+    ``n_shifts`` random lags in [n_eval/4, 3 n_eval/4] (far from any memory of the system), which
+    keeps both marginals and autocorrelations.
 
     Parameters
     ----------
@@ -171,17 +188,19 @@ def memory_function(states, u, delays=range(31), n_train=1250, n_eval=1250, wash
     delays = np.asarray(list(delays), dtype=int)
     if len(u) != len(x):
         raise ValueError(f"states has {len(x)} samples but u has {len(u)}")
-    if delays.size == 0 or delays.min() < 0 or delays.max() > washout:
+    if delays.size == 0:
+        raise ValueError("delays is empty")
+    if delays.min() < 0 or delays.max() > washout:
         raise ValueError(f"delays must be in [0, washout={washout}], got {delays.min()}..{delays.max()}")
     train, evaluate = split_parts(len(x), washout, n_train, n_eval)
     y_tr, y_ev = delayed_targets(u, delays, train), delayed_targets(u, delays, evaluate)
     Cs = [float(c) for c in Cs]
 
-    oof = cv_predictions(logistic_path, x[train], y_tr, Cs, n_folds)
+    oof, last = cv_predictions(partial(logistic_path, tol=CV_TOL), x[train], y_tr, Cs, n_folds)
     cv_capacity = np.array([mutual_information(p, y_tr).sum() for p in oof])
     order = np.argsort(Cs)                              # ties go to the strongest regularisation
     best = int(order[np.argmax(cv_capacity[order] >= cv_capacity.max() - 1e-12)])
-    out = logistic_path(x[train], y_tr, x[evaluate], [Cs[best]])[0]
+    out = logistic_path(x[train], y_tr, x[evaluate], [Cs[best]], start=[last[best]])[0][0]
 
     mi = mutual_information(out, y_ev)
     lags = np.random.default_rng(seed).integers(n_eval // 4, 3 * n_eval // 4 + 1, size=n_shifts)

@@ -91,7 +91,8 @@ def reconstruction_nmse(states, targets, n_train=1250, n_eval=1250, washout=100,
     train, evaluate = split_parts(len(x), washout, n_train, n_eval)
     alphas = [float(a) for a in alphas]
 
-    oof = cv_predictions(ridge_path, x[train], z[train], alphas, n_folds)
+    oof, _ = cv_predictions(lambda *args, start: (ridge_path(*args), None), x[train], z[train],
+                            alphas, n_folds)
     score = np.stack([nmse(p, z[train]) for p in oof])  # [k, m]
     order = np.argsort(alphas)[::-1]                    # strongest ridge first wins ties
     best = order[np.argmin(score[order], axis=0)]

@@ -221,7 +221,7 @@ def simulate(p: ArmParams, pose: Pose, n_frames: int, fps: float, progress: bool
     frames = range(n_frames)
     if progress:
         from tqdm import tqdm
-        frames = tqdm(frames, desc="PyElastica", unit="frame")
+        frames = tqdm(frames, desc="PyElastica", unit="frame", mininterval=10.0)
     for f in frames:
         out[f] = rod.position_collection.T
         if not np.isfinite(out[f, -1]).all() or np.abs(out[f]).max() > 10 * p.length:

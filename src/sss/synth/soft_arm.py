@@ -13,7 +13,7 @@ Extra outputs: ``input.csv`` (frame, u), ``sensors.csv`` (frame, s0..s9, volts),
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, replace
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -128,6 +128,15 @@ def centerlines_px(nodes: np.ndarray, project, m: int = M) -> np.ndarray:
     return out
 
 
+def suggested_epsilon(cl: np.ndarray) -> float:
+    """Search radius epsilon (px) for the skeletonizer: 1.5 x the largest tip step between frames + 4 px.
+
+    cl : [F, M, 2] centrelines, px. The arm's tip moves up to ~30 px per frame at full size.
+    """
+    step = np.linalg.norm(np.diff(cl[:, -1], axis=0), axis=1).max() if len(cl) > 1 else 0.0
+    return float(np.ceil(1.5 * step + 4.0))
+
+
 def check_in_frame(cl: np.ndarray, radius: np.ndarray, shape: tuple[int, int], margin: float = 2.0) -> None:
     """Raise RuntimeError when the body (centrelines [F, M, 2], radius [M] px) leaves the frame (H, W)."""
     lo = (cl - radius[None, :, None]).min(axis=(0, 1))
@@ -187,11 +196,11 @@ def generate(outdir, n_frames: int | None = None, seed: int = 0, quick: bool = F
         "view": "side view along the servo axis; servo at the top, arm hanging down (+y)",
         "servo": {"amplitude_deg": AMPLITUDE_DEG, "slew_s": SLEW_S,
                   "mapping": "u=1 -> +A (tip toward +x), u=0 -> -A; a switch starts at frame k * tau_state"},
-        "physics": asdict(replace(params)), "sensors": {**SENSORS, **constants},
+        "physics": asdict(params), "sensors": {**SENSORS, **constants},
         "basal": "servo end of the arm (fixed point, first centreline point)",
         "extra_files": ["input.csv", "sensors.csv", "sensor_positions.json"],
         "skeletonize": {"arms": 1, "basal_mode": "fixed-row", "basal": [float(basal_px[0]), float(basal_px[1])],
-                        "polarity": "dark", "threshold": "otsu", "epsilon": round(0.05 * h, 1),
+                        "polarity": "dark", "threshold": "otsu", "epsilon": suggested_epsilon(cl),
                         "n_points": 1000},
     }
     basal = np.broadcast_to(np.asarray(basal_px, np.float32), (n, 2))

@@ -22,7 +22,7 @@ import numpy as np
 
 from .arm_physics import ArmParams, axis_rotation, dense_centerline, radius_profile, servo_trajectory, simulate
 from .render import save_npz, write_case, write_meta
-from .soft_arm import FPS, M, STYLE, TAU_STATE, binary_input, check_in_frame
+from .soft_arm import FPS, M, STYLE, TAU_STATE, binary_input, check_in_frame, suggested_epsilon
 
 N_FRAMES = 600
 QUICK_FRAMES = 150
@@ -123,7 +123,7 @@ def generate(outdir, n_frames: int | None = None, seed: int = 0, quick: bool = F
                   "pixel_size_mm": 1e3 / (cam["scale"] * px_per_m),
                   "skeletonize": {"arms": 1, "basal_mode": "fixed-row",
                                   "basal": [float(v) for v in cl[0, 0]], "polarity": "dark",
-                                  "threshold": "otsu", "epsilon": round(0.05 * h, 1), "n_points": 1000}}
+                                  "threshold": "otsu", "epsilon": suggested_epsilon(cl), "n_points": 1000}}
         view_meta[name] = write_case(out / name, "stereo_arm", cl[:, None], np.broadcast_to(r, (n, 1, M)),
                                      cl[:, 0], (h, w), STYLE, FPS, seed + 1 + k, meta_v)
     np.savetxt(out / "input.csv", np.c_[np.arange(n), u[np.arange(n) // TAU_STATE]], fmt="%d",
