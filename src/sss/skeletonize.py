@@ -176,7 +176,7 @@ class Tracker:
         self.track = track
         self.basal = None if params.basal is None else np.asarray(params.basal, float)
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
-        self.anchor = self.basal  # a point on the body near its basal end (mode "end")
+        self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
         self.polarity = params.polarity
         self.background = None
         self.recent_lengths = [deque(maxlen=9) for _ in range(params.arms)]
@@ -226,7 +226,7 @@ class Tracker:
         p = self.p
         seg = self.segment(gray)
         if seg is None:
-            return self._flagged("empty_mask", 0)
+            return self._flagged(["empty_mask"])
         x0, y0 = seg.box[:2]
         offset = np.array([x0, y0], float)
         mask, D = seg.mask, distance_field(seg.mask)
@@ -240,11 +240,11 @@ class Tracker:
         if source is None and self.mode == "end":
             source = self._restart(mask, D, offset)
         if source is None:
-            return self._flagged("basal_lost", seg.area, seg)
+            return self._flagged(["basal_lost"], seg)
         try:
             T = travel_time(mask, D, source, p.alpha, p.fmm_order)
         except ValueError as exc:  # scikit-fmm: no front inside the body
-            return self._flagged(f"travel_time_failed ({exc})", seg.area, seg)
+            return self._flagged([f"travel_time_failed ({exc})"], seg)
         T, T_raw = extend_outside(T, mask), T
         if self.mode == "end":
             result = self._end_to_end(D, T, T_raw, mask, source, seg, offset)
@@ -260,10 +260,11 @@ class Tracker:
         self._update(result)
         return result
 
-    def _flagged(self, reason, area, seg=None):
+    def _flagged(self, reasons: list[str], seg=None):
+        """A frame with no curves: every arm flagged with ``reasons``."""
         arms, n = self.p.arms, self.p.n_points
         return FrameResult(np.full((arms, n, 2), np.nan), np.full(2, np.nan), np.full((arms, 2), np.nan),
-                           [[reason] for _ in range(arms)], np.zeros(arms), area,
+                           [list(reasons) for _ in range(arms)], np.zeros(arms), 0 if seg is None else seg.area,
                            mask=None if seg is None else seg.mask, box=None if seg is None else seg.box)
 
     def _basal_source(self, mask, D, offset, index):
@@ -291,7 +292,8 @@ class Tracker:
         return why
 
     def _path(self, D, T, start, source):
-        """Backtracked, end-refined path [n, 2] from ``start`` (a tip) to ``source``, or (None, reason)."""
+        """(path [n, 2] from ``start`` (a tip) to ``source``, backtracked and end-refined, None),
+        or (None, reason) when the descent failed."""
         p = self.p
         h, w = D.shape
         path, status = bt.descend(T, start[0], start[1], source[0], source[1], p.delta, p.stop_distance,
@@ -346,12 +348,12 @@ class Tracker:
         ends, at_edge = track_tips(T_raw, mask, previous, p.epsilon)
         why = self._frame_flags(seg, D)
         if np.isnan(ends).any():
-            return self._flagged_with(why + ["tip_lost"], seg)
+            return self._flagged(why + ["tip_lost"], seg)
         halves = []
         for end in ends:
             path, failure = self._path(D, T, end, source)
             if failure:
-                return self._flagged_with(why + [failure], seg)
+                return self._flagged(why + [failure], seg)
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
         if at_edge.any():
@@ -365,11 +367,6 @@ class Tracker:
             self.anchor = _midpoint(curve)
         return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box)
-
-    def _flagged_with(self, why, seg):
-        result = self._flagged(why[0], seg.area, seg)
-        result.reasons = [list(why)]
-        return result
 
     def _length_and_jump_flags(self, arm, length, tip):
         why = []
@@ -597,16 +594,15 @@ def _track_range(source, params, start, stop, outdir, background, progress=True,
     return summary
 
 
-def _chunk_worker(source, params, start, stop, outdir, background, counter, given):
-    """One chunk of a parallel run, in its own process (``given``: first-frame points or None)."""
-    if given is not None:
-        params = SkeletonParams.from_dict({**asdict(params), **given})
-    elif params.resolved_mode() not in ("fixed-row", "fixed-column"):
-        params = SkeletonParams.from_dict({**asdict(params), "basal": None, "tips": None})
-    else:
-        params = SkeletonParams.from_dict({**asdict(params), "tips": None})
+def _chunk_worker(source, params, start, stop, outdir, background, counter, first):
+    """One chunk of a parallel run, in its own process. The first chunk keeps the start points;
+    the others start afresh (keeping the fixed row or column of the basal point)."""
+    if not first:
+        keep_basal = params.resolved_mode() in ("fixed-row", "fixed-column")
+        params = SkeletonParams.from_dict({**asdict(params), "tips": None,
+                                           "basal": params.basal if keep_basal else None})
     return _track_range(source, params, start, stop, outdir, background, progress=False,
-                        preview=start == 0, counter=counter)
+                        preview=first, counter=counter)
 
 
 def _track_parallel(source, params, ranges, outdir, background, progress, preview, fps):
@@ -637,7 +633,7 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
         with mp.Manager() as manager, ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
             counter = manager.Value("i", 0)
             futures = [pool.submit(_chunk_worker, source, params, a, b, work / f"chunk{k}", background,
-                                   counter, None) for k, (a, b) in enumerate(jobs)]
+                                   counter, k == 0) for k, (a, b) in enumerate(jobs)]
             with tqdm(total=total, unit="frame", desc="skeletonize", disable=not progress, mininterval=1.0) as bar:
                 while not all(f.done() for f in futures):
                     time.sleep(0.5)
