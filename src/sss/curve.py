@@ -1,8 +1,13 @@
-"""From the raw backtracked points P to the skeletal curve R: smoothing (eq. 5) and resampling."""
+"""From the raw backtracked points P to the skeletal curve R: smoothing (eq. 5) and resampling.
+
+The cubic curve is a natural cubic spline through the smoothed points, parametrised by chord
+length; its tridiagonal system is solved by a compiled Thomas algorithm (a few microseconds for
+hundreds of points, where building a SciPy spline object costs half a millisecond per arm).
+"""
 from __future__ import annotations
 
+import numba
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 
 def moving_average(points: np.ndarray, K: int) -> np.ndarray:
@@ -23,26 +28,53 @@ def arc_length(points: np.ndarray) -> np.ndarray:
     return np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
 
 
+@numba.njit(cache=True, nogil=True)
+def _natural_second_derivatives(s, y):
+    """Second derivatives [n, d] of the natural cubic spline through (s [n], y [n, d])."""
+    n, d = y.shape
+    m = np.zeros((n, d))
+    if n < 3:
+        return m
+    c = np.zeros(n)       # super-diagonal after elimination
+    r = np.zeros((n, d))  # right-hand side after elimination
+    for i in range(1, n - 1):
+        h0, h1 = s[i] - s[i - 1], s[i + 1] - s[i]
+        diag = 2.0 * (h0 + h1) - h0 * c[i - 1]
+        c[i] = h1 / diag
+        for k in range(d):
+            rhs = 6.0 * ((y[i + 1, k] - y[i, k]) / h1 - (y[i, k] - y[i - 1, k]) / h0)
+            r[i, k] = (rhs - h0 * r[i - 1, k]) / diag
+    for i in range(n - 2, 0, -1):
+        for k in range(d):
+            m[i, k] = r[i, k] - c[i] * m[i + 1, k]
+    return m
+
+
+def cubic(s: np.ndarray, y: np.ndarray, m: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The natural cubic spline (knots ``s`` [n], values ``y`` [n, d], second derivatives ``m``) at ``t``."""
+    i = np.clip(np.searchsorted(s, t) - 1, 0, len(s) - 2)
+    h = (s[i + 1] - s[i])[:, None]
+    a = ((s[i + 1] - t) / h[:, 0])[:, None]
+    b = 1.0 - a
+    return a * y[i] + b * y[i + 1] + ((a ** 3 - a) * m[i] + (b ** 3 - b) * m[i + 1]) * h ** 2 / 6.0
+
+
 def resample(points: np.ndarray, n_points: int) -> np.ndarray:
     """Cubic curve through ``points`` [n, 2], sampled at ``n_points`` points equally spaced by arc length.
 
     The spline is parametrised by the polyline's chord length; its own arc length is then measured
-    on a fine grid and inverted, so the output spacing is uniform along the cubic curve itself.
+    on a grid four times finer than the knots and inverted, so the output spacing is uniform along
+    the cubic curve itself.
     """
     s = arc_length(points)
     keep = np.concatenate(([True], np.diff(s) > 1e-9))
-    points, s = points[keep], s[keep]
+    points, s = np.asarray(points, float)[keep], s[keep]
     if len(points) < 2:
         return np.full((n_points, 2), np.nan)
-    if len(points) < 4:
-        dense_s = np.linspace(0, s[-1], n_points)
-        return np.column_stack([np.interp(dense_s, s, points[:, k]) for k in range(2)])
-    spline = CubicSpline(s, points, bc_type="natural")
+    m = _natural_second_derivatives(s, points)
     fine = np.linspace(0, s[-1], max(4 * len(points), 2 * n_points))
-    fine_xy = spline(fine)
-    fine_arc = arc_length(fine_xy)
-    targets = np.linspace(0, fine_arc[-1], n_points)
-    return spline(np.interp(targets, fine_arc, fine))
+    fine_arc = arc_length(cubic(s, points, m, fine))
+    return cubic(s, points, m, np.interp(np.linspace(0, fine_arc[-1], n_points), fine_arc, fine))
 
 
 def curve_length(points: np.ndarray) -> float:

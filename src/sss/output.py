@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import zipfile
+from array import array
 from pathlib import Path
 
 import numpy as np
@@ -17,12 +18,61 @@ CSV_COLUMNS = ["frame", "arm", "status", "reason", "length_px", "mask_area_px",
 RAW_NAME = "points.partial"
 
 
+class Records:
+    """The small per-frame results of a run, stored compactly (about 60 bytes a frame and arm).
+
+    ``records[k]`` is the tuple (frame index, basal [2], tips [arms, 2], reasons [arms lists],
+    lengths [arms], mask area, ms); slicing and iteration give such tuples too.
+    """
+
+    def __init__(self, arms: int):
+        self.arms = arms
+        self.index, self.area = array("q"), array("q")
+        self.basal, self.tips, self.lengths, self.ms = array("f"), array("f"), array("d"), array("f")
+        self.reasons: list[tuple] = []
+
+    def append(self, index, basal, tips, reasons, lengths, area, ms) -> None:
+        self.index.append(int(index))
+        self.basal.extend(np.asarray(basal, np.float32).ravel())
+        self.tips.extend(np.asarray(tips, np.float32).ravel())
+        self.lengths.extend(np.asarray(lengths, float).ravel())
+        self.area.append(int(area))
+        self.ms.append(float(ms))
+        self.reasons.append(tuple(tuple(r) for r in reasons) if any(reasons) else self._all_ok())
+
+    def _all_ok(self):
+        return ((),) * self.arms
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        k = range(len(self))[k]
+        a = self.arms
+        return (self.index[k], np.array(self.basal[2 * k:2 * k + 2], np.float32),
+                np.array(self.tips[2 * a * k:2 * a * (k + 1)], np.float32).reshape(a, 2),
+                [list(r) for r in self.reasons[k]], np.array(self.lengths[a * k:a * (k + 1)]),
+                self.area[k], self.ms[k])
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
+
+    def arrays(self) -> dict:
+        n, a = len(self), self.arms
+        return {"basal": np.frombuffer(self.basal, np.float32).reshape(n, 2),
+                "tips": np.frombuffer(self.tips, np.float32).reshape(n, a, 2),
+                "ok": np.array([[not r for r in why] for why in self.reasons], bool).reshape(n, a),
+                "frame": np.frombuffer(self.index, np.int64).copy()}
+
+
 class SkeletonWriter:
     """Streams the results of consecutive frames to ``outdir``.
 
     ``add`` writes a frame's frames.csv rows at once (so they survive a later failure) and its
-    curves to a raw float32 file; ``close`` writes skeleton.npz. Per-frame records (reasons,
-    lengths, ...) stay in memory, a few hundred bytes a frame.
+    curves to a raw float32 file; ``close`` writes skeleton.npz. The small per-frame results stay
+    in memory in compact :class:`Records`.
     """
 
     def __init__(self, outdir, arms: int, n_points: int):
@@ -34,13 +84,12 @@ class SkeletonWriter:
         self.csv_file = open(self.outdir / "frames.csv", "w", newline="")
         self.csv = csv.writer(self.csv_file)
         self.csv.writerow(CSV_COLUMNS)
-        self.records = []  # (index, basal [2], tips [arms, 2], reasons, lengths [arms], area, ms)
+        self.records = Records(arms)
 
     def add(self, index: int, r) -> None:
         """Append one frame (a :class:`sss.skeletonize.FrameResult`)."""
         self.raw.write(np.asarray(r.points, np.float32).tobytes())
-        self.records.append((index, np.asarray(r.basal, np.float32), np.asarray(r.tips, np.float32),
-                             r.reasons, np.asarray(r.lengths, float), r.mask_area, r.ms))
+        self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
         for arm in range(self.arms):
             why = r.reasons[arm]
             self.csv.writerow([index, arm + 1, "flagged" if why else "ok", ";".join(why),
@@ -53,14 +102,7 @@ class SkeletonWriter:
         self.raw.close()
         self.csv_file.close()
         n = len(self.records)
-        arrays = {
-            "basal": np.array([r[1] for r in self.records], np.float32).reshape(n, 2),
-            "tips": np.array([r[2] for r in self.records], np.float32).reshape(n, self.arms, 2),
-            "ok": np.array([[not why for why in r[3]] for r in self.records], bool).reshape(n, self.arms),
-            "frame": np.array([r[0] for r in self.records], np.int64),
-            "fps": np.float64(fps),
-            "params": np.array(json.dumps(params)),
-        }
+        arrays = {**self.records.arrays(), "fps": np.float64(fps), "params": np.array(json.dumps(params))}
         path = self.outdir / "skeleton.npz"
         _write_npz(path, arrays, ("points", self.raw_path, (n, self.arms, self.n_points, 2)))
         self.raw_path.unlink()

@@ -49,7 +49,8 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
         similar spread), or "triangle" (a small body on a dominant, uniform background, e.g. a
         masked background at 0 or a body with its own dark and bright parts).
     polarity : "dark" (body darker than background), "bright", or "auto": the class that holds
-        ``seed_xy`` when it is given, else the minority class (bodies are smaller than backgrounds).
+        ``seed_xy`` when it is given and not on the boundary, else the minority class (bodies are
+        smaller than backgrounds).
     seed_xy : optional (x, y) point known to lie on the body.
     """
     if threshold in ("otsu", "triangle"):
@@ -67,10 +68,12 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
 
 
 def _auto_polarity(bright: np.ndarray, seed_xy) -> str:
+    """The class around ``seed_xy`` when its 3x3 neighbourhood is all one class, else the minority class."""
     if seed_xy is not None:
         x, y = int(round(seed_xy[0])), int(round(seed_xy[1]))
-        if 0 <= y < bright.shape[0] and 0 <= x < bright.shape[1]:
-            return "bright" if bright[y, x] else "dark"
+        window = bright[max(y - 1, 0):y + 2, max(x - 1, 0):x + 2]
+        if window.size and (window.min() == window.max()):
+            return "bright" if window[0, 0] else "dark"
     return "bright" if cv2.countNonZero(bright) < bright.size / 2 else "dark"
 
 

@@ -255,8 +255,8 @@ class Tracker:
                     T_raw = travel_time(mask, D, source, p.alpha, p.fmm_order)
                     result = self._end_to_end(D, extend_outside(T_raw, mask), T_raw, mask, source, seg, offset)
         else:
-            tips, at_edge = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
-            result = self._arm_curves(D, T, source, tips, at_edge, seg, offset)
+            tips = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
+            result = self._arm_curves(D, T, source, tips, seg, offset)
         self._update(result)
         return result
 
@@ -312,7 +312,7 @@ class Tracker:
         curve = resample(smoothed, self.p.n_points) + offset
         return curve, curve_length(curve)
 
-    def _arm_curves(self, D, T, source, tips, at_edge, seg, offset):
+    def _arm_curves(self, D, T, source, tips, seg, offset):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
         p = self.p
         points = np.full((p.arms, p.n_points, 2), np.nan)
@@ -324,14 +324,14 @@ class Tracker:
             if np.isnan(tips[arm, 0]):
                 reasons.append(why + ["tip_lost"])
                 continue
-            if at_edge[arm]:
-                why.append("tip_at_search_edge")
             path, failure = self._path(D, T, tips[arm], source)
             if failure:
                 reasons.append(why + [failure])
                 continue
             points[arm], lengths[arm] = self._curve(path[::-1], offset)
             out_tips[arm] = path[0] + offset
+            if self._at_search_edge(out_tips[arm], self.tips[arm]):
+                why.append("tip_at_search_edge")
             reasons.append(why + self._length_and_jump_flags(arm, lengths[arm], out_tips[arm]))
         return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area,
                            mask=seg.mask, box=seg.box)
@@ -345,7 +345,7 @@ class Tracker:
         """
         p = self.p
         previous = np.vstack((self.basal, self.tips[0])) - offset
-        ends, at_edge = track_tips(T_raw, mask, previous, p.epsilon)
+        ends = track_tips(T_raw, mask, previous, p.epsilon)
         why = self._frame_flags(seg, D)
         if np.isnan(ends).any():
             return self._flagged(why + ["tip_lost"], seg)
@@ -356,10 +356,10 @@ class Tracker:
                 return self._flagged(why + [failure], seg)
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
-        if at_edge.any():
-            why.append("tip_at_search_edge")
         curve, length = self._curve(np.vstack((halves[0], halves[1][::-1])), offset)
         basal, tip = halves[0][0] + offset, halves[1][0] + offset
+        if self._at_search_edge(basal, self.basal) or self._at_search_edge(tip, self.tips[0]):
+            why.append("tip_at_search_edge")
         why += self._length_and_jump_flags(0, length, tip)
         if np.hypot(*(basal - self.basal)) > (p.max_tip_jump or p.epsilon):
             why.append("basal_jump")
@@ -367,6 +367,14 @@ class Tracker:
             self.anchor = _midpoint(curve)
         return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box)
+
+    def _at_search_edge(self, end, previous) -> bool:
+        """The refined end lies on the rim of the search disc: the body's end may lie beyond it.
+
+        Tested on the refined end, not on the raw maximum of T, which on a thick round end slides
+        along the cap's rim to the disc's edge even when the end has hardly moved.
+        """
+        return bool(np.hypot(*(end - previous)) > self.p.epsilon - 1.5)
 
     def _length_and_jump_flags(self, arm, length, tip):
         why = []
@@ -463,6 +471,9 @@ def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
     end_a = argmax_in(travel_time(mask, D, deepest, alpha), mask)
     end_b = argmax_in(travel_time(mask, D, end_a, alpha), mask)
     path = geodesic(mask, D, end_a, end_b, alpha)  # from end_b to end_a
+    # the raw maxima of T can sit anywhere on a round end's rim: move both to the extreme points
+    path = bt.refine_end(bt.refine_end(path, D, 0.5)[::-1], D, 0.5)[::-1]
+    end_a, end_b = path[-1], path[0]
     depth = D[np.clip(path[:, 1].round().astype(int), 0, D.shape[0] - 1),
               np.clip(path[:, 0].round().astype(int), 0, D.shape[1] - 1)]
     fifth = max(1, len(path) // 5)
@@ -577,7 +588,8 @@ def _track_range(source, params, start, stop, outdir, background, progress=True,
                     from .plots.preview import save_preview
                     save_preview(Path(outdir) / "preview.png", *first)
             if counter is not None and len(writer.records) % 25 == 0:
-                counter.value += 25
+                with counter.get_lock():
+                    counter.value += 25
         complete = True
     finally:
         used = asdict(params)
@@ -594,7 +606,15 @@ def _track_range(source, params, start, stop, outdir, background, progress=True,
     return summary
 
 
-def _chunk_worker(source, params, start, stop, outdir, background, counter, first):
+_COUNTER = None  # frames done, shared by the chunk workers of a parallel run (for the progress bar)
+
+
+def _set_counter(counter):
+    global _COUNTER
+    _COUNTER = counter
+
+
+def _chunk_worker(source, params, start, stop, outdir, background, first):
     """One chunk of a parallel run, in its own process. The first chunk keeps the start points;
     the others start afresh (keeping the fixed row or column of the basal point)."""
     if not first:
@@ -602,7 +622,7 @@ def _chunk_worker(source, params, start, stop, outdir, background, counter, firs
         params = SkeletonParams.from_dict({**asdict(params), "tips": None,
                                            "basal": params.basal if keep_basal else None})
     return _track_range(source, params, start, stop, outdir, background, progress=False,
-                        preview=first, counter=counter)
+                        preview=first, counter=_COUNTER)
 
 
 def _track_parallel(source, params, ranges, outdir, background, progress, preview, fps):
@@ -622,7 +642,7 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
                          background, progress=False, preview=False)
     shutil.rmtree(probe["dir"])
     fixed = {k: probe["params"][k] for k in ("basal", "tips") if probe["params"].get(k) is not None}
-    fixed["basal_mode"] = probe["params"]["basal_mode"]
+    fixed.update(basal_mode=probe["params"]["basal_mode"], polarity=probe["params"]["polarity"])
     params = SkeletonParams.from_dict({**asdict(params), **fixed})
     work = Path(tempfile.mkdtemp(prefix="chunks-", dir=outdir))
     jobs = [(start if k == 0 else start - OVERLAP, stop) for k, (start, stop) in enumerate(ranges)]
@@ -630,10 +650,11 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
     try:
         # fork where the platform has it: the workers start at once, with the library already loaded
         context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-        with mp.Manager() as manager, ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
-            counter = manager.Value("i", 0)
+        counter = context.Value("i", 0)
+        with ProcessPoolExecutor(len(jobs), mp_context=context, initializer=_set_counter,
+                                 initargs=(counter,)) as pool:
             futures = [pool.submit(_chunk_worker, source, params, a, b, work / f"chunk{k}", background,
-                                   counter, k == 0) for k, (a, b) in enumerate(jobs)]
+                                   k == 0) for k, (a, b) in enumerate(jobs)]
             with tqdm(total=total, unit="frame", desc="skeletonize", disable=not progress, mininterval=1.0) as bar:
                 while not all(f.done() for f in futures):
                     time.sleep(0.5)
@@ -644,7 +665,9 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
                 try:
                     chunks.append(future.result())
                 except InputError:
-                    chunks.append(None)
+                    if k == 0:
+                        raise
+                    chunks.append(None)  # e.g. no automatic start on a coiled frame: tracked on below
         writer = SkeletonWriter(outdir, params.arms, params.n_points)
         previous = None
         for k, ((start, stop), chunk) in enumerate(zip(ranges, chunks)):
@@ -687,7 +710,7 @@ def _identity(previous, chunk, params, tolerance: float = 3.0):
 
     if previous is None:
         return None
-    before = {r[0]: r for r in previous["records"]}
+    before = {r[0]: r for r in previous["records"][-3 * OVERLAP:]}
     for record in chunk["records"][:OVERLAP]:
         old = before.get(record[0])
         if old is None or not all(not w for w in old[3]) or not all(not w for w in record[3]):

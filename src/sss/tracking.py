@@ -85,11 +85,7 @@ def track_tips(T, mask, previous_tips, epsilon):
     maximum, and a linear assignment picks one per arm, highest travel time first, so two arms
     never take the same tip.
 
-    Returns
-    -------
-    tips : float [arms, 2] (x, y), NaN for an arm with no candidate.
-    at_edge : bool [arms], the tip sits on the rim of the search disc (the body end moved farther
-        than epsilon, or the arm is lost).
+    Returns float [arms, 2] (x, y), NaN for an arm with no candidate.
     """
     previous_tips = np.asarray(previous_tips, float)
     arms = len(previous_tips)
@@ -97,9 +93,7 @@ def track_tips(T, mask, previous_tips, epsilon):
     tips = np.array([np.full(2, np.nan) if t is None else t for t in found])
     if arms > 1 and _any_shared(tips):
         tips = _assign_tips(T, mask, previous_tips, epsilon)
-    at_edge = np.array([bool(np.isnan(t[0])) or np.hypot(*(t - p)) > epsilon - 1.5
-                        for t, p in zip(tips, previous_tips)])
-    return tips, at_edge
+    return tips
 
 
 def _any_shared(tips, distance: float = 2.0) -> bool:
