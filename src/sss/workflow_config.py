@@ -93,6 +93,29 @@ def check_config(config: dict, search_dirs) -> list[str]:
     return errors
 
 
+def schema_errors(config: dict, schema_path) -> list[str]:
+    """One line per JSON-schema violation, naming the key path and the value (before Snakemake's
+    own validate, whose message dumps the schema)."""
+    import jsonschema
+    import yaml
+
+    schema = yaml.safe_load(Path(schema_path).read_text())
+    validator = jsonschema.validators.validator_for(schema)(schema)
+    out = []
+    for e in sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.absolute_path))):
+        key = ".".join(map(str, e.absolute_path)) or "(top level)"
+        if e.validator == "additionalProperties":
+            allowed = sorted(e.schema.get("properties", {}))
+            extra = sorted(set(e.instance) - set(allowed))
+            out += [f"{key}: unknown key {k!r} (= {e.instance[k]!r}); allowed keys: {', '.join(allowed)}"
+                    for k in extra]
+        elif e.validator in ("oneOf", "anyOf") and isinstance(e.instance, dict) and key.endswith("source"):
+            out.append(f"{key} = {e.instance!r}: give exactly one of 'synth' (a generator) or 'video' (a file)")
+        else:
+            out.append(f"{key} = {e.instance!r}: {e.message}")
+    return out
+
+
 def _tuples(d: dict) -> dict:
     """Config lists -> the tuples SkeletonParams expects (basal, tips, frames, roi)."""
     out = dict(d)
@@ -127,12 +150,12 @@ def skeleton_params(suggested: dict | None, overrides: dict | None, data_dir=Non
     return SkeletonParams.from_dict(_tuples(values))
 
 
-def source_video(video=None, meta=None) -> Path:
-    """The video of a case: given directly, or the file named in a synthetic case's meta.json."""
-    if video is not None:
-        return Path(video)
-    meta = Path(meta)
-    return meta.parent / json.loads(meta.read_text())["video"]
+def source_video(path) -> Path:
+    """The video of a case: ``path`` itself, or the file a synthetic case's meta.json names."""
+    path = Path(path)
+    if path.name == "meta.json":
+        return path.parent / json.loads(path.read_text())["video"]
+    return path
 
 
 def params_from_skeleton(npz) -> SkeletonParams:
@@ -143,11 +166,41 @@ def params_from_skeleton(npz) -> SkeletonParams:
     return SkeletonParams.from_dict(_tuples({k: v for k, v in used.items() if k in known}))
 
 
-def open_points(npz) -> np.ndarray:
-    """``points`` of a skeleton.npz as a read-only memory map (the file is stored uncompressed).
+class PointsFile:
+    """``points`` of an uncompressed skeleton.npz, read from disk on indexing (rows first).
 
-    Lets a rule stream a multi-GB skeleton (the soft arm at N_dim = 10,010) in bounded memory.
-    Falls back to loading the array when the member is compressed.
+    ``reader[rows]`` or ``reader[rows, ...]`` reads only those frames with plain file reads (no
+    memory map, so a rule's resident memory stays the size of what it asked for).
+    """
+
+    def __init__(self, path, offset: int, shape: tuple, dtype):
+        self.path, self.offset, self.shape, self.dtype = str(path), offset, tuple(shape), np.dtype(dtype)
+        self.row_bytes = int(np.prod(self.shape[1:])) * self.dtype.itemsize
+
+    def __len__(self):
+        return self.shape[0]
+
+    def __getitem__(self, key):
+        rows, rest = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
+        rows = np.arange(self.shape[0])[rows]
+        scalar = rows.ndim == 0
+        rows = np.atleast_1d(rows)
+        out = np.empty((len(rows),) + self.shape[1:], self.dtype)
+        with open(self.path, "rb") as f:
+            breaks = np.flatnonzero(np.diff(rows) != 1) + 1      # read runs of consecutive rows at once
+            for run, start in zip(np.split(rows, breaks), np.split(np.arange(len(rows)), breaks)):
+                if len(run):
+                    f.seek(self.offset + int(run[0]) * self.row_bytes)
+                    f.readinto(memoryview(out[start[0]:start[0] + len(run)]).cast("B"))
+        out = out[0] if scalar else out
+        return out[(slice(None),) + rest] if rest and not scalar else (out[rest] if rest else out)
+
+
+def open_points(npz):
+    """``points`` of a skeleton.npz, to index without loading the whole array.
+
+    Returns a :class:`PointsFile` for an uncompressed member (what ``skeletonize_video`` writes, so a
+    rule can stream a multi-GB skeleton such as the soft arm at N_dim = 10,010), else the loaded array.
     """
     npz = str(npz)
     with zipfile.ZipFile(npz) as zf:
@@ -161,10 +214,12 @@ def open_points(npz) -> np.ndarray:
             int.from_bytes(local[28:30], "little")
         f.seek(start)
         version = np.lib.format.read_magic(f)
-        shape, fortran, dtype = np.lib.format._read_array_header(f, version)
+        read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        shape, fortran, dtype = read(f)
         offset = f.tell()
-    return np.memmap(npz, dtype=dtype, mode="r", shape=shape, offset=offset,
-                     order="F" if fortran else "C")
+    if fortran:
+        return np.load(npz)["points"]
+    return PointsFile(npz, offset, shape, dtype)
 
 
 def load_skeleton(npz) -> dict:
@@ -181,6 +236,23 @@ def save_skeleton(path, points, basal, tips, ok, frame, fps, params: dict) -> No
                         tips=np.asarray(tips, np.float32), ok=np.asarray(ok, bool),
                         frame=np.asarray(frame, np.int64), fps=np.float64(fps),
                         params=np.array(json.dumps(params)))
+
+
+def downsample_skeleton(src, dst, n_points: int, chunk: int = 512) -> None:
+    """Write ``dst``, a copy of skeleton.npz ``src`` with every curve resampled to ``n_points``.
+
+    The curves are equally spaced by arc length, so picking evenly spaced indices (ends kept) is a
+    resampling; ``src`` is streamed ``chunk`` frames at a time.
+    """
+    points = open_points(src)
+    idx = np.round(np.linspace(0, points.shape[2] - 1, n_points)).astype(int)
+    small = np.concatenate([np.asarray(points[i:i + chunk][:, :, idx]) for i in range(0, len(points), chunk)]) \
+        if len(points) else np.zeros((0, points.shape[1], n_points, 2), np.float32)
+    with np.load(src) as d:
+        rest = {k: d[k] for k in d.files if k != "points"}
+    used = json.loads(str(rest.pop("params")))
+    used.update(n_points=int(n_points), downsampled_from=int(points.shape[2]))
+    save_skeleton(dst, small, rest["basal"], rest["tips"], rest["ok"], rest["frame"], rest["fps"], used)
 
 
 @contextlib.contextmanager

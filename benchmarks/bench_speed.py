@@ -1,0 +1,315 @@
+"""Speed of the whole ``sss skeletonize`` command (issue 2's bar), next to OpenCV's decode floor,
+and where the time goes per frame.
+
+1. Writes two 1,500-frame 640x480 mp4 videos with ``benchmarks/make_video.py`` (if missing): a moving
+   single tapered arm (``s_shape``) and a moving 5-armed ``star``.
+2. Times the whole command as a subprocess, Python start-up and decoding included
+   (``sss skeletonize VIDEO -o OUT --arms A --n-points 1000 --no-progress``), on both cores and pinned
+   to one (``taskset -c 0``): frames/s = frames / wall time. Also the child's CPU time (user + sys),
+   and the load average, because other processes on the machine lower the wall-clock figure.
+3. The decode floor: a subprocess that only reads the file with ``cv2.VideoCapture`` and converts to
+   grey (as ``sss.video`` does), same two CPU settings.
+4. The per-frame breakdown: in-process, frames decoded one by one (no prefetch thread), every stage
+   wrapped with ``time.perf_counter`` (decode, segmentation, distance field, basal point, travel
+   time with scikit-fmm's solver inside it, outside extension, tips, backtracking, tip refinement,
+   curve, the rest of the tracker, the output writer), frame 0 (automatic start) left out; then the
+   top functions of a cProfile run.
+
+    python benchmarks/bench_speed.py [--workdir /tmp/sss_bench_speed] [--repeat 2] [--write-docs]
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_baseline import update_docs  # noqa: E402
+from make_video import make_video  # noqa: E402
+
+VIDEOS = {1: ("arm1.mp4", "s_shape"), 5: ("star5.mp4", "star")}
+N_FRAMES = 1500
+DECODE = """
+import sys, time, cv2
+cap = cv2.VideoCapture(sys.argv[1]); n = 0; t = time.perf_counter()
+while True:
+    ok, f = cap.read()
+    if not ok: break
+    g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY); n += 1
+print(n, time.perf_counter() - t)
+"""
+
+
+def sss_command():
+    exe = Path(sys.executable).with_name("sss")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "sss.cli"]
+
+
+def timed(cmd, pin: bool):
+    """Run ``cmd`` (pinned to CPU 0 with taskset when ``pin``); returns wall s, CPU s, stdout."""
+    cmd = (["taskset", "-c", "0"] if pin else []) + cmd
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({done.returncode}): {done.stderr.strip()[-500:]}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, done.stdout
+
+
+def ok_fraction(outdir) -> float:
+    with np.load(Path(outdir) / "skeleton.npz") as d:
+        return float(d["ok"].mean())
+
+
+def has_workers_option() -> bool:
+    done = subprocess.run(sss_command() + ["skeletonize", "--help"], capture_output=True, text=True)
+    return "--workers" in done.stdout
+
+
+def run_speed(workdir: Path, repeat: int):
+    rows = []
+    settings = [(False, []), (True, [])]
+    if has_workers_option():  # the default is parallel chunks: also time the sequential path
+        settings += [(False, ["--workers", "1"])]
+    for arms, (name, _) in VIDEOS.items():
+        video = workdir / name
+        out = workdir / f"out{arms}"
+        base = sss_command() + ["skeletonize", str(video), "-o", str(out), "--arms", str(arms),
+                                "--n-points", "1000", "--no-progress"]
+        timed(base + ["--frames", "0:5"], False)  # numba's on-disk cache filled, files warm
+        startup, _, _ = timed(base + ["--frames", "0:1"], False)
+        for pin, extra in settings:
+            best = None
+            for _ in range(repeat):
+                load = os.getloadavg()[0]
+                wall, cpu, _ = timed(base + extra, pin)
+                if best is None or wall < best[0]:
+                    best = (wall, cpu, load)
+            wall, cpu, load = best
+            cpus = ("1 (taskset -c 0)" if pin else "2") + (f" ({' '.join(extra)})" if extra else "")
+            rows.append(dict(arms=arms, cpus=cpus, wall=wall, cpu=cpu,
+                             fps=N_FRAMES / wall, cpu_fps=N_FRAMES / cpu, load=load, ok=ok_fraction(out),
+                             startup=startup))
+            print(rows[-1], flush=True)
+    decode = []
+    for arms, (name, _) in VIDEOS.items():
+        for pin in (False, True):
+            wall, cpu, stdout = timed([sys.executable, "-c", DECODE, str(workdir / name)], pin)
+            n, seconds = stdout.split()
+            decode.append(dict(video=name, cpus="1 (taskset -c 0)" if pin else "2", fps=int(n) / float(seconds),
+                               fps_whole=int(n) / wall, load=os.getloadavg()[0]))
+            print(decode[-1], flush=True)
+    return rows, decode
+
+
+# ------------------------------------------------------------------------------------------ profile
+
+def stage_breakdown(video: Path, arms: int, frames: int):
+    """Mean ms per frame of each stage (frame 0 left out) and a cProfile summary."""
+    import sss.backtrack as bt
+    import sss.fields as fields
+    import sss.skeletonize as sk
+    import skfmm
+    from sss.video import open_frames
+
+    totals: dict[str, float] = {}
+    originals, order = [], []
+
+    def wrap(owner, attr, label):
+        fn = getattr(owner, attr)
+        originals.append((owner, attr, fn))
+        order.append(label)
+
+        def timed_fn(*a, **k):
+            t = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                totals[label] = totals.get(label, 0.0) + time.perf_counter() - t
+        setattr(owner, attr, timed_fn)
+
+    wrap(sk.Tracker, "segment", "segmentation")
+    wrap(sk, "foreground", "  threshold (foreground)")
+    wrap(sk, "body_mask", "  components, holes (body_mask)")
+    wrap(sk, "distance_field", "distance field D")
+    wrap(sk.Tracker, "_basal_source", "basal point")
+    wrap(sk, "travel_time", "travel time T (FMM)")
+    wrap(fields.skfmm, "travel_time", "  skfmm.travel_time solver")
+    wrap(sk, "extend_outside", "extend T outside")
+    wrap(sk, "track_tips", "tips")
+    wrap(bt, "descend", "backtrack (RK2 descent)")
+    wrap(bt, "refine_end", "tip refinement (ridge)")
+    wrap(sk.Tracker, "_curve", "curve (smooth, cubic, resample)")
+    try:
+        params = sk.SkeletonParams(arms=arms, n_points=1000)
+        tracker = sk.Tracker(params)
+        with tempfile.TemporaryDirectory() as tmp:
+            try:
+                from sss.output import SkeletonWriter
+            except ImportError:  # older layout
+                SkeletonWriter = sk.SkeletonWriter
+            writer = SkeletonWriter(tmp, arms, 1000)
+            source = open_frames(video, frames=(0, frames))
+            it = iter(source)
+            decode = tracker_total = write = 0.0
+            n = 0
+            per_frame: dict[str, list] = {}
+            last = {}
+            while True:
+                t0 = time.perf_counter()
+                item = next(it, None)
+                t1 = time.perf_counter()
+                if item is None:
+                    break
+                index, gray = item
+                result = tracker(gray, index)
+                t2 = time.perf_counter()
+                writer.add(index, result)
+                t3 = time.perf_counter()
+                if index == 0:  # automatic start: not a steady-state frame
+                    totals.clear()
+                    continue
+                now = {"decode (read + grey)": t1 - t0, "tracker": t2 - t1, "output writer": t3 - t2}
+                now.update({k: v - last.get(k, 0.0) for k, v in totals.items()})
+                last = dict(totals)
+                for k in set(per_frame) | set(now):
+                    per_frame.setdefault(k, []).append(now.get(k, 0.0))
+                decode += t1 - t0
+                tracker_total += t2 - t1
+                write += t3 - t2
+                n += 1
+            writer.close(source.fps, {})
+        top = [k for k in order if not k.startswith("  ")]
+        rest = tracker_total - sum(totals.get(k, 0.0) for k in top)
+        stages = [("decode (read + grey)", decode)] + [(k, totals.get(k, 0.0)) for k in order] + \
+            [("rest of the tracker (flags, bookkeeping)", rest), ("output writer", write)]
+        total = decode + tracker_total + write
+        tops = np.array(per_frame["tracker"]) - sum(np.array(per_frame.get(k, [0.0] * n)) for k in top)
+        medians = {k: float(np.median(v)) for k, v in per_frame.items()}
+        medians["rest of the tracker (flags, bookkeeping)"] = float(np.median(tops))
+        stages = [(k, 1e3 * v / n, 100 * v / total, 1e3 * medians.get(k, 0.0)) for k, v in stages]
+    finally:
+        for owner, attr, fn in originals[::-1]:
+            setattr(owner, attr, fn)
+    profile = cprofile_top(video, arms, min(frames, 300))
+    return stages, 1e3 * total / n, profile
+
+
+def cprofile_top(video, arms, frames, top=15):
+    import sss.skeletonize as sk
+    from sss.video import open_frames
+
+    tracker = sk.Tracker(sk.SkeletonParams(arms=arms, n_points=1000))
+    decoded = list(open_frames(video, frames=(0, frames)))
+    tracker(decoded[0][1], 0)
+    prof = cProfile.Profile()
+    prof.enable()
+    for index, gray in decoded[1:]:
+        tracker(gray, index)
+    prof.disable()
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(top)
+    lines = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
+    start = next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("ncalls"))
+    return "\n".join(lines[start:start + top + 1])
+
+
+# ------------------------------------------------------------------------------------------ report
+
+def library_stamp() -> str:
+    """Which version of the package was timed: a hash of its sources and their latest change."""
+    import hashlib
+
+    import sss
+
+    files = sorted(Path(sss.__file__).parent.rglob("*.py"))
+    digest = hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()[:10]
+    latest = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(max(f.stat().st_mtime for f in files)))
+    return f"sources of `sss` hashed {digest}, last changed {latest}"
+
+
+def report(rows, decode, breakdowns, workdir):
+    out = [f"Timed on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {library_stamp()}.", "",
+           f"Videos: {N_FRAMES} frames, 640x480, mp4 (mp4v), written by `python benchmarks/make_video.py "
+           f"{workdir}/arm1.mp4 --shape s_shape --frames {N_FRAMES}` and `... {workdir}/star5.mp4 --shape star "
+           f"--frames {N_FRAMES}`. Command timed: `sss skeletonize VIDEO -o OUT --arms A --n-points 1000 "
+           "--no-progress` (prefixed with `taskset -c 0` for one core; the default `--workers` is the "
+           "number of CPUs the process may use, at most 4, so 2 chunks in parallel on 2 cores and 1 when "
+           "pinned; `--workers 1` is the sequential path); best of the runs. "
+           f"Machine: {os.cpu_count()} cores; the load average (1 min) at the run's start is given, "
+           "as other processes share the cores. frames/CPU-s = frames / (user + sys time of the command).",
+           "",
+           "| arms | cores | wall s | frames/s | bar | CPU s | frames/CPU-s | ok | load avg | start-up s (1 frame) |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        bar = 100 if r["arms"] == 1 else 40
+        verdict = f">= {bar} {'met' if r['fps'] >= bar else 'NOT met'}" if r["cpus"] == "2" else "(reported)"
+        out.append(f"| {r['arms']} | {r['cpus']} | {r['wall']:.1f} | **{r['fps']:.0f}** | {verdict} "
+                   f"| {r['cpu']:.1f} | {r['cpu_fps']:.0f} | "
+                   f"{r['ok']:.1%} | {r['load']:.1f} | {r['startup']:.1f} |")
+    out += ["", "Decode floor (OpenCV `VideoCapture.read` + `cvtColor` to grey, nothing else; in-loop rate, "
+            "and in brackets the whole subprocess with Python start-up):", "",
+            "| video | cores | decode frames/s | load avg |", "|---|---|---|---|"]
+    for d in decode:
+        out.append(f"| {d['video']} | {d['cpus']} | {d['fps']:.0f} ({d['fps_whole']:.0f}) | {d['load']:.1f} |")
+    for arms, (stages, per_frame, profile) in breakdowns.items():
+        out += ["", f"Per-frame breakdown, {arms} arm(s) ({VIDEOS[arms][0]}, sequential, in-process, frame 0 "
+                f"left out): {per_frame:.2f} ms per frame in all ({1e3 / per_frame:.0f} frames/s on one core "
+                "without the decode/solve overlap). Indented rows are part of the row above. The median is "
+                "less affected by other jobs' bursts on the shared cores than the mean.", "",
+                "| stage | mean ms/frame | share of the mean | median ms/frame |", "|---|---|---|---|"]
+        for name, ms, share, median in stages:
+            label = name.replace("  ", "&nbsp;&nbsp;- ") if name.startswith("  ") else name
+            out.append(f"| {label} | {ms:.2f} | {share:.0f} % | {median:.2f} |")
+        out += ["", f"cProfile, {arms} arm(s), tracker only, sorted by own time:", "", "```", profile, "```"]
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workdir", default="/tmp/sss_bench_speed")
+    ap.add_argument("--repeat", type=int, default=2, help="runs per setting; the fastest is reported")
+    ap.add_argument("--profile-frames", type=int, default=600)
+    ap.add_argument("--skip-runs", action="store_true",
+                    help="only the per-stage breakdown (the command timings from the last full run)")
+    ap.add_argument("--write-docs", action="store_true")
+    args = ap.parse_args()
+    workdir = Path(args.workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    for arms, (name, shape) in VIDEOS.items():
+        if not (workdir / name).exists():
+            print(make_video(workdir / name, shape, N_FRAMES, (640, 480)), flush=True)
+    import json
+
+    cache = workdir / "speed_runs.json"
+    if args.skip_runs and cache.exists():  # the last full run's figures
+        rows, decode = json.loads(cache.read_text())
+    elif args.skip_runs:
+        rows, decode = [], []
+    else:
+        rows, decode = run_speed(workdir, args.repeat)
+        cache.write_text(json.dumps([rows, decode]))
+    breakdowns = {arms: stage_breakdown(workdir / name, arms, args.profile_frames)
+                  for arms, (name, _) in VIDEOS.items()}
+    text = report(rows, decode, breakdowns, workdir)
+    print(text)
+    if args.write_docs:
+        update_docs("speed", f"Command: `python benchmarks/bench_speed.py --workdir {workdir} "
+                    f"--repeat {args.repeat} --write-docs`\n\n{text}")
+
+
+if __name__ == "__main__":
+    main()

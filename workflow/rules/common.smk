@@ -1,0 +1,172 @@
+# Config validation and the helpers the rules share (paths, input functions, the list of targets).
+
+from pathlib import Path
+
+from snakemake.utils import validate
+
+from sss.workflow_config import check_config, schema_errors
+
+
+def _stop(problems):
+    if problems:
+        raise WorkflowError("invalid config:\n" + "\n".join(f"  {p}" for p in problems))
+
+
+# One line per problem naming the key and the value; then Snakemake's validate fills in the defaults.
+_stop(schema_errors(config, Path(workflow.basedir) / "config/schema.yaml"))
+validate(config, "../../config/schema.yaml", set_default=True)
+
+# A relative path in the config is looked up in the working directory, then next to the Snakefile.
+SEARCH = [Path.cwd(), Path(workflow.basedir)]
+_stop(check_config(config, SEARCH))
+
+R = config["results"]
+CASES = config["cases"]
+FORMATS = config["figure_formats"]
+SYNTH = [c for c, e in CASES.items() if "synth" in e["source"]]
+STEREO = [c for c, e in CASES.items() if e["source"].get("synth") == "stereo_arm"]
+TEMP = [c for c, e in CASES.items() if e["temp_skeleton"]]
+MEMORY = [c for c, e in CASES.items() if "memory" in e]
+for _c in config["table1_cases"]:
+    if _c not in CASES or _c not in SYNTH or _c in STEREO:
+        raise WorkflowError(f"table1_cases: {_c!r} is not a single-view synthetic case of cases:")
+
+
+def _alt(names):
+    """Regex alternation of names (matches nothing when the list is empty)."""
+    return "|".join(names) if names else "(?!x)x"
+
+
+wildcard_constraints:
+    case=_alt(CASES),
+    view="(|_front|_side)",
+
+
+def views(case):
+    """Skeleton suffixes of a case: '' for one camera, '_front' and '_side' for the two-camera arm."""
+    return ["_front", "_side"] if case in STEREO else [""]
+
+
+def data_dir(case, view=""):
+    """Directory a synthetic case is generated into (a view's subfolder for the two-camera arm)."""
+    return str(Path(R, case, "data", view[1:]))
+
+
+def source_input(case, view=""):
+    """Input files that give a case's frames: the video itself, or the generator's meta.json."""
+    src = CASES[case]["source"]
+    if "video" in src:
+        return {"video": str(next(p / src["video"] for p in SEARCH if (p / src["video"]).exists()))}
+    return {"meta": f"{data_dir(case, view)}/meta.json"}
+
+
+def skeleton_of(case, view=""):
+    return f"{R}/{case}/skeleton{view}/skeleton.npz"
+
+
+def full_skeleton_of(case):
+    """The skeleton at full N_dim (a temp() file for bulky cases)."""
+    return f"{R}/{case}/skeleton/skeleton_full.npz" if case in TEMP else skeleton_of(case)
+
+
+def figure(name, case):
+    """One figure's files, in every configured format."""
+    return multiext(f"{R}/figures/{name}_{case}", *[f".{f}" for f in FORMATS])
+
+
+def case_figures(case):
+    out = []
+    for name in CASES[case]["figures"]:
+        out += list(figure("fig4a", case)) + list(figure("fig4b", case)) if name == "fig4" else \
+            list(figure(name, case))
+    return out
+
+
+def all_outputs():
+    out = [f"{R}/claims.md"]
+    if config["table1_cases"]:
+        out += list(multiext(f"{R}/figures/table1", ".csv", ".md"))
+    for case in CASES:
+        out += [f"{R}/{case}/overlay.mp4"] + case_figures(case)
+        out += [f"{R}/{case}/skeleton{v}/frames.csv" for v in views(case)]
+        if case in STEREO:
+            out.append(f"{R}/{case}/stereo/error.csv")
+    return out
+
+
+def _sorted(value):
+    """Dicts with sorted keys (recursively): the params-change trigger compares values by their text,
+    so the order of keys in the YAML file must not matter."""
+    if isinstance(value, dict):
+        return {k: _sorted(value[k]) for k in sorted(value)}
+    return [_sorted(v) for v in value] if isinstance(value, list) else value
+
+
+def case_param(key):
+    """A params: function returning one key of the case's config entry (params-change reruns the case)."""
+    return lambda w: _sorted(CASES[w.case].get(key))
+
+
+def baseline_version():
+    """Version tag of sss.baseline (scikit-image + skan), or 'missing' while it is not installed."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("sss.baseline")
+    if spec is None:
+        return "missing"
+    import hashlib
+
+    return hashlib.sha1(Path(spec.origin).read_bytes()).hexdigest()[:12]
+
+
+def claims_inputs(wildcards):
+    """The tables claims.md is written from (whatever the configured cases produce)."""
+    out = {}
+    for case in MEMORY:
+        out[f"capacity_{case}"] = f"{R}/{case}/analysis/capacity.csv"
+        out[f"nmse_{case}"] = f"{R}/{case}/analysis/nmse.csv"
+    for case, entry in CASES.items():
+        if "fig2b" in entry["figures"]:
+            out[f"arms_{case}"] = f"{R}/{case}/movement/arm_speed_correlation.csv"
+            out[f"leading_{case}"] = f"{R}/{case}/movement/leading_arm.csv"
+    if config["table1_cases"]:
+        out["table1"] = f"{R}/figures/table1.csv"
+    for case in STEREO:
+        out[f"stereo_{case}"] = f"{R}/{case}/stereo/error.csv"
+    return out
+
+
+FIGURES = ["fig1", "fig2a", "fig2b", "body", "fig3", "fig4a", "fig4b", "3d", "generic"]
+
+
+def figure_inputs(w):
+    """Inputs of figure w.fig of case w.case (each figure function in sss.plots.figures takes these)."""
+    case, fig = w.case, w.fig
+    sk = {"skeleton": skeleton_of(case)} if case not in STEREO else {}
+    base = {**sk, "source": list(source_input(case, views(case)[0]).values())[0]}
+    if fig == "generic":  # the first view of a two-camera case
+        v = views(case)[0]
+        return {"skeleton": skeleton_of(case, v), "frames": f"{R}/{case}/skeleton{v}/frames.csv"}
+    if fig == "fig2b":
+        extra = {"truth": f"{data_dir(case)}/meta.json"} if case in SYNTH else {}
+        return {
+            **base,
+            "arms": f"{R}/{case}/movement/arm_speed_correlation.csv",
+            "points": f"{R}/{case}/movement/point_speed_correlation.npy",
+            "leading": f"{R}/{case}/movement/leading_arm.csv",
+            **extra,
+        }
+    if fig == "body":
+        return {**base, "frames": f"{R}/{case}/skeleton/frames.csv"}
+    if fig == "fig3":
+        return {**base, "features": f"{R}/{case}/analysis/features.npz"}
+    if fig in ("fig4a", "fig4b"):
+        a = f"{R}/{case}/analysis"
+        return {k: f"{a}/{k}.csv" for k in ("memory", "capacity", "nmse", "reconstruction")}
+    if fig == "3d":
+        return {
+            "stereo": f"{R}/{case}/stereo/skeleton3d.npz",
+            "error": f"{R}/{case}/stereo/error.csv",
+            "truth": f"{R}/{case}/data/truth3d.npz",
+        }
+    return base  # fig1, fig2a

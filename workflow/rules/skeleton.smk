@@ -1,0 +1,84 @@
+# Skeletons: every frame of every view -> skeleton.npz (+ frames.csv quality table, preview.png).
+# A bulky case (temp_skeleton: true, e.g. the soft arm at N_dim = 10,010) writes skeleton_full.npz as a
+# temp() file; its kept skeleton.npz is downsampled to browse_points per curve.
+
+
+rule skeletonize:
+    input:
+        unpack(lambda w: source_input(w.case, w.view)),
+    output:
+        npz=f"{R}/{{case}}/skeleton{{view}}/skeleton.npz",
+        csv=f"{R}/{{case}}/skeleton{{view}}/frames.csv",
+        preview=f"{R}/{{case}}/skeleton{{view}}/preview.png",
+    params:
+        overrides=case_param("skeletonize"),
+        search=[str(p) for p in SEARCH],
+    wildcard_constraints:
+        case=_alt([c for c in CASES if c not in TEMP]),
+    threads: lambda w: CASES[w.case]["threads"]
+    log:
+        f"{R}/logs/skeletonize/{{case}}{{view}}.log",
+    benchmark:
+        f"{R}/benchmarks/skeletonize/{{case}}{{view}}.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=30,
+    script:
+        "../scripts/skeletonize.py"
+
+
+use rule skeletonize as skeletonize_full with:
+    priority: 10  # the long pole of a full run (the soft arm): start it as soon as its video exists
+    input:
+        unpack(lambda w: source_input(w.case)),
+    output:
+        npz=temp(f"{R}/{{case}}/skeleton/skeleton_full.npz"),
+        csv=f"{R}/{{case}}/skeleton/frames.csv",
+        preview=f"{R}/{{case}}/skeleton/preview.png",
+    wildcard_constraints:
+        case=_alt(TEMP),
+    log:
+        f"{R}/logs/skeletonize/{{case}}.log",
+    benchmark:
+        f"{R}/benchmarks/skeletonize/{{case}}.tsv"
+
+
+rule browse_skeleton:
+    input:
+        f"{R}/{{case}}/skeleton/skeleton_full.npz",
+    output:
+        f"{R}/{{case}}/skeleton/skeleton.npz",
+    params:
+        n_points=case_param("browse_points"),
+    wildcard_constraints:
+        case=_alt(TEMP),
+    log:
+        f"{R}/logs/browse_skeleton/{{case}}.log",
+    benchmark:
+        f"{R}/benchmarks/browse_skeleton/{{case}}.tsv"
+    resources:
+        mem_mb=1000,
+    script:
+        "../scripts/browse_skeleton.py"
+
+
+rule overlay:
+    input:
+        unpack(
+            lambda w: {
+                **{f"source{v}": list(source_input(w.case, v).values())[0] for v in views(w.case)},
+                **{f"skeleton{v}": skeleton_of(w.case, v) for v in views(w.case)},
+            }
+        ),
+    output:
+        f"{R}/{{case}}/overlay.mp4",
+    params:
+        overlay=case_param("overlay"),
+    log:
+        f"{R}/logs/overlay/{{case}}.log",
+    benchmark:
+        f"{R}/benchmarks/overlay/{{case}}.tsv"
+    resources:
+        mem_mb=1000,
+    script:
+        "../scripts/overlay.py"

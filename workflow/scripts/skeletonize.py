@@ -1,0 +1,19 @@
+"""Skeletonize a case's video (sss.skeletonize.skeletonize_video) with its resolved parameters."""
+import json
+from pathlib import Path
+
+from sss.skeletonize import skeletonize_video
+from sss.workflow_config import log_to, skeleton_params, source_video
+
+with log_to(snakemake.log[0]) as log:
+    meta = snakemake.input.get("meta")
+    suggested = json.loads(Path(meta).read_text())["skeletonize"] if meta else None
+    params = skeleton_params(suggested, snakemake.params.overrides, meta and Path(meta).parent,
+                             snakemake.params.search)
+    video = source_video(snakemake.input.get("video") or meta)
+    out = Path(snakemake.output.npz)
+    log.info("skeletonizing %s with %s", video, params)
+    written = skeletonize_video(video, out.parent, params, progress=False, workers=snakemake.threads)
+    if written != out:
+        written.replace(out)
+    log.info("wrote %s", out)
