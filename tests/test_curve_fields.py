@@ -11,7 +11,16 @@ def test_moving_average_is_eq5_with_clamped_indices():
     p = np.column_stack([np.arange(6.0) ** 2, np.zeros(6)])
     K = 2
     expected = [np.mean([p[min(max(i + j, 0), 5), 0] for j in range(-K, K + 1)]) for i in range(6)]
-    assert np.allclose(moving_average(p, K)[:, 0], expected)
+    assert np.allclose(moving_average(p, K, ends="clamp")[:, 0], expected)
+
+
+def test_moving_average_with_reflected_ends_keeps_the_ends_and_straight_lines():
+    t = np.linspace(0, 1, 30) ** 2  # uneven spacing along a straight line
+    line = np.column_stack([3 + 40 * t, 5 - 20 * t])
+    smoothed = moving_average(line, 4)
+    assert np.allclose(smoothed[[0, -1]], line[[0, -1]])
+    d, e = smoothed - line[0], line[-1] - line[0]
+    assert np.allclose(d[:, 0] * e[1] - d[:, 1] * e[0], 0, atol=1e-9)  # on the line
 
 
 def test_resample_circle_arc_equal_spacing_and_length():

@@ -47,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--alpha", type=float, default=0.5, help="speed convexity (eq. 1)")
     sk.add_argument("--delta", type=float, default=0.5, help="backtracking step, px")
     sk.add_argument("--smooth", type=int, default=4, help="moving-average half-width K (eq. 5)")
+    sk.add_argument("--smooth-ends", default="reflect", choices=["reflect", "clamp"],
+                    help="moving average at the curve's ends: reflect (keeps the end points) or clamp (eq. 5 as printed)")
     sk.add_argument("--n-points", type=int, default=1000, help="points per curve N_dim")
     sk.add_argument("--epsilon", type=float, default=20.0, help="search radius, px")
     sk.add_argument("--frames", type=_frame_range, help="frame range START:STOP")
@@ -79,6 +81,7 @@ def _skeletonize(args) -> None:
         tips=[tuple(t) for t in args.tip] if args.tip else None, basal_mode=args.basal_mode,
         basal_track=args.basal_track, threshold=args.threshold, polarity=args.polarity,
         background=args.background, alpha=args.alpha, delta=args.delta, smooth=args.smooth,
+        smooth_ends=args.smooth_ends,
         n_points=args.n_points, epsilon=args.epsilon, frames=args.frames,
         roi=tuple(args.roi) if args.roi else None, channel=args.channel)
     workers = args.workers if args.workers is not None else min(4, len(os.sched_getaffinity(0)))

@@ -10,15 +10,28 @@ import numba
 import numpy as np
 
 
-def moving_average(points: np.ndarray, K: int) -> np.ndarray:
-    """Eq. 5: q_i = (1 / (2K + 1)) sum_{j=-K..K} p_clamp(i+j), indices clamped to the ends.
+def moving_average(points: np.ndarray, K: int, ends: str = "reflect") -> np.ndarray:
+    """Eq. 5: q_i = (1 / (2K + 1)) sum_{j=-K..K} p_(i+j), a moving average over 2K + 1 points.
+
+    ``ends`` says what p_(i+j) is beyond the ends: "clamp" repeats the end point (eq. 5 as the
+    paper writes it, which pulls each end of the curve inwards by about K/4 point spacings, more
+    where the last step is longer), "reflect" mirrors the points through the end point
+    (p_(-j) = 2 p_0 - p_j), which keeps both end points where they are and a straight line straight.
 
     points : float [n, 2]. Returns float64 [n, 2].
     """
+    points = np.asarray(points, float)
     n = len(points)
-    if K <= 0 or n < 2:
-        return np.asarray(points, float)
-    padded = np.concatenate((np.repeat(points[:1], K, 0), points, np.repeat(points[-1:], K, 0)))
+    K = min(K, n - 1)
+    if K <= 0:
+        return points
+    if ends == "clamp":
+        head, tail = np.repeat(points[:1], K, 0), np.repeat(points[-1:], K, 0)
+    elif ends == "reflect":
+        head, tail = 2 * points[0] - points[K:0:-1], 2 * points[-1] - points[-2:-K - 2:-1]
+    else:
+        raise ValueError(f"ends must be 'reflect' or 'clamp', got {ends!r}")
+    padded = np.concatenate((head, points, tail))
     csum = np.concatenate((np.zeros((1, 2)), np.cumsum(padded, axis=0)))
     return (csum[2 * K + 1:] - csum[: n]) / (2 * K + 1)
 

@@ -47,6 +47,8 @@ class SkeletonParams:
     alpha : convexity of the speed F = exp(alpha D) (eq. 1).
     delta : backtracking step, px (Algorithm 1).
     smooth : half-width K of the moving average (eq. 5).
+    smooth_ends : "reflect" (the curve keeps its end points exactly) or "clamp" (eq. 5 as printed,
+        which pulls both ends of the curve inwards by about a pixel; see :func:`sss.curve.moving_average`).
     n_points : points per curve, N_dim.
     epsilon : search radius for s(t) and d^n(t) around their previous positions, px.
     frames : (start, stop) frame range, or None for all.
@@ -75,6 +77,7 @@ class SkeletonParams:
     alpha: float = 0.5
     delta: float = 0.5
     smooth: int = 4
+    smooth_ends: str = "reflect"
     n_points: int = 1000
     epsilon: float = 20.0
     frames: tuple[int | None, int | None] | None = None
@@ -106,6 +109,7 @@ class SkeletonParams:
         for name in ("alpha", "delta", "epsilon", "stop_distance", "max_length_change", "max_hole_fraction"):
             need(_is_number(getattr(self, name)) and getattr(self, name) > 0, name, "must be a positive number")
         need(_is_int(self.smooth) and self.smooth >= 0, "smooth", "must be an integer >= 0")
+        need(self.smooth_ends in ("reflect", "clamp"), "smooth_ends", "must be reflect or clamp")
         need(_is_int(self.n_points) and self.n_points >= 2, "n_points", "must be an integer >= 2")
         need(_is_int(self.min_area) and self.min_area >= 1, "min_area", "must be an integer >= 1")
         need(self.fmm_order in (1, 2), "fmm_order", "must be 1 or 2")
@@ -305,7 +309,7 @@ class Tracker:
 
     def _curve(self, path_from_basal, offset):
         """Eq. 5 smoothing, then the cubic curve through about one smoothed point per pixel."""
-        smoothed = moving_average(path_from_basal, self.p.smooth)
+        smoothed = moving_average(path_from_basal, self.p.smooth, self.p.smooth_ends)
         step = max(1, int(round(1.0 / self.p.delta)))
         if step > 1 and len(smoothed) > 2 * step:
             smoothed = np.vstack((smoothed[:-1:step], smoothed[-1:]))
