@@ -151,25 +151,29 @@ def smoothed(curve: np.ndarray, K: int = 4, n_points: int = 1000) -> np.ndarray:
     return resample(moving_average(curve, K), n_points)
 
 
+def skimage_frame(gray, arms: int = 1, threshold="otsu", polarity="dark", min_area: int = 50):
+    """The baseline on one uint8 frame: the same segmentation as ``sss skeletonize`` (largest
+    component, holes filled; the baseline has no basal point to seed it), then
+    :func:`skimage_arms`. Returns a list of float [n, 2] (x, y) frame px per arm, or None."""
+    fg, _ = foreground(gray, threshold, polarity, None)
+    seg = body_mask(fg, None, min_area=min_area)
+    if seg is None:
+        return None
+    curves = skimage_arms(seg.mask, arms)
+    offset = np.array(seg.box[:2], float)
+    return None if curves is None else [c + offset for c in curves]
+
+
 def skimage_skeletonize_video(source, arms: int = 1, threshold="otsu", polarity="auto",
                               min_area: int = 50, roi=None, frames=None, channel="gray"):
-    """Stream a video through the same segmentation as ``sss skeletonize`` and the baseline.
+    """Stream a video through :func:`skimage_frame`; yields ``(index, curves)`` (curves as there).
 
-    Yields ``(index, curves)`` with ``curves`` a list of float [n, 2] (x, y) frame px per arm, or
-    None when the frame has no body or too few skeleton ends. The mask is the largest component
-    (the baseline has no basal point to seed it), holes filled, as in :mod:`sss.segment`.
+    With ``polarity="auto"`` the polarity is decided once, on the first frame, as the skeletonizer does.
     """
     from .video import open_frames
 
     used = polarity
     for index, gray in open_frames(source, roi, frames, channel):
-        fg, found = foreground(gray, threshold, used, None)
         if used == "auto":
-            used = found  # decided once, on the first frame, as the skeletonizer does
-        seg = body_mask(fg, None, min_area=min_area)
-        if seg is None:
-            yield index, None
-            continue
-        curves = skimage_arms(seg.mask, arms)
-        offset = np.array(seg.box[:2], float)
-        yield index, None if curves is None else [c + offset for c in curves]
+            used = foreground(gray, threshold, "auto", None)[1]
+        yield index, skimage_frame(gray, arms, threshold, used, min_area)

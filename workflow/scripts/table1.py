@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from sss.baseline import skimage_frame
 from sss.synth.shapes import curve_errors
+from sss.video import open_frames
 from sss.workflow_config import load_skeleton, log_to, params_from_skeleton, source_video
 
 
@@ -48,22 +50,18 @@ with log_to(snakemake.log[0]) as log:
     ours = [sk["points"][k, 0] if sk["ok"][k, 0] else None for k in picks]
     rows = [score(ours, truth_cl[frames], truth_r[frames], frames_csv["ms"].to_numpy(),
                   "Soft Skeleton Solver (this pipeline)", case, hand)]
-    try:
-        from sss.baseline import skimage_skeletonize_video
-    except ImportError:
-        log.warning("sss.baseline is not installed yet; the baseline rows are left empty")
-        skimage_skeletonize_video = None
-    if skimage_skeletonize_video is not None:
-        p = params_from_skeleton(snakemake.input.skeleton)
-        video = source_video(snakemake.input.get("video") or snakemake.input.meta)
-        curves, ms = [], []
-        for f in frames:   # one frame at a time: the time includes seeking and decoding that frame
-            t0 = time.perf_counter()
-            ((_, c),) = skimage_skeletonize_video(video, 1, p.threshold, p.polarity, p.min_area, p.roi,
-                                                  (int(f), int(f) + 1), p.channel)
-            ms.append(1e3 * (time.perf_counter() - t0))
-            curves.append(None if c is None else c[0])
-        rows.append(score(curves, truth_cl[frames], truth_r[frames], ms,
-                          "scikit-image skeletonize + skan longest path", case, "0 (no basal/tip identity)"))
+    p = params_from_skeleton(snakemake.input.skeleton)
+    video = source_video(snakemake.input.get("video") or snakemake.input.meta)
+    wanted = set(int(f) for f in frames)
+    grays = {i: g for i, g in open_frames(video, p.roi, (int(frames[0]), int(frames[-1]) + 1), p.channel)
+             if i in wanted}
+    curves, ms = [], []
+    for f in frames:  # timed like the skeletonizer's frames.csv: the per-frame work, not the decoding
+        t0 = time.perf_counter()
+        c = skimage_frame(grays[int(f)], 1, p.threshold, sk["params"]["polarity"], p.min_area)
+        ms.append(1e3 * (time.perf_counter() - t0))
+        curves.append(None if c is None else c[0])
+    rows.append(score(curves, truth_cl[frames], truth_r[frames], ms,
+                      "scikit-image skeletonize + skan longest path", case, "0 (no basal/tip identity)"))
     pd.DataFrame(rows).to_csv(snakemake.output[0], index=False)
     log.info("%s", pd.DataFrame(rows).to_string())

@@ -11,6 +11,6 @@ with log_to(snakemake.log[0]) as log:
         f.write("# Table 1 (measured): this pipeline against scikit-image skeletonize + skan\n\n"
                 "Error: distance (px) from the extracted curve to the true centreline, tip region "
                 "(2 tip radii) excluded; coverage: extracted / true length; frames/s: from the per-frame "
-                "time (this pipeline: frames.csv `ms`, the solve without decoding; the baseline: "
-                "segmentation + skeletonize + skan, including seeking to and decoding that frame).\n\n" + markdown_table(table) + "\n")
+                "time without decoding, segmentation included (this pipeline: frames.csv `ms`; the baseline: "
+                "segmentation + skeletonize + skan on the same decoded frames).\n\n" + markdown_table(table) + "\n")
     log.info("\n%s", table.to_string())
