@@ -1,6 +1,10 @@
 """Timing of the full Fig. 4 sweep at the paper's scale on a synthetic reservoir (docs/analysis.md).
 
-    python benchmarks/bench_analysis.py [--n-jobs 2] [--out DIR] [--quick]
+    python benchmarks/bench_analysis.py [--n-jobs 2] [--out DIR] [--quick] [--features NPZ]
+
+With ``--features results/soft_arm/analysis/features.npz`` the sweep runs on those features
+(keys ``states``, ``u``, ``sensors``) exactly as workflow/scripts/sweep.py calls it, instead of the
+synthetic reservoir.
 
 The reservoir is an echo-state-like bank of K linear filters (leaky integrators and damped
 oscillators) driven by a random binary input, read out through a fixed random mixing and a tanh
@@ -48,12 +52,21 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--out", help="write memory.csv, capacity.csv, nmse.csv here")
     ap.add_argument("--quick", action="store_true", help="3 trials instead of 10")
+    ap.add_argument("--features", help="features.npz of the workflow (states, u, sensors) instead "
+                                       "of the synthetic reservoir")
     args = ap.parse_args()
 
     t0 = time.perf_counter()
-    states, sensors, u = reservoir(WASHOUT + N_TRAIN + N_EVAL, N_NODES, N_SENSORS)
+    if args.features:
+        with np.load(args.features) as d:
+            states, u, sensors = d["states"], d["u"], d["sensors"]
+        sensors = sensors if sensors.shape[1] else None
+        source = args.features
+    else:
+        states, sensors, u = reservoir(WASHOUT + N_TRAIN + N_EVAL, N_NODES, N_SENSORS)
+        source = "reservoir"
     t1 = time.perf_counter()
-    print(f"reservoir {states.shape} generated in {t1 - t0:.1f} s; load average "
+    print(f"{source} {states.shape} ready in {t1 - t0:.1f} s; load average "
           f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
     trials = 3 if args.quick else 10
     mem, cap, nmse = sweep(states, u, sensors, sizes=PAPER_SIZES, trials=trials, delays=range(31),
@@ -62,13 +75,15 @@ def main() -> None:
     t2 = time.perf_counter()
     get_reusable_executor().shutdown(wait=True)          # reap the workers: their CPU time counts
     cpu = sum(os.times()[:4])
-    print(f"sweep ({len(PAPER_SIZES)} sizes x {trials} trials x 31 delays + NMSE of {N_SENSORS} "
+    n_sensors = 0 if sensors is None else sensors.shape[1]
+    print(f"sweep ({len(PAPER_SIZES)} sizes x {trials} trials x 31 delays + NMSE of {n_sensors} "
           f"sensors + baseline, n_jobs={args.n_jobs}): {t2 - t1:.1f} s; load average "
           f"{os.getloadavg()[0]:.2f}; CPU time (parent + workers) {cpu:.1f} s")
     summary = cap.groupby("n_select", sort=False).agg(
         capacity=("capacity", "mean"), capacity_corrected=("capacity_corrected", "mean"),
         sd=("capacity_corrected", "std"), rank=("rank", "mean"),
-        C=("regularisation", "median"))
+        C=("regularisation", "median"), C_min=("regularisation", "min"),
+        C_max=("regularisation", "max"))
     summary["nmse_sum"] = nmse.groupby(["n_select", "trial"], sort=False)["nmse"].sum() \
         .groupby("n_select", sort=False).mean()
     print(summary.round(3).to_string())

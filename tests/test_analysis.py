@@ -106,6 +106,21 @@ def test_delay_line_capacity_equals_depth():
     assert df.attrs["regularisation"] in df.attrs["Cs"]
 
 
+def test_c_grid_extends_past_its_top_edge():
+    """A grid whose top C is still the CV optimum is extended until the CV capacity stops rising."""
+    from sss.analysis.memory import MIN_GAIN
+    u = binary_input(3)
+    x = delay_line(u, 8) + 0.3 * np.random.default_rng(11).normal(size=(T, 8))
+    fixed = memory_function(x, u, delays=range(12), seed=0, Cs=(1e-4, 1e-3), max_C=1e-3, **SPLIT)
+    assert fixed.attrs["Cs"] == [1e-4, 1e-3] and fixed.attrs["regularisation"] == 1e-3   # at the edge
+    df = memory_function(x, u, delays=range(12), seed=0, Cs=(1e-4, 1e-3), max_C=1e4, **SPLIT)
+    cs, cv = df.attrs["Cs"], np.array(df.attrs["cv_capacity"])
+    assert len(cs) > 2 and cs == sorted(cs) and max(cs) <= 1e4 and len(cv) == len(cs)
+    best = cs.index(df.attrs["regularisation"])
+    assert best < len(cs) - 1 or cv[-1] - cv[-2] <= MIN_GAIN      # interior optimum or a plateau
+    assert cv[best] > cv[1] and memory_capacity(df)[0] > memory_capacity(fixed)[0]
+
+
 @pytest.mark.parametrize("n_nodes, n_train", [(40, 1250), (400, 500)])   # 2nd: separable data
 def test_noise_states_have_zero_corrected_capacity(n_nodes, n_train):
     u = binary_input(1)

@@ -99,7 +99,7 @@ def blocked_folds(n, n_folds):
     return [(np.r_[idx[:a], idx[b:]], idx[a:b]) for a, b in zip(edges[:-1], edges[1:])]
 
 
-def cv_predictions(fit_path, x, y, grid, n_folds):
+def cv_predictions(fit_path, x, y, grid, n_folds, start=None):
     """Pooled out-of-fold predictions of a regularisation path on contiguous folds.
 
     Parameters
@@ -111,6 +111,8 @@ def cv_predictions(fit_path, x, y, grid, n_folds):
     y : ndarray [n, m]
     grid : sequence of float
     n_folds : int
+    start : object or None
+        Warm start of the first fold (e.g. the state of a previous call on a neighbouring grid).
 
     Returns
     -------
@@ -120,7 +122,7 @@ def cv_predictions(fit_path, x, y, grid, n_folds):
         The state returned by the last fold.
     """
     out = np.empty((len(grid),) + y.shape)
-    state = None
+    state = start
     for tr, va in blocked_folds(len(x), n_folds):
         out[:, va], state = fit_path(x[tr], y[tr], x[va], grid, start=state)
     return out, state

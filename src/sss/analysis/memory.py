@@ -21,6 +21,11 @@ DEFAULT_CS = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
 #: L-BFGS tolerance of the cross-validation fits (the final fit uses 1e-6); the thresholded outputs
 #: agree with a fully converged fit on > 99.9 % of the samples.
 CV_TOL = 1e-5
+#: Adaptive extension of the C grid: while the best C is the largest one and the CV capacity still
+#: rose by more than ``MIN_GAIN`` bits over the previous grid point, the grid grows by ``C_GROWTH``
+#: up to ``MAX_C``. On the real soft-arm features the CV capacity of N_select >= 20 is still rising
+#: at C = 10 and peaks at C ~ 1e5 - 1e7 for N_select = 500 - 1000.
+C_GROWTH, MAX_C, MIN_GAIN = 10.0, 1e4, 2e-3
 
 
 def mutual_information(a, b):
@@ -145,13 +150,16 @@ def delayed_targets(u, delays, rows):
 
 
 def memory_function(states, u, delays=range(31), n_train=1250, n_eval=1250, washout=100, seed=0,
-                    Cs=DEFAULT_CS, n_folds=5, n_shifts=20):
+                    Cs=DEFAULT_CS, n_folds=5, n_shifts=20, max_C=MAX_C):
     """Short-term memory function MI_n of a state time series.
 
     Logistic regression from x(t') to u(t' - n) for each delay n, on standardised features. One
     regularisation C (shared by all delays) is chosen by ``n_folds``-fold cross-validation on
     contiguous blocks of the training part, maximising the summed MI of the pooled out-of-fold
     outputs (ties go to the strongest regularisation); each fold warm-starts from the previous one.
+    While the best C is the largest of the grid and the CV capacity is still rising (by more than
+    ``MIN_GAIN`` bits), the grid is extended by factors of ``C_GROWTH`` up to ``max_C``, each new C
+    warm-started from the previous one.
     The model refitted on the whole training part is scored on the evaluation part. The bias of the
     plug-in MI is the mean MI between the output and the evaluation target circularly shifted by
     ``n_shifts`` random lags in [n_eval/4, 3 n_eval/4] (far from any memory of the system), which
@@ -170,7 +178,9 @@ def memory_function(states, u, delays=range(31), n_train=1250, n_eval=1250, wash
     seed : int
         Seed of the shift lags.
     Cs : sequence of float
-        Grid of inverse regularisation strengths (scikit-learn convention).
+        Initial grid of inverse regularisation strengths (scikit-learn convention).
+    max_C : float
+        Largest C the adaptive extension may add (``max_C <= max(Cs)`` disables it).
     n_folds : int
         Contiguous cross-validation blocks of the training part.
     n_shifts : int
@@ -181,7 +191,8 @@ def memory_function(states, u, delays=range(31), n_train=1250, n_eval=1250, wash
     pandas.DataFrame
         Columns ``delay``, ``mi_bits`` (raw plug-in MI on the evaluation part) and
         ``mi_bits_corrected`` (minus the shift bias; may be slightly negative). ``df.attrs`` holds
-        ``regularisation`` (chosen C), ``Cs`` and ``cv_capacity`` (CV capacity for each C).
+        ``regularisation`` (chosen C), ``Cs`` (the grid after extension, ascending) and ``cv_capacity``
+        (CV capacity for each C).
     """
     x = as_matrix(states)
     u = _binary(u)
@@ -194,12 +205,19 @@ def memory_function(states, u, delays=range(31), n_train=1250, n_eval=1250, wash
         raise ValueError(f"delays must be in [0, washout={washout}], got {delays.min()}..{delays.max()}")
     train, evaluate = split_parts(len(x), washout, n_train, n_eval)
     y_tr, y_ev = delayed_targets(u, delays, train), delayed_targets(u, delays, evaluate)
-    Cs = [float(c) for c in Cs]
+    Cs = sorted(float(c) for c in Cs)
 
-    oof, last = cv_predictions(partial(logistic_path, tol=CV_TOL), x[train], y_tr, Cs, n_folds)
-    cv_capacity = np.array([mutual_information(p, y_tr).sum() for p in oof])
-    order = np.argsort(Cs)                              # ties go to the strongest regularisation
-    best = int(order[np.argmax(cv_capacity[order] >= cv_capacity.max() - 1e-12)])
+    fit = partial(logistic_path, tol=CV_TOL)
+    oof, last = cv_predictions(fit, x[train], y_tr, Cs, n_folds)
+    cv_capacity = [mutual_information(p, y_tr).sum() for p in oof]
+    while (int(np.argmax(cv_capacity)) == len(Cs) - 1 and Cs[-1] * C_GROWTH <= max_C * (1 + 1e-9)
+           and (len(Cs) < 2 or cv_capacity[-1] - cv_capacity[-2] > MIN_GAIN)):
+        Cs.append(Cs[-1] * C_GROWTH)                    # best C at the top edge and still rising
+        oof, state = cv_predictions(fit, x[train], y_tr, Cs[-1:], n_folds, start=last[-1:])
+        last.append(state[0])
+        cv_capacity.append(mutual_information(oof[0], y_tr).sum())
+    cv_capacity = np.array(cv_capacity)                 # Cs ascending: ties go to the strongest
+    best = int(np.argmax(cv_capacity >= cv_capacity.max() - 1e-12))   # regularisation
     out = logistic_path(x[train], y_tr, x[evaluate], [Cs[best]], start=[last[best]])[0][0]
 
     mi = mutual_information(out, y_ev)
