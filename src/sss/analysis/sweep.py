@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
@@ -21,8 +23,18 @@ CAPACITY_COLUMNS = ["n_select", "trial", "capacity", "capacity_corrected", "rank
 NMSE_COLUMNS = ["n_select", "trial", "sensor", "nmse"]
 
 
-def _evaluate(label, trial, states, u, targets, kw):
-    """Tables of one state matrix: memory rows, one capacity row, NMSE rows (or None)."""
+def _evaluate(label, trial, states, u, targets, kw, blas_threads=None):
+    """Tables of one state matrix: memory rows, one capacity row, NMSE rows (or None).
+
+    ``blas_threads`` caps the BLAS threads of this process: with several workers each must use its
+    share of the cores, whatever OMP/OPENBLAS_NUM_THREADS the caller's environment says (Snakemake
+    sets them to the job's threads), or the workers' spinning BLAS threads slow everything down
+    many times over."""
+    if blas_threads is not None:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=blas_threads):
+            return _evaluate(label, trial, states, u, targets, kw)
     common = {k: kw[k] for k in ("n_train", "n_eval", "washout")}
     mem = memory_function(states, u, kw["delays"], seed=kw["seed"], Cs=kw["Cs"],
                           n_folds=kw["n_folds"], **common)
@@ -85,11 +97,13 @@ def sweep(states_all_nodes, u, sensors=None, sizes=PAPER_SIZES, trials=10, delay
               Cs=list(Cs), alphas=list(alphas), n_folds=n_folds)
     subsets = random_subsets(x.shape[1], sizes, trials, seed)
     subsets.sort(key=lambda s: -s[0])                   # largest first: balances the workers
+    blas = max(1, (os.cpu_count() or 1) // max(1, n_jobs)) if n_jobs != 1 else None
+
     def jobs():                                         # lazy: one subset matrix in memory per worker
         for n, t, idx in subsets:
-            yield delayed(_evaluate)(str(n), t, x[:, idx].astype(float), u, targets, kw)
+            yield delayed(_evaluate)(str(n), t, x[:, idx].astype(float), u, targets, kw, blas)
         if targets is not None:
-            yield delayed(_evaluate)(SENSORS, 0, targets, u, None, kw)
+            yield delayed(_evaluate)(SENSORS, 0, targets, u, None, kw, blas)
     results = Parallel(n_jobs=n_jobs, verbose=verbose)(jobs())
 
     order = {str(n): i for i, n in enumerate(sizes)} | {SENSORS: len(sizes)}
