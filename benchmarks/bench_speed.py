@@ -122,7 +122,6 @@ def stage_breakdown(video: Path, arms: int, frames: int):
     import sss.backtrack as bt
     import sss.fields as fields
     import sss.skeletonize as sk
-    import skfmm
     from sss.video import open_frames
 
     totals: dict[str, float] = {}

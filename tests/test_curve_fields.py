@@ -4,7 +4,7 @@ import pytest
 
 from sss.curve import curve_length, moving_average, resample
 from sss.fields import distance_field, extend_outside, travel_time
-from sss.segment import body_mask, fill_holes, foreground
+from sss.segment import body_mask, foreground
 
 
 def test_moving_average_is_eq5_with_clamped_indices():

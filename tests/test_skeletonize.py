@@ -1,7 +1,5 @@
 """The skeletonizer against ground truth: tapered tubes along known curves (issue 2's bar)."""
 import json
-import subprocess
-import sys
 
 import cv2
 import numpy as np

@@ -45,7 +45,7 @@ def test_unknown_case_names_valid_ones():
 def test_same_seed_same_files(case, tmp_path):
     a = synth.generate(case, tmp_path / "a", n_frames=25, seed=7, quick=True)
     b = synth.generate(case, tmp_path / "b", n_frames=25, seed=7, quick=True)
-    c = synth.generate(case, tmp_path / "c", n_frames=25, seed=8, quick=True)
+    synth.generate(case, tmp_path / "c", n_frames=25, seed=8, quick=True)
     assert a == b
     assert (tmp_path / "a/truth.npz").read_bytes() == (tmp_path / "b/truth.npz").read_bytes()
     assert (tmp_path / "a/truth.npz").read_bytes() != (tmp_path / "c/truth.npz").read_bytes()

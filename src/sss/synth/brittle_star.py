@@ -98,7 +98,6 @@ def kinematics(n_frames: int, scale: float, rng: np.random.Generator, p: dict = 
     psi0, bend0 = _role_motion(l0, phase, amp, noise, p)
     psi1, bend1 = _role_motion(l1, phase, amp, noise, p)
     psi = (1 - w) * psi0 + w * psi1
-    bend = (1 - w) * bend0 + w * bend1
     turn = np.deg2rad(p["turn_deg"]) * smooth_noise(rng, F, 80.0)
 
     s = np.linspace(0.0, p["arm_length"], M)
