@@ -37,3 +37,19 @@ def test_end_to_end_orientation_is_kept_across_chunks(s_video, tmp_path, small_c
     assert json.loads(str(parallel["params"]))["workers"] == 2
     assert parallel["ok"].all()
     assert np.abs(parallel["points"] - serial["points"]).max() < 0.5
+
+
+def test_a_failing_chunk_falls_back_to_the_sequential_run(s_video, tmp_path, small_chunks, monkeypatch):
+    path, _ = s_video
+    original = sk._chunk_worker
+
+    def failing(*args):
+        if not args[-1]:  # every chunk but the first
+            raise RuntimeError("simulated crash")
+        return original(*args)
+
+    monkeypatch.setattr(sk, "_chunk_worker", failing)  # inherited by the forked workers
+    data = np.load(skeletonize_video(path, tmp_path / "out", SkeletonParams(n_points=50), progress=False,
+                                     workers=2))
+    assert data["ok"].all() and list(data["frame"]) == list(range(30))
+    assert "workers" not in json.loads(str(data["params"]))  # written by the sequential path

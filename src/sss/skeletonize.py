@@ -534,7 +534,9 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     processes (the fast-marching solver holds the GIL). Each chunk after the first starts with the
     automatic start a few frames early; on those overlapping frames its arms are matched to the
     previous chunk's (and, for an end-to-end body, its orientation), so arm identity runs through
-    the whole video. A chunk that cannot be matched is tracked again from the previous chunk's points.
+    the whole video. A chunk that cannot be matched is tracked again from the previous chunk's points;
+    a chunk that fails unexpectedly makes the whole video run sequentially (which writes what it
+    computed even if it fails too).
     """
     params = params or SkeletonParams()
     frames = open_frames(source, params.roi, params.frames, params.channel)
@@ -559,7 +561,7 @@ def _chunk_ranges(frames, workers: int):
     if workers <= 1 or n > 10**9 or n < 2 * MIN_CHUNK:
         return [(frames.start, frames.start + n if n < 10**9 else frames.stop)]
     workers = min(workers, n // MIN_CHUNK)
-    edges = np.linspace(frames.start, frames.start + n, workers + 1).round().astype(int)
+    edges = [int(e) for e in np.linspace(frames.start, frames.start + n, workers + 1).round()]
     return list(zip(edges[:-1], edges[1:]))
 
 
@@ -672,6 +674,12 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
                     if k == 0:
                         raise
                     chunks.append(None)  # e.g. no automatic start on a coiled frame: tracked on below
+                except Exception:  # an unexpected failure: the sequential run writes what it computes
+                    chunks = None
+                    break
+        if chunks is None:
+            return _track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
+                                progress=progress, preview=preview, final=True)["path"]
         writer = SkeletonWriter(outdir, params.arms, params.n_points)
         previous = None
         for k, ((start, stop), chunk) in enumerate(zip(ranges, chunks)):
@@ -689,7 +697,7 @@ def _track_parallel(source, params, ranges, outdir, background, progress, previe
             previous = chunk
         if preview and (work / "chunk0" / "preview.png").exists():
             shutil.move(work / "chunk0" / "preview.png", outdir / "preview.png")
-        used = {**chunks[0]["params"], "frames": [int(ranges[0][0]), int(ranges[-1][1])], "workers": len(ranges),
+        used = {**chunks[0]["params"], "frames": [ranges[0][0], ranges[-1][1]], "workers": len(ranges),
                 "complete": all(c is not None and c["params"]["complete"] for c in chunks)}
         return writer.close(fps, used)
     finally:
