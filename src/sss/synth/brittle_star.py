@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from .render import Style, curve_from_angles, smooth_noise, smoothstep, write_case
+from .render import Style, case_setup, curve_from_angles, smooth_noise, smoothstep, write_case
 
 N_FRAMES = 843
 QUICK_FRAMES = 200
@@ -165,10 +165,8 @@ def generate(outdir, n_frames: int | None = None, seed: int = 0, quick: bool = F
     -------
     meta dict (also in ``meta.json``).
     """
-    width, height = (320, 240) if quick else (640, 480)
+    width, height, n, rng = case_setup(quick, n_frames, N_FRAMES, QUICK_FRAMES, seed)
     scale = width / 640
-    n = int(n_frames or (QUICK_FRAMES if quick else N_FRAMES))
-    rng = np.random.default_rng(seed)
     rel, centre, r, leading, p = kinematics(n, scale, rng)
     # centre the whole trajectory (arms included) in the frame
     pts = rel + centre[:, None, None, :]

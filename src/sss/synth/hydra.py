@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .render import Style, curve_from_angles, smooth_noise, smoothstep, write_case
+from .render import Style, case_setup, curve_from_angles, smooth_noise, smoothstep, write_case
 
 N_FRAMES = 600
 QUICK_FRAMES = 150
@@ -77,10 +77,8 @@ def generate(outdir, n_frames: int | None = None, seed: int = 0, quick: bool = F
     -------
     meta dict (also in ``meta.json``).
     """
-    width, height = (320, 240) if quick else (640, 480)
+    width, height, n, rng = case_setup(quick, n_frames, N_FRAMES, QUICK_FRAMES, seed)
     scale = width / 640
-    n = int(n_frames or (QUICK_FRAMES if quick else N_FRAMES))
-    rng = np.random.default_rng(seed)
     cl, r = kinematics(n, width, height, rng, time_scale=scale)
     lo, hi = (cl - r[..., None]).min(axis=(0, 1)), (cl + r[..., None]).max(axis=(0, 1))
     if lo.min() < 3 or hi[0] > width - 4 or hi[1] > height - 4:

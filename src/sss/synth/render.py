@@ -396,6 +396,17 @@ def read_video(path) -> np.ndarray:
 
 # -------------------------------------------------------------------------------------------- geometry
 
+def case_setup(quick: bool, n_frames, full_frames: int, quick_frames: int, seed: int):
+    """Frame size, frame count and random generator shared by the animal cases.
+
+    Returns (width, height, n, rng): 640 x 480 (320 x 240 in quick mode), ``n_frames`` or the case's
+    default for the mode, and ``np.random.default_rng(seed)``.
+    """
+    width, height = (320, 240) if quick else (640, 480)
+    n = int(n_frames or (quick_frames if quick else full_frames))
+    return width, height, n, np.random.default_rng(seed)
+
+
 def curve_from_angles(origin: np.ndarray, theta: np.ndarray, ds: float) -> np.ndarray:
     """Integrate tangent angles into an inextensible curve (trapezoidal rule).
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .render import Style, curve_from_angles, smooth_noise, write_case
+from .render import Style, case_setup, curve_from_angles, smooth_noise, write_case
 
 N_FRAMES = 178
 QUICK_FRAMES = 100
@@ -78,9 +78,7 @@ def generate(outdir, n_frames: int | None = None, seed: int = 0, quick: bool = F
     -------
     meta dict (also in ``meta.json``).
     """
-    width, height = (320, 240) if quick else (640, 480)
-    n = int(n_frames or (QUICK_FRAMES if quick else N_FRAMES))
-    rng = np.random.default_rng(seed)
+    width, height, n, rng = case_setup(quick, n_frames, N_FRAMES, QUICK_FRAMES, seed)
     cl, r = kinematics(n, width, height, rng)
     lo, hi = (cl - r[None, :, None]).min(axis=(0, 1)), (cl + r[None, :, None]).max(axis=(0, 1))
     if lo.min() < 2 or hi[0] > width - 3 or hi[1] > height - 3:
