@@ -26,6 +26,9 @@ include: "workflow/rules/data.smk"
 include: "workflow/rules/skeleton.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/paper.smk"
+include: "workflow/rules/batch.smk"
+include: "workflow/rules/placement.smk"
 
 
 rule all:

@@ -27,20 +27,20 @@ def evaluate_frame(result, arms, exclude_start):
     return errors, np.array(tip_errors)
 
 
-def params_for(name, arms, automatic):
+def params_for(name, arms, automatic, **options):
     n = len(arms)
     if automatic:
-        return SkeletonParams(arms=n)
+        return SkeletonParams(arms=n, **options)
     return SkeletonParams(arms=n, basal=tuple(arms[0][0][0]), tips=[tuple(a[0][-1]) for a in arms],
-                          basal_mode="max-distance")
+                          basal_mode="max-distance", **options)
 
 
-def run_sequence(name, frames, automatic, seed=0):
+def run_sequence(name, frames, automatic, seed=0, **options):
     """Skeletonize a moving sequence; returns errors, tip errors, swaps, unflagged failures, flagged."""
     rng = np.random.default_rng(seed)
     make = shapes.SHAPES[name]
     first = make(0.0)
-    tracker = Tracker(params_for(name, first, automatic))
+    tracker = Tracker(params_for(name, first, automatic, **options))
     all_err, all_tip, swaps, bad, flagged = [], [], 0, 0, 0
     # in the automatic mode the basal end's cap is part of the curve: leave one radius there out
     exclude = first[0][1][0] * 1.0 + 1 if (automatic and len(first) == 1) else 0.0
@@ -59,15 +59,24 @@ def run_sequence(name, frames, automatic, seed=0):
     return np.concatenate(all_err), np.array(all_tip), swaps, bad, flagged
 
 
+def _threshold(text):
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--threshold", help="segmentation method (default: the library's default)")
     args = ap.parse_args()
+    options = {"threshold": _threshold(args.threshold)} if args.threshold else {}
     print(f"{'shape':10s} {'start':9s} {'mean px':>8s} {'p99 px':>8s} {'tip max px':>10s} "
           f"{'swaps':>6s} {'unflagged bad':>13s} {'flagged':>8s}   ({args.frames} frames each)")
     for name in shapes.SHAPES:
         for automatic in (False, True):
-            err, tip, swaps, bad, flagged = run_sequence(name, args.frames, automatic)
+            err, tip, swaps, bad, flagged = run_sequence(name, args.frames, automatic, **options)
             print(f"{name:10s} {'auto' if automatic else 'given':9s} {err.mean():8.3f} "
                   f"{np.percentile(err, 99):8.3f} {tip.max():10.3f} {swaps:6d} {bad:13d} {flagged:8d}")
 

@@ -11,6 +11,15 @@ figure_formats: [pdf, png]  # every figure is written in each of these formats
 # synthetic cases with a single arm and ground truth.
 table1_cases: [dead_trout, hydra, soft_arm]
 
+# Many videos (docs/formats.md, "Sample sheets"): a TSV sheet with one row per video, and/or a glob
+# making one case per file; both use the defaults: block. results/summary.csv has one row per video.
+# samples: config/samples.tsv   # columns name, video, and any skeletonize key (basal_x/basal_y), export
+# videos: data/raw/*.avi        # one case per file, named after the file
+# defaults:
+#   skeletonize: {threshold: otsu}
+#   figures: [generic]
+#   export: [dlc, nwb]          # also sleap, movement; into results/<case>/export/ (export_points: 20)
+
 cases:
   dead_trout:                 # Fig. 2A: a passive fish body behind a D-shaped cylinder, 178 frames
     source:
@@ -65,3 +74,24 @@ cases:
       # tips: [[x, y]]        # longest path through the body, the thicker end taken as basal)
     overlay: {scale: 4}
     figures: [generic]
+
+  paper_dead_trout:           # the paper's own Fig. 2A recording with the authors' centreline drawn in green
+    source:                   # (MIT, katsuma-inoue/soft_skeleton_solver; data/inoue/README.md, LICENSE)
+      video: data/inoue/dead_trout.gif
+      origin: katsuma-inoue/soft_skeleton_solver, path assets/dead_trout.gif, commit bd66112106bff9b3149825379c486004c92eb965
+    skeletonize:
+      roi: [0, 130, 480, 225] # the water tank between the black frame bars (all coordinates below: ROI)
+      remove_colour: {lower: [40, 80, 60], upper: [85, 255, 255]}   # the drawn green line, inpainted
+      exclude: [[0, 0, 125, 225]]   # the rod, the D-shaped cylinder and its near wake (cuts the head by
+                              # up to 15 px in frames 114-126, where it swims into the wake)
+      polarity: dark          # a dark fish on bright water
+      # basal: automatic start (the thicker end of the longest path: the head), no annotated track
+    agreement:                # against the drawn green centreline (docs/paper_cases.md)
+      colours:
+        green: {lower: [45, 120, 100], upper: [75, 255, 255]}
+      start: [240, 125]       # the head end of the drawn line in the first frame (ROI px)
+    figures: [fig2a, kinematics, agreement, generic]
+
+  # paper_hydra (data/inoue/hydra.gif, the authors' tentacle curves on the right half) waits for a
+  # pre-smoothing of the grey frame before the threshold (the GIF dithers the faint tentacles into
+  # 0/32/42 grey dots that no threshold of the raw pixels keeps connected); docs/paper_cases.md.

@@ -22,10 +22,33 @@ properties:
     description: cases whose Table 1 rows (this pipeline against scikit-image + skan) are measured
   cases:
     type: object
-    minProperties: 1
+    default: {}
     propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
     additionalProperties: {$ref: "#/$defs/case"}
-required: [cases]
+  samples:
+    type: [string, "null"]
+    default: null
+    description: >
+      sample sheet (TSV, e.g. config/samples.tsv): one case per row, columns name, video and optional
+      skeletonize keys (basal_x/basal_y for basal), export, figures; rows use the defaults: block
+      (workflow/schemas/samples.schema.yaml)
+  videos:
+    type: [string, "null"]
+    default: null
+    description: "glob (e.g. data/raw/*.avi) - one case per matched file, named after the file, with the defaults: block"
+  defaults:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: shared entries of the sample-sheet and videos-glob cases (not of cases:)
+    properties:
+      skeletonize: {$ref: "#/$defs/skeletonize"}
+      figures: {$ref: "#/$defs/case/properties/figures"}
+      export: {$ref: "#/$defs/case/properties/export"}
+      export_points: {$ref: "#/$defs/case/properties/export_points"}
+      threads: {$ref: "#/$defs/case/properties/threads"}
+      overlay: {$ref: "#/$defs/case/properties/overlay"}
+      snapshots: {$ref: "#/$defs/case/properties/snapshots"}
 
 $defs:
   point:
@@ -53,6 +76,7 @@ $defs:
       video: {type: string, description: path to a video, image folder or TIFF (relative paths - working directory, then next to the Snakefile)}
       input: {type: string, description: optional CSV frame,u of a binary input (memory task on your own data)}
       sensors: {type: string, description: optional CSV frame,s0,s1,... of sensor signals (baseline and NMSE)}
+      origin: {type: string, description: "where to get the video when it is missing (repository, path, commit): the error says so"}
     oneOf:
       - required: [synth]
       - required: [video]
@@ -69,6 +93,8 @@ $defs:
       tips: {anyOf: [{type: array, items: {$ref: "#/$defs/point"}, minItems: 1}, {type: "null"}]}
       basal_mode: {type: string, enum: [auto, end, max-distance, fixed-row, fixed-column, track]}
       basal_track: {type: [string, "null"]}
+      track_point: {type: [string, "null"], minLength: 1}
+      track_min_confidence: {type: number, minimum: 0, maximum: 1}
       threshold: {anyOf: [{type: number, minimum: 0, maximum: 255}, {type: string, enum: [otsu, triangle]}]}
       polarity: {type: string, enum: [auto, dark, bright]}
       background: {type: string, enum: [none, median, mog2]}
@@ -115,6 +141,36 @@ $defs:
       n_jobs: {type: integer, minimum: 1, default: 2}
       example_n_select: {type: integer, minimum: 1, default: 100, description: "subset whose sensor reconstructions Fig. 4B shows"}
 
+  hsv_range:
+    type: object
+    additionalProperties: false
+    required: [lower, upper]
+    properties:
+      lower: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3}
+      upper: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3}
+      split: {type: array, items: {type: string}, minItems: 2, maxItems: 2, description: "one drawn line through the hub holds two curves: their names (longer part first)"}
+
+  agreement:
+    type: object
+    additionalProperties: false
+    required: [colours]
+    description: >
+      compare the skeleton with curves drawn over the frames, by colour (sss.agreement.DrawnSpec;
+      results/<case>/agreement.csv, figure agreement); e.g. the authors' skeletons in the paper's GIFs
+    properties:
+      colours:
+        type: object
+        minProperties: 1
+        additionalProperties: {$ref: "#/$defs/hsv_range"}
+        description: "one entry per drawn colour: name -> {lower: [h, s, v], upper: [h, s, v]} (OpenCV HSV, H 0-179; lower H > upper H wraps round red)"
+      drawn_roi: {anyOf: [{type: array, items: {type: integer}, minItems: 4, maxItems: 4}, {type: "null"}], description: "[x, y, w, h] frame region holding the drawing, the size of skeletonize.roi (null - that roi)"}
+      reference_roi: {anyOf: [{type: array, items: {type: integer}, minItems: 4, maxItems: 4}, {type: "null"}], description: "[x, y, w, h] region with the same picture undrawn (pixels unchanged from it are not drawing)"}
+      start: {anyOf: [{type: string, enum: [hub]}, {$ref: "#/$defs/point"}], description: "order of each drawn curve: from the hub where the curves meet, or from the end nearest a first-frame point [x, y]"}
+      blur: {type: integer, minimum: 1, description: "box filter undoing the GIF dithering, px"}
+      bridge: {type: integer, minimum: 0, description: "closes gaps of about 2 x bridge px in a drawn line"}
+      min_change: {type: number, minimum: 0, description: "with reference_roi: smallest colour change of a drawn pixel (sum over B, G, R)"}
+      min_pixels: {type: integer, minimum: 1}
+
   case:
     type: object
     additionalProperties: false
@@ -139,11 +195,23 @@ $defs:
       memory: {$ref: "#/$defs/memory"}
       figures:
         type: array
-        items: {type: string, enum: [fig1, fig2a, fig2b, body, fig3, fig4, 3d, generic]}
+        items: {type: string, enum: [fig1, fig2a, fig2b, body, fig3, fig4, 3d, generic, agreement, kinematics, arms]}
         default: [generic]
         description: >
           figures made for this case (fig1..fig4 - the paper's; body - snapshots and dynamics of one
           body; 3d - two-camera cases; generic - coordinates, curvature kymograph, quality)
+      export:
+        type: array
+        items: {type: string, enum: [dlc, sleap, nwb, movement]}
+        default: []
+        description: >
+          exports of the skeleton into results/<case>/export/ (sss.export; docs/formats.md, Exports):
+          dlc (DeepLabCut CSV + HDF5), sleap (analysis HDF5), nwb (ndx-pose), movement (netCDF)
+      export_points:
+        type: [integer, "null"]
+        minimum: 2
+        default: 20
+        description: keypoints per curve in the exports, equally spaced basal to tip (null - all)
       overlay:
         type: object
         additionalProperties: false
@@ -151,6 +219,7 @@ $defs:
         properties:
           max_frames: {type: [integer, "null"], minimum: 1, default: null, description: "first frames drawn (null - all)"}
           scale: {type: integer, minimum: 1, default: 1, description: "upscaling of the overlay video"}
+      agreement: {$ref: "#/$defs/agreement"}
       snapshots:
         type: integer
         minimum: 1

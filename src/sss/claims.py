@@ -1,7 +1,8 @@
 """results/claims.md: each quantitative claim of the paper next to this run's number, from the tables.
 
 Every number here is computed from the CSV tables the workflow writes (capacity.csv, nmse.csv,
-arm_speed_correlation.csv, leading_arm.csv, table1.csv, error.csv); nothing is typed in by hand.
+arm_speed_correlation.csv, leading_arm.csv, table1.csv, error.csv, placement.csv); nothing is typed
+in by hand.
 A claim whose table is absent (its case is not in the config) is listed as "not run".
 """
 from __future__ import annotations
@@ -77,6 +78,25 @@ def memory_claims(capacity_csv, nmse_csv) -> list[dict]:
     return out
 
 
+def placement_claims(placement_csv) -> list[dict]:
+    """Sensor placement (issue 13, beyond the paper): how many greedy-placed and how many evenly spaced
+    skeleton sensors reach the capacity of the actual bend sensors (sss.analysis.placement)."""
+    from .analysis.placement import sensors_matched, surrogate_rank_correlation
+
+    t = pd.read_csv(placement_csv)
+    m = sensors_matched(t)
+    if not m["n_sensors"]:
+        return []
+    rho = surrogate_rank_correlation(t)["within_k_mean"]
+    return [dict(claim=f"placement: fewer greedy-placed skeleton sensors than evenly spaced ones match the "
+                       f"{m['n_sensors']} bend sensors (issue 13)",
+                 paper="beyond the paper (it draws random subsets)",
+                 run=f"sensors C = {m['sensors']:.2f} bits; reached by {m['greedy']} greedy-placed and "
+                     f"{m['even']} evenly spaced positions (of k <= {int(t['k'].max())}); surrogate vs exact "
+                     f"rank correlation {rho:.2f}",
+                 holds=bool(m["greedy"] is not None and (m["even"] is None or m["greedy"] <= m["even"])))]
+
+
 def movement_claims(arms_csv, leading_csv, expected_switch=500, tolerance=100) -> list[dict]:
     """Fig. 2B claims: arms #1/#3 and #2/#4 speed-correlated; leading arm #2 then #3 from ~frame 500."""
     corr = pd.read_csv(arms_csv, index_col=0).to_numpy()
@@ -146,12 +166,18 @@ def collect(tables: dict) -> pd.DataFrame:
         kind, _, case = key.partition("_")
         if kind == "capacity":
             rows += [dict(case=case, **r) for r in memory_claims(path, tables[f"nmse_{case}"])]
+        elif kind == "placement":
+            rows += [dict(case=case, **r) for r in placement_claims(path)]
         elif kind == "arms":
             rows += [dict(case=case, **r) for r in movement_claims(path, tables[f"leading_{case}"])]
         elif kind == "table1":
             rows += [dict(case="table1", **r) for r in table1_claims(path)]
         elif kind == "stereo":
             rows += [dict(case=case, **r) for r in stereo_claims(path)]
+        elif kind == "agreement":
+            from .agreement import agreement_claims
+
+            rows += [dict(case=case, **r) for r in agreement_claims(case, path)]
     df = pd.DataFrame(rows, columns=["case", "claim", "paper", "run", "holds"])
     df["holds"] = df["holds"].map({True: "yes", False: "NO", None: "n/a"})
     return df

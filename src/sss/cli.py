@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 
 from .errors import InputError
 
@@ -40,7 +42,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="first-frame tip point (once per arm)")
     sk.add_argument("--basal-mode", default="auto",
                     choices=["auto", "end", "max-distance", "fixed-row", "fixed-column", "track"])
-    sk.add_argument("--basal-track", help="CSV frame,x,y of the annotated basal point")
+    sk.add_argument("--basal-track", help="annotated basal point: CSV frame,x,y, DeepLabCut CSV/H5 or SLEAP "
+                                          "analysis HDF5")
+    sk.add_argument("--track-point", help="keypoint of a DeepLabCut/SLEAP basal track (e.g. snout)")
+    sk.add_argument("--track-min-confidence", type=float, default=0.5,
+                    help="track entries below this confidence count as missing")
     sk.add_argument("--threshold", type=_threshold, default="otsu", help="grey level, 'otsu' or 'triangle'")
     sk.add_argument("--polarity", default="auto", choices=["auto", "dark", "bright"])
     sk.add_argument("--background", default="none", choices=["none", "median", "mog2"])
@@ -52,7 +58,9 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--n-points", type=int, default=1000, help="points per curve N_dim")
     sk.add_argument("--epsilon", type=float, default=20.0, help="search radius, px")
     sk.add_argument("--frames", type=_frame_range, help="frame range START:STOP")
-    sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"), help="region of interest")
+    sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"),
+                    help="region of interest, px; every coordinate in and out (--basal, --tip, the basal track, "
+                         "skeleton.npz, frames.csv) is then relative to its top-left corner (X, Y)")
     sk.add_argument("--channel", default="gray", choices=["gray", "blue", "green", "red"])
     sk.add_argument("--workers", type=int, default=None,
                     help="parallel processes for long videos (default: the CPU cores available, at most 4)")
@@ -64,6 +72,14 @@ def _parser() -> argparse.ArgumentParser:
     sy.add_argument("--frames", type=int, help="number of frames (default: the paper's)")
     sy.add_argument("--seed", type=int, default=0)
     sy.add_argument("--quick", action="store_true", help="a short, small version (seconds)")
+
+    ex = sub.add_parser("export", help="a skeleton as DeepLabCut, SLEAP, NWB or movement keypoint tracks",
+                        description="Write SKELETON.npz as keypoints p000.. (basal to tip) per arm; "
+                                    "flagged frames are NaN with confidence 0 (docs/formats.md, Exports).")
+    ex.add_argument("skeleton", help="skeleton.npz of sss skeletonize")
+    ex.add_argument("--to", required=True, choices=["dlc", "sleap", "nwb", "movement"], dest="format")
+    ex.add_argument("-o", "--output", required=True, help="output file (its suffix is the format's own)")
+    ex.add_argument("--points", type=int, help="keypoints per curve, equally spaced (default: all)")
 
     st = sub.add_parser("stereo", help="3D skeletons from a front and a side view")
     st.add_argument("front", help="sss skeletonize output of the front camera")
@@ -79,34 +95,104 @@ def _skeletonize(args) -> None:
     params = SkeletonParams(
         arms=args.arms, basal=tuple(args.basal) if args.basal else None,
         tips=[tuple(t) for t in args.tip] if args.tip else None, basal_mode=args.basal_mode,
-        basal_track=args.basal_track, threshold=args.threshold, polarity=args.polarity,
+        basal_track=args.basal_track, track_point=args.track_point,
+        track_min_confidence=args.track_min_confidence, threshold=args.threshold, polarity=args.polarity,
         background=args.background, alpha=args.alpha, delta=args.delta, smooth=args.smooth,
         smooth_ends=args.smooth_ends,
         n_points=args.n_points, epsilon=args.epsilon, frames=args.frames,
         roi=tuple(args.roi) if args.roi else None, channel=args.channel)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be 1 or more (1: no parallel processes), got {args.workers}")
     workers = args.workers if args.workers is not None else min(4, len(os.sched_getaffinity(0)))
     path = skeletonize_video(args.input, args.outdir, params, progress=not args.no_progress, workers=workers)
     _summary(path)
 
 
 def _summary(path) -> None:
+    import json
+
     import numpy as np
 
     with np.load(path) as data:
-        ok = data["ok"]
+        ok, frame, params = data["ok"], data["frame"], json.loads(str(data["params"]))
     print(f"{path}: {ok.shape[0]} frames x {ok.shape[1]} arm(s), {ok.mean():.1%} ok "
-          f"(flagged frames and reasons in frames.csv)")
+          f"(flagged frames and reasons in frames.csv){_decode_note(frame, params)}")
+
+
+def _decode_note(frame, params) -> str:
+    """What the summary says about damaged frames and a video that ends before its container says."""
+    note = ""
+    if params.get("frames_damaged"):
+        note += f"; {params['frames_damaged']} damaged frame(s) flagged decode_failed"
+    reported, stop = params.get("frames_reported"), (params.get("frames") or [None, None])[1]
+    end = frame[-1] + 1 if len(frame) else (params.get("frames") or [0])[0]
+    if reported is not None and end < min(reported, stop or reported):
+        note += (f"; WARNING: the video ends at frame {end} but its container reports {reported} frames "
+                 "(a cut or damaged file; complete: false)")
+    return note
+
+
+#: longest file name (bytes) on Linux, macOS and Windows file systems
+NAME_MAX = 255
+
+
+def _check_outdir(outdir, source=None) -> None:
+    """Fail before any work when ``outdir`` cannot become a writable directory, or when it is the
+    input image folder (the next run would read the preview.png written there as a frame; a folder
+    inside the input folder is fine, since only the folder's own files are frames)."""
+    from pathlib import Path
+
+    path = Path(outdir).absolute()
+    for part in path.parts:
+        if len(os.fsencode(part)) > NAME_MAX:
+            raise InputError(f"output directory name {part[:40]}... is {len(os.fsencode(part))} bytes long, "
+                             f"over the file system's limit of {NAME_MAX}; choose a shorter -o")
+    existing = path
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(f"output directory {outdir}: {existing} is a file, not a directory; choose another -o")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"output directory {outdir}: cannot write in {existing} (read-only or no permission); "
+                         "choose another -o")
+    if source is not None and Path(source).is_dir() and path.resolve() == Path(source).resolve():
+        raise InputError(f"output directory {outdir} is the input image folder: its preview.png would be read "
+                         "as a frame by the next run; choose another -o (a subfolder is fine)")
+
+
+def _os_error_message(exc: OSError, outdir) -> str:
+    """One line for a file-system failure (a full disk, a directory that turned read-only, ...),
+    saying what is kept when part of a run was written."""
+    from pathlib import Path
+
+    line = f"{exc.strerror or exc}: {exc.filename or outdir}"
+    table = Path(outdir or ".") / "frames.csv"
+    if outdir and table.is_file() and table.stat().st_size:
+        line += f"; the frames done before it are kept in {table}"
+    return line
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    # SIGTERM (kill, a job scheduler) stops a run like Ctrl-C: the frames computed are written
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _interrupt) if in_main else None
     try:
+        if getattr(args, "outdir", None) is not None:
+            _check_outdir(args.outdir, getattr(args, "input", None))
         if args.command == "skeletonize":
             _skeletonize(args)
         elif args.command == "synth":
             from .synth import generate
             generate(args.case, args.outdir, n_frames=args.frames, seed=args.seed, quick=args.quick)
             print(f"wrote {args.case} to {args.outdir}")
+        elif args.command == "export":
+            from .export import export
+            print("wrote " + ", ".join(map(str, export(args.skeleton, args.format, args.output, args.points))))
         elif args.command == "stereo":
             from .stereo import run
             run(args.front, args.side, args.outdir, n_points=args.n_points)
@@ -114,9 +200,17 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"sss: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the file system refused: no space left, no permission, ...
+        print(f"sss: error: {_os_error_message(exc, getattr(args, 'outdir', None))}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
-        print("sss: interrupted (results so far are written)", file=sys.stderr)
+        done = f"; the frames done so far are in {args.outdir}/skeleton.npz (complete: false)" \
+            if args.command == "skeletonize" else ""
+        print(f"sss: interrupted{done}", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 

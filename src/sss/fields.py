@@ -11,6 +11,9 @@ import cv2
 import numpy as np
 import skfmm
 
+#: the largest exponent alpha D of the speed exp(alpha D) (float64 overflows past about 709)
+MAX_EXPONENT = 250.0
+
 #: the value of D on the body boundary (half a pixel beyond the last body pixel centre)
 BOUNDARY_D = 0.5
 
@@ -28,16 +31,17 @@ def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order:
     """
     h, w = mask.shape
     sx, sy = source_xy
+    # the body pixel nearest to the source is inside the front, even on a body one pixel wide
+    row, col = _nearest_body_pixel(mask, sx, sy)  # ValueError when the source is off the body
     # phi: the signed distance to the source disc, needed exactly only near its zero contour
     phi = np.ones((h, w))
     r0, r1 = max(int(sy) - 3, 0), min(int(sy) + 5, h)
     c0, c1 = max(int(sx) - 3, 0), min(int(sx) + 5, w)
     yy, xx = np.ogrid[r0:r1, c0:c1]
     phi[r0:r1, c0:c1] = np.hypot(xx - sx, yy - sy) - 1.0
-    # the body pixel nearest to the source is inside the front, even on a body one pixel wide
-    row, col = _nearest_body_pixel(mask, sx, sy)
     phi[row, col] = min(phi[row, col], -0.25)
-    speed = np.exp(alpha * D, dtype=np.float64)
+    # capped exponent: beyond e^250 the speed's differences are lost to float64 precision anyway
+    speed = np.exp(np.minimum(alpha * D, MAX_EXPONENT), dtype=np.float64)
     T = skfmm.travel_time(np.ma.MaskedArray(phi, ~mask), speed, order=order)
     return np.ma.filled(T, np.nan)
 

@@ -89,6 +89,7 @@ class SkeletonWriter:
     def add(self, index: int, r) -> None:
         """Append one frame (a :class:`sss.skeletonize.FrameResult`)."""
         self.raw.write(np.asarray(r.points, np.float32).tobytes())
+        self.raw.flush()  # on disk before its frames.csv rows: a killed run leaves them consistent
         self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
         for arm in range(self.arms):
             why = r.reasons[arm]
@@ -97,10 +98,14 @@ class SkeletonWriter:
                                f"{r.ms:.2f}"])
         self.csv_file.flush()
 
-    def close(self, fps: float, params: dict) -> Path:
-        """Write skeleton.npz (also after a failure part-way, with what was computed) and return its path."""
+    def close_files(self) -> None:
+        """Close frames.csv and the raw curves (kept: a chunk of a parallel run is read back)."""
         self.raw.close()
         self.csv_file.close()
+
+    def close(self, fps: float, params: dict) -> Path:
+        """Write skeleton.npz (also after a failure part-way, with what was computed) and return its path."""
+        self.close_files()
         n = len(self.records)
         arrays = {**self.records.arrays(), "fps": np.float64(fps), "params": np.array(json.dumps(params))}
         path = self.outdir / "skeleton.npz"
@@ -109,12 +114,12 @@ class SkeletonWriter:
         return path
 
 
-def read_raw_frame(raw_path: Path, k: int, arms: int, n_points: int) -> np.ndarray:
-    """Curves [arms, N, 2] of the k-th frame written to a raw file by :class:`SkeletonWriter`."""
-    count = arms * n_points * 2
-    with open(raw_path, "rb") as f:
-        f.seek(4 * count * k)
-        return np.fromfile(f, np.float32, count).reshape(arms, n_points, 2)
+def open_raw(raw_path: Path, arms: int, n_points: int, frames: int) -> np.ndarray:
+    """The curves [frames, arms, N, 2] of the first ``frames`` frames of a raw file written by
+    :class:`SkeletonWriter` (memory-mapped, read only)."""
+    if frames == 0:
+        return np.empty((0, arms, n_points, 2), np.float32)
+    return np.memmap(raw_path, np.float32, "r", shape=(frames, arms, n_points, 2))
 
 
 def _fmt(xy):
@@ -130,9 +135,11 @@ def _write_npz(path: Path, arrays: dict, raw: tuple) -> None:
             np.lib.format.write_array_header_2_0(
                 out, {"descr": np.lib.format.dtype_to_descr(np.dtype(np.float32)),
                       "fortran_order": False, "shape": shape})
+            left = 4 * int(np.prod(shape))  # a run stopped inside ``add`` may have written one frame more
             with open(raw_path, "rb") as src:
-                while chunk := src.read(1 << 24):
+                while left and (chunk := src.read(min(left, 1 << 24))):
                     out.write(chunk)
+                    left -= len(chunk)
         for key, value in arrays.items():
             with zf.open(f"{key}.npy", "w", force_zip64=True) as out:
                 np.lib.format.write_array(out, np.asanyarray(value))

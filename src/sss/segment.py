@@ -1,8 +1,10 @@
-"""Segmentation: from a grayscale frame to the body mask Omega_t.
+"""Segmentation: from a frame to the body mask Omega_t.
 
-The paper binarises with one threshold; here the threshold may also come from Otsu's method, the
-polarity (dark body on bright background or the reverse) is chosen automatically, and an optional
-background model removes uneven illumination. The mask is the connected component that holds the
+The paper binarises with one threshold. Here the foreground may come from a fixed grey level, Otsu's
+or the triangle method, a hysteresis of a strict core and a lenient, noise-based level (faint parts
+such as a larval zebrafish's tail stay connected to the body), a local (adaptive) threshold, a colour
+range in HSV, a background model, or a mask made by another tool. Include and exclude regions and
+morphological opening / closing clean it up. The mask is the connected component that holds the
 basal point (else the largest), with holes filled because the method assumes a simply connected body.
 """
 from __future__ import annotations
@@ -29,6 +31,8 @@ class Segmentation:
         squared half-width of the body before filling: the body touches itself (a coiled worm),
         rather than showing a little internal texture.
     touches_border : the body reaches the edge of the frame.
+    low_contrast : the body's grey level hardly differs from the background around it (set by the
+        tracker; a noise blob or a blank frame, not a body).
     """
 
     mask: np.ndarray
@@ -37,43 +41,265 @@ class Segmentation:
     largest_hole: int
     touches_border: bool
     self_contact: bool = False
+    low_contrast: bool = False
 
 
-def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None) -> tuple[np.ndarray, str]:
+#: hysteresis: a faint part stands out from the background by at least this fraction of the
+#: core's median contrast (else a clean background's low noise would admit the halo that blur and
+#: compression leave around a high-contrast body)
+FAINT_CONTRAST = 0.25
+
+#: hysteresis: px around the core within which the lenient level adds nothing (see hysteresis_foreground)
+CORE_BAND = 2
+
+#: grey-level methods of :func:`foreground` besides a fixed level
+METHODS = ("otsu", "triangle", "hysteresis", "adaptive")
+
+
+def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None, noise_sigmas: float = 3.0,
+               block: int = 51) -> tuple[np.ndarray, str]:
     """Threshold a frame into foreground (uint8 0/255) and say which polarity was used.
 
     Parameters
     ----------
     gray : uint8 [H, W].
     threshold : a grey level in [0, 255] (the paper's fixed threshold), "otsu" (two classes of
-        similar spread), or "triangle" (a small body on a dominant, uniform background, e.g. a
-        masked background at 0 or a body with its own dark and bright parts).
+        similar spread), "triangle" (a small body on a dominant, uniform background),
+        "hysteresis" (:func:`hysteresis_foreground`: a strict core plus every faint part connected to
+        it above the background's noise) or "adaptive" (:func:`adaptive_foreground`: a local
+        threshold, for uneven light).
     polarity : "dark" (body darker than background), "bright", or "auto": the class that holds
         ``seed_xy`` when it is given and not on the boundary, else the minority class (bodies are
         smaller than backgrounds).
     seed_xy : optional (x, y) point known to lie on the body.
+    noise_sigmas : hysteresis and adaptive: how many robust standard deviations of the background's
+        noise a faint body pixel must stand out by (the core needs twice as many).
+    block : adaptive: side of the local window, px (odd).
     """
-    if threshold in ("otsu", "triangle"):
-        method = cv2.THRESH_OTSU if threshold == "otsu" else cv2.THRESH_TRIANGLE
-        level, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | method)
+    if polarity not in ("auto", "dark", "bright"):
+        raise InputError(f"polarity must be auto, dark or bright, got {polarity!r}")
+    if threshold in ("otsu", "triangle", "hysteresis", "adaptive"):
+        method = cv2.THRESH_TRIANGLE if threshold == "triangle" else cv2.THRESH_OTSU
+        _, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | method)
     else:
-        level, bright = cv2.threshold(gray, float(threshold), 255, cv2.THRESH_BINARY)
+        _, bright = cv2.threshold(gray, float(threshold), 255, cv2.THRESH_BINARY)
     if polarity == "auto":
-        polarity = _auto_polarity(bright, seed_xy)
-    if polarity == "bright":
-        return bright, polarity
-    if polarity == "dark":
-        return cv2.bitwise_not(bright), polarity
-    raise InputError(f"polarity must be auto, dark or bright, got {polarity!r}")
+        polarity = _auto_polarity(bright, seed_xy, gray if threshold in ("hysteresis", "adaptive") else None)
+    if threshold == "hysteresis":
+        return hysteresis_foreground(gray, polarity, noise_sigmas, bright), polarity
+    if threshold == "adaptive":
+        return adaptive_foreground(gray, polarity, noise_sigmas, block), polarity
+    return (bright if polarity == "bright" else cv2.bitwise_not(bright)), polarity
 
 
-def _auto_polarity(bright: np.ndarray, seed_xy) -> str:
-    """The class around ``seed_xy`` when its 3x3 neighbourhood is all one class, else the minority class."""
+def robust_stats(values: np.ndarray, where: np.ndarray | None = None) -> tuple[float, float]:
+    """(median, standard deviation estimated as 1.4826 MAD) of ``values`` (at the pixels of bool
+    ``where``), at least 0.5 grey levels. Images are subsampled 4 x 4: as good, and far cheaper."""
+    values = np.asarray(values, np.float32)
+    if values.ndim == 2 and values.size > 4096:
+        values = values[::4, ::4]
+        where = None if where is None else where[::4, ::4]
+    values = values[where] if where is not None else values.ravel()
+    if values.size == 0:
+        return 0.0, 0.5
+    median = float(np.median(values))
+    return median, max(1.4826 * float(np.median(np.abs(values - median))), 0.5)
+
+
+def _body_bright(gray: np.ndarray, polarity: str) -> np.ndarray:
+    """float32 [H, W] in which the body is brighter than its background (smoothed by a pixel)."""
+    image = cv2.GaussianBlur(gray, (0, 0), 1.0).astype(np.float32)
+    return image if polarity == "bright" else 255.0 - image
+
+
+def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, scale: float = 16.0) -> np.ndarray:
+    """The background under and around the body: a Gaussian of width ``scale`` px of ``image``
+    [H, W] float32 averaging only the pixels outside bool ``exclude`` (normalised convolution),
+    computed at a quarter of the resolution (the background varies slowly); ``fallback`` where no
+    background pixel is near."""
+    h, w = image.shape
+    f = 4 if min(h, w) >= 32 else 1
+    small = (max(w // f, 1), max(h // f, 1))
+    keep = (~exclude).astype(np.float32)
+    weight = cv2.GaussianBlur(cv2.resize(keep, small, interpolation=cv2.INTER_AREA), (0, 0), scale / f)
+    values = cv2.GaussianBlur(cv2.resize(image * keep, small, interpolation=cv2.INTER_AREA), (0, 0), scale / f)
+    background = np.where(weight > 1e-3, values / np.maximum(weight, 1e-3), fallback).astype(np.float32)
+    return cv2.resize(background, (w, h), interpolation=cv2.INTER_LINEAR)
+
+
+def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3.0,
+                          otsu_bright: np.ndarray | None = None) -> np.ndarray:
+    """A strict core and every faint part connected to it (uint8 0/255 [H, W]).
+
+    The core is the Otsu class of the body that also stands out from the frame's grey levels by
+    2 ``noise_sigmas`` robust standard deviations (on a frame with no body, or a body a few pixels
+    large, Otsu splits the background's own noise; this keeps that out). The lenient level is set from
+    the background's own noise: the frame minus its local background (which follows uneven light),
+    noise measured by the median and MAD away from the core. A lenient pixel is kept when its
+    connected region holds core pixels, so a faint tail stays and isolated specks do not.
+    """
+    body = _body_bright(gray, polarity)
+    if otsu_bright is None:
+        _, otsu_bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    otsu_body = (otsu_bright > 0) if polarity == "bright" else (otsu_bright == 0)
+    level, spread = robust_stats(body)
+    core = otsu_body & (body > level + 2 * noise_sigmas * spread)
+    near_core = cv2.dilate(core.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    residual = body - local_background(body, near_core, level)
+    r_level, r_spread = robust_stats(residual, ~near_core) if (~near_core).any() else (0.0, spread)
+    contrast = float(np.median(residual[core])) - r_level if core.any() else 0.0
+    lenient = (residual > r_level + max(noise_sigmas * r_spread, FAINT_CONTRAST * contrast)) | core
+    connected = keep_connected(lenient, core) > 0
+    # the core keeps its own outline: the lenient level adds only what reaches beyond a band of
+    # CORE_BAND px around it (a faint tail, a fin), with the lenient pixels that join it to the
+    # core, so a blurred or noisy edge does not fatten the body
+    band = 2 * CORE_BAND + 1
+    near = cv2.dilate(core.view(np.uint8), np.ones((band, band), np.uint8)).view(bool)
+    beyond = connected & ~near
+    if not beyond.any():
+        return core.astype(np.uint8) * 255
+    joins = connected & near & cv2.dilate(beyond.view(np.uint8), np.ones((band + 2, band + 2), np.uint8)).view(bool)
+    return (core | beyond | joins).astype(np.uint8) * 255
+
+
+def keep_connected(candidates: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """uint8 0/255: the 4-connected regions of bool ``candidates`` that hold a pixel of bool ``seeds``."""
+    n, labels = cv2.connectedComponents(candidates.view(np.uint8), connectivity=4)
+    if n <= 1 or not seeds.any():
+        return np.zeros(candidates.shape, np.uint8)
+    keep = np.zeros(n, np.uint8)
+    keep[labels[seeds & candidates]] = 255
+    keep[0] = 0
+    return keep[labels]
+
+
+def adaptive_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3.0, block: int = 51) -> np.ndarray:
+    """Local threshold (uint8 0/255): a pixel is body when it stands out from the Gaussian mean of its
+    ``block`` x ``block`` neighbourhood by ``noise_sigmas`` robust standard deviations of the frame's
+    local contrast (so the offset follows the noise, not a hand-set grey level)."""
+    body = _body_bright(gray, polarity)
+    block = max(3, block | 1)
+    local = cv2.GaussianBlur(body, (block, block), 0)
+    level, spread = robust_stats(body - local)
+    return ((body - local) > level + noise_sigmas * spread).astype(np.uint8) * 255
+
+
+def faint_extension(gray: np.ndarray, seg: "Segmentation", ends: np.ndarray, directions: np.ndarray,
+                    reach: float, polarity: str, noise_sigmas: float = 3.0) -> bool:
+    """True when a faint part of the body continues beyond one of ``ends`` [k, 2] (x, y, frame px)
+    by more than ``reach`` px along its outward unit ``directions`` [k, 2]: a lenient hysteresis of
+    the raw frame ``gray`` connects a region to the mask ``seg`` that starts at the end and reaches
+    that far ahead (a larva's tail that a global threshold dropped). Regions beside the body (fins,
+    debris next to it) do not count: only what starts at an end and lies ahead of it.
+    """
+    ends, directions = np.asarray(ends, float).reshape(-1, 2), np.asarray(directions, float).reshape(-1, 2)
+    if not (np.isfinite(ends).all() and np.isfinite(directions).all()):
+        return False
+    H, W = gray.shape
+    x0, y0, x1, y1 = seg.box
+    grow = int(reach) + 8
+    X0, Y0, X1, Y1 = max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+    body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)
+    body[y0 - Y0:y1 - Y0, x0 - X0:x1 - X0] = seg.mask
+    lenient = hysteresis_foreground(gray[Y0:Y1, X0:X1], polarity, noise_sigmas) > 0
+    region = keep_connected(lenient | body.view(bool), body.view(bool)) > 0
+    extra = region & ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
+    if not extra.any():
+        return False
+    # a faint part is fainter than the body: a piece as contrasted as the body is another object
+    # (debris) that the lenient level merely joins to it
+    window = gray[Y0:Y1, X0:X1].astype(np.float32)
+    contrast = window - float(np.median(window[~region])) if (~region).any() else window
+    contrast = contrast if polarity == "bright" else -contrast
+    faint_limit = 0.5 * float(np.median(contrast[body.view(bool)]))
+    _, labels = cv2.connectedComponents(extra.view(np.uint8), connectivity=8)
+    ys, xs = np.nonzero(extra)
+    pieces = labels[ys, xs]
+    for (ex, ey), (dx, dy) in zip(ends - (X0, Y0), directions):
+        for label in np.unique(pieces[np.hypot(xs - ex, ys - ey) < 6.0]):
+            piece = pieces == label
+            if np.percentile(contrast[ys[piece], xs[piece]], 90) >= faint_limit:
+                continue
+            if ((xs[piece] - ex) * dx + (ys[piece] - ey) * dy).max() > reach:
+                return True
+    return False
+
+
+# -- regions, colour and morphology ------------------------------------------------------------
+
+def region_mask(shape, include=None, exclude=None) -> np.ndarray | None:
+    """Bool [H, W]: the pixels that may be body, or None when no region is given.
+
+    ``include`` and ``exclude`` are lists of regions in pixels: a rectangle [x, y, w, h] or a polygon
+    [[x, y], [x, y], [x, y], ...]. With ``include`` only pixels inside an include region may be body;
+    pixels inside an exclude region never are (burned-in text, a dish rim, a cylinder in the flow).
+    """
+    if not include and not exclude:
+        return None
+    allowed = np.zeros(shape, np.uint8) if include else np.ones(shape, np.uint8)
+    for regions, value in ((include or [], 1), (exclude or [], 0)):
+        for region in regions:
+            cv2.fillPoly(allowed, [_polygon(region)], value)
+    return allowed.view(bool)
+
+
+def _polygon(region) -> np.ndarray:
+    """int32 [n, 2] vertices (x, y) of a rectangle [x, y, w, h] or a polygon [[x, y], ...]."""
+    region = np.asarray(region, float)
+    if region.ndim == 1:  # a rectangle: pixel centres x .. x + w - 1
+        x, y, w, h = region
+        region = np.array([[x, y], [x + w - 1, y], [x + w - 1, y + h - 1], [x, y + h - 1]])
+    return np.round(region).astype(np.int32)
+
+
+def hsv_mask(bgr: np.ndarray, lower, upper) -> np.ndarray:
+    """uint8 0/255 [H, W]: the pixels whose HSV colour (OpenCV: H 0-179, S and V 0-255) lies in
+    [lower, upper]. A hue range that wraps round red is given with lower H > upper H."""
+    hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+    lower, upper = np.asarray(lower, np.uint8), np.asarray(upper, np.uint8)
+    if lower[0] <= upper[0]:
+        return cv2.inRange(hsv, lower, upper)
+    low_hue = cv2.inRange(hsv, lower, np.array([179, upper[1], upper[2]], np.uint8))
+    high_hue = cv2.inRange(hsv, np.array([0, lower[1], lower[2]], np.uint8), upper)
+    return cv2.bitwise_or(low_hue, high_hue)
+
+
+def remove_colour(bgr: np.ndarray, lower, upper, radius: int = 3) -> np.ndarray:
+    """``bgr`` with the pixels in the HSV range [lower, upper] (e.g. a line drawn over the body)
+    replaced by inpainting from their surroundings (OpenCV's Telea method)."""
+    drawn = hsv_mask(bgr, lower, upper)
+    if not drawn.any():
+        return bgr
+    drawn = cv2.dilate(drawn, np.ones((3, 3), np.uint8))  # the drawn line's anti-aliased rim
+    return cv2.inpaint(bgr, drawn, radius, cv2.INPAINT_TELEA)
+
+
+def morphology(fg: np.ndarray, opening: int = 0, closing: int = 0) -> np.ndarray:
+    """uint8 0/255 ``fg`` opened (removes parts thinner than ``opening`` px, e.g. fins) and then
+    closed (bridges gaps narrower than ``closing`` px) with elliptical kernels."""
+    for size, op in ((opening, cv2.MORPH_OPEN), (closing, cv2.MORPH_CLOSE)):
+        if size and size > 1:
+            fg = cv2.morphologyEx(fg, op, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+    return fg
+
+
+def _auto_polarity(bright: np.ndarray, seed_xy, gray: np.ndarray | None = None) -> str:
+    """The class around ``seed_xy`` when its 3x3 neighbourhood is all one class; else, given the
+    frame ``gray``, the side of its grey levels with more pixels far (6 robust standard deviations)
+    from the median (a small body on a noisy background, where Otsu splits the noise itself); else
+    the minority class."""
     if seed_xy is not None:
         x, y = int(round(seed_xy[0])), int(round(seed_xy[1]))
         window = bright[max(y - 1, 0):y + 2, max(x - 1, 0):x + 2]
         if window.size and (window.min() == window.max()):
             return "bright" if window[0, 0] else "dark"
+    if gray is not None:
+        level, spread = robust_stats(gray)
+        sample = gray[::2, ::2]
+        dark = np.count_nonzero(sample < level - 6 * spread)
+        light = np.count_nonzero(sample > level + 6 * spread)
+        if dark != light:
+            return "dark" if dark > light else "bright"
     return "bright" if cv2.countNonZero(bright) < bright.size / 2 else "dark"
 
 
@@ -88,8 +314,9 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     """
     ox, oy = origin
     H, W = frame_shape or fg.shape
-    # 4-connectivity: the fast-marching stencil cannot cross a diagonal-only link
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
+    # 8-connected components, then 4-connected parts (the fast-marching stencil cannot cross a
+    # diagonal-only link; see _four_connected)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
     if n <= 1:
         return None
     areas = stats[1:, cv2.CC_STAT_AREA]
@@ -111,6 +338,8 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     component = np.zeros((y1 - y0, x1 - x0), bool)
     component[max(oy - y0, 0):max(oy - y0, 0) + window.shape[0],
               max(ox - x0, 0):max(ox - x0, 0) + window.shape[1]] = window
+    seed_in_box = None if seed_xy is None else (seed_xy[0] - x0, seed_xy[1] - y0)
+    component = _four_connected(component, seed_in_box)
     filled = fill_holes(component)
     area = int(np.count_nonzero(filled))
     hole = _largest_hole(filled & ~component)
@@ -119,6 +348,38 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
         half_width = cv2.distanceTransform(component.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max()
         contact = hole > 4 * float(half_width) ** 2
     return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact)
+
+
+def _four_connected(component: np.ndarray, seed_xy=None) -> np.ndarray:
+    """The 4-connected body of an 8-connected ``component`` (bool).
+
+    Its 4-connected part that holds ``seed_xy`` (else the largest), when that part is at least two
+    thirds of it: specks touching the body only at a corner are left out, as before. Else the body is
+    thin enough to be split by its own diagonal steps (a body one pixel wide), and the whole
+    component is bridged at every diagonal-only link instead.
+    """
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(component.view(np.uint8), connectivity=4)
+    if n <= 2:
+        return component
+    label = _label_near(labels, seed_xy, radius=3) if seed_xy is not None else 0
+    label = label or 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    if stats[label, cv2.CC_STAT_AREA] >= 2 / 3 * stats[1:, cv2.CC_STAT_AREA].sum():
+        return labels == label
+    return bridge_diagonals(component)
+
+
+def bridge_diagonals(mask: np.ndarray) -> np.ndarray:
+    """Bool ``mask`` with a pixel added at each diagonal-only link, so that 8-connected parts are
+    4-connected (the pixel above the lower one of the pair)."""
+    a, b, c, d = mask[:-1, :-1], mask[:-1, 1:], mask[1:, :-1], mask[1:, 1:]  # top-left, top-right, ...
+    falling = a & d & ~b & ~c   # a diagonal step down to the right
+    rising = b & c & ~a & ~d    # down to the left
+    if not (falling.any() or rising.any()):
+        return mask
+    out = mask.copy()
+    out[:-1, 1:] |= falling     # fill the top-right pixel of the 2x2 block
+    out[:-1, :-1] |= rising     # fill the top-left pixel
+    return out
 
 
 def _largest_hole(holes: np.ndarray) -> int:
@@ -151,26 +412,64 @@ def fill_holes(mask: np.ndarray) -> np.ndarray:
 
 
 class MedianBackground:
-    """Median background image from frames spread over the video; a frame minus it is the body.
+    """A background image (the median of frames spread over the video, or a user's image file); the
+    body is where a frame differs from it.
 
-    The difference image is rescaled to [0, 255] so the usual thresholds apply; the body is bright
-    in the difference image whatever its polarity in the video.
+    The difference is signed by the body's polarity: a dark body is where the frame is darker than
+    the background. So the ghost that a median leaves where the body often sat (the frame brighter
+    than the background there) is not taken for the body. Calling gives uint8 with the body bright.
     """
 
     def __init__(self, frames: list[np.ndarray]):
         if not frames:
             raise InputError("the median background needs at least one frame")
+        shapes = {f.shape for f in frames}
+        if len(shapes) > 1:
+            raise InputError(f"the median background needs frames of one size; the video has {sorted(shapes)}")
         self.image = np.median(np.stack(frames), axis=0).astype(np.int16)
 
-    def __call__(self, gray: np.ndarray) -> np.ndarray:
-        return np.clip(np.abs(gray.astype(np.int16) - self.image), 0, 255).astype(np.uint8)
+    @classmethod
+    def from_file(cls, path, shape) -> "MedianBackground":
+        """The background image in file ``path`` (grey, or converted to grey), of frame ``shape`` (H, W)."""
+        image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        if image is None:
+            raise InputError(f"cannot read the background image {path} (a png, tif, jpg or bmp file)")
+        if image.shape != tuple(shape):
+            raise InputError(f"the background image {path} is {image.shape[1]}x{image.shape[0]} px but the frames "
+                             f"(after the ROI) are {shape[1]}x{shape[0]}; crop it the same way")
+        return cls([image])
+
+    def polarity(self, gray: np.ndarray) -> str:
+        """"dark" when the frame's strong differences from the background are mostly darker, else "bright"."""
+        difference = gray.astype(np.int16) - self.image
+        level = max(cv2.threshold(np.abs(difference).astype(np.uint8), 0, 255,
+                                  cv2.THRESH_BINARY | cv2.THRESH_OTSU)[0], 1.0)
+        return "dark" if np.count_nonzero(difference < -level) > np.count_nonzero(difference > level) else "bright"
+
+    def __call__(self, gray: np.ndarray, polarity: str = "auto") -> np.ndarray:
+        if gray.shape != self.image.shape:
+            raise InputError(f"a frame of {gray.shape[1]}x{gray.shape[0]} px does not match the background "
+                             f"({self.image.shape[1]}x{self.image.shape[0]}); all frames must have one size")
+        difference = gray.astype(np.int16) - self.image
+        if polarity == "dark":
+            difference = -difference
+        elif polarity != "bright":
+            difference = np.abs(difference)
+        return np.clip(difference, 0, 255).astype(np.uint8)
 
 
 class Mog2Background:
-    """OpenCV's adaptive Gaussian-mixture background model (MOG2); the body is bright in its output."""
+    """OpenCV's adaptive Gaussian-mixture background model (MOG2), primed on frames spread over the
+    video (else its first outputs are all foreground); the body is bright in its output."""
 
-    def __init__(self, history: int = 500):
+    def __init__(self, frames: list[np.ndarray], history: int = 500):
         self.model = cv2.createBackgroundSubtractorMOG2(history=history, detectShadows=False)
+        for _ in range(3):  # a few passes: a short video still gives the model its background
+            for frame in frames:
+                self.model.apply(frame, learningRate=-1)
 
-    def __call__(self, gray: np.ndarray) -> np.ndarray:
+    def polarity(self, gray: np.ndarray) -> str:
+        return "bright"
+
+    def __call__(self, gray: np.ndarray, polarity: str = "auto") -> np.ndarray:
         return self.model.apply(gray)

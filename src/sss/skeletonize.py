@@ -6,25 +6,28 @@ from frame to frame) and writes ``skeleton.npz``, ``frames.csv`` and ``preview.p
 """
 from __future__ import annotations
 
-import csv
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from . import backtrack as bt
 from .curve import curve_length, moving_average, resample
 from .errors import InputError
 from .fields import distance_field, extend_outside, travel_time
-from .segment import MedianBackground, Mog2Background, body_mask, foreground
+from .segment import (METHODS, MedianBackground, Mog2Background, body_mask, faint_extension, foreground,
+                      hsv_mask, morphology, region_mask, remove_colour, robust_stats)
+from .tracks import read_track
 from .tracking import (argmax_in, basal_max_distance, basal_on_line, farthest_tips, snap_inside,
                        track_tips)
-from .video import open_frames
+from .video import IMAGE_SUFFIXES, open_frames
 
 #: reasons that mean an end was lost, not just that the frame looks unusual
-LOST = {"tip_lost", "tip_jump", "basal_jump", "tip_at_search_edge", "backtrack_stalled", "backtrack_step_cap"}
+LOST = {"tip_lost", "tip_jump", "basal_jump", "tip_at_search_edge", "backtrack_stalled", "backtrack_step_cap",
+        "folded"}
 
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
@@ -40,10 +43,30 @@ class SkeletonParams:
         (eq. A3-A4, e.g. an arm hanging from a motor), "track" (read from ``basal_track``), "end"
         (the basal point is an end of the body, for worms and fish with no annotated head), or
         "auto" ("end" for one arm, "max-distance" for several).
-    basal_track : CSV with columns frame, x, y (the annotated basal point; mode "track").
-    threshold : grey level, "otsu" or "triangle" (see :func:`sss.segment.foreground`).
+    basal_track : the annotated basal point (mode "track"): a CSV frame, x, y, a DeepLabCut CSV/H5 or a
+        SLEAP analysis HDF5 (see :func:`sss.tracks.read_track`).
+    track_point : the keypoint of a DeepLabCut/SLEAP basal track (None: the file's only keypoint).
+    track_min_confidence : track entries with a lower confidence count as missing.
+    threshold : grey level, "otsu", "triangle", "hysteresis" (a strict core plus every faint part
+        connected to it that stands out from the background's noise) or "adaptive" (a local threshold
+        for uneven light); see :func:`sss.segment.foreground`.
+    noise_sigmas : hysteresis / adaptive: robust standard deviations of the background's noise a faint
+        body pixel must stand out by (the core twice as many); also the contrast a body needs.
+    adaptive_block : adaptive: side of the local window, px (odd).
     polarity : "auto", "dark" (body darker than background) or "bright".
-    background : "none", "median" (median image of frames spread over the video) or "mog2".
+    background : "none", "median" (median image of frames spread over the video), "mog2" (OpenCV's
+        adaptive mixture model, primed on those frames) or the path of a background image file.
+    colour_range : {"lower": [h, s, v], "upper": [h, s, v]}: the body is the pixels in this OpenCV HSV
+        range (H 0-179) instead of a grey threshold; lower H > upper H wraps round red.
+    remove_colour : {"lower": [h, s, v], "upper": [h, s, v]}: pixels in this HSV range (e.g. an overlay
+        drawn on the video) are inpainted from their surroundings before segmentation.
+    include, exclude : lists of regions, each a rectangle [x, y, w, h] or a polygon [[x, y], ...] in
+        pixels (of the ROI when one is set): only pixels inside an include region may be body;
+        pixels inside an exclude region never are.
+    opening, closing : sizes in px of a morphological opening (removes parts thinner than that, e.g.
+        fins) and closing (bridges narrower gaps) of the foreground; 0 = off.
+    masks : a video, image folder or TIFF of binary masks (any tool's, e.g. a deep segmenter), one per
+        frame, used instead of the segmentation; the curves still refer to the original frames.
     alpha : convexity of the speed F = exp(alpha D) (eq. 1).
     delta : backtracking step, px (Algorithm 1).
     smooth : half-width K of the moving average (eq. 5).
@@ -54,10 +77,15 @@ class SkeletonParams:
     frames : (start, stop) frame range, or None for all.
     roi : (x, y, w, h) region of interest, or None.
     channel : "gray", "blue", "green" or "red".
-    min_area : smallest body, px; smaller components are specks.
+    min_area : smallest body, px; smaller components are specks (and, once the body is known,
+        components under a quarter of its recent area).
     max_length_change : flag a curve whose length differs from the median of the last 9 good frames by
         more than this fraction (a sudden change: an end lost or a coil; slow growth passes).
     max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: epsilon).
+    max_area_change : flag the frame ("area_change") when the mask's area differs from the median of
+        the last 9 good frames by more than this fraction (bodies merging, a body half lost).
+    max_extension : flag the frame ("faint_extension") when the body's faint continuation beyond an end
+        (a lenient hysteresis mask of the raw frame) is longer than this fraction of the curve.
     max_hole_fraction : flag the frame ("self_contact") when hole filling closed a hole larger than
         this fraction of the area and than four times the body's squared half-width (the body
         touches itself, e.g. a coiled worm).
@@ -71,9 +99,20 @@ class SkeletonParams:
     tips: list[tuple[float, float]] | None = None
     basal_mode: str = "auto"
     basal_track: str | None = None
+    track_point: str | None = None
+    track_min_confidence: float = 0.5
     threshold: float | str = "otsu"
+    noise_sigmas: float = 3.0
+    adaptive_block: int = 51
     polarity: str = "auto"
     background: str = "none"
+    colour_range: dict | None = None
+    remove_colour: dict | None = None
+    include: list | None = None
+    exclude: list | None = None
+    opening: int = 0
+    closing: int = 0
+    masks: str | None = None
     alpha: float = 0.5
     delta: float = 0.5
     smooth: int = 4
@@ -86,6 +125,8 @@ class SkeletonParams:
     min_area: int = 50
     max_length_change: float = 0.25
     max_tip_jump: float | None = None
+    max_area_change: float = 0.35
+    max_extension: float = 0.1
     max_hole_fraction: float = 0.02
     stop_distance: float = 2.0
     fmm_order: int = 2
@@ -100,28 +141,50 @@ class SkeletonParams:
             if not ok:
                 raise InputError(f"parameter {name}={getattr(self, name)!r}: {what}")
 
-        need(_is_int(self.arms) and self.arms >= 1, "arms", "must be an integer >= 1")
+        need(_is_int(self.arms) and 1 <= self.arms <= 64, "arms", "must be an integer in [1, 64]")
         need(self.basal_mode in BASAL_MODES, "basal_mode", f"must be one of {', '.join(BASAL_MODES)}")
         need(self.polarity in ("auto", "dark", "bright"), "polarity", "must be auto, dark or bright")
-        need(self.background in ("none", "median", "mog2"), "background", "must be none, median or mog2")
-        need(self.threshold in ("otsu", "triangle") or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
-             "threshold", "must be 'otsu', 'triangle' or a grey level in [0, 255]")
-        for name in ("alpha", "delta", "epsilon", "stop_distance", "max_length_change", "max_hole_fraction"):
-            need(_is_number(getattr(self, name)) and getattr(self, name) > 0, name, "must be a positive number")
-        need(_is_int(self.smooth) and self.smooth >= 0, "smooth", "must be an integer >= 0")
+        need(self.background in ("none", "median", "mog2") or (isinstance(self.background, str) and
+             Path(self.background).suffix.lower() in IMAGE_SUFFIXES), "background",
+             "must be none, median, mog2 or the path of a background image (png, tif, jpg, bmp)")
+        need(self.threshold in METHODS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
+             "threshold", f"must be {', '.join(repr(m) for m in METHODS)} or a grey level in [0, 255]")
+        # bounds: beyond them the method is meaningless or the numbers overflow (exp(alpha D))
+        for name, low, high, what in BOUNDS:
+            value = getattr(self, name)
+            need(_is_number(value) and low < value <= high, name, f"must be a number in ({low:g}, {high:g}]: {what}")
+        need(_is_int(self.smooth) and 0 <= self.smooth <= 1000, "smooth", "must be an integer in [0, 1000]")
         need(self.smooth_ends in ("reflect", "clamp"), "smooth_ends", "must be reflect or clamp")
-        need(_is_int(self.n_points) and self.n_points >= 2, "n_points", "must be an integer >= 2")
-        need(_is_int(self.min_area) and self.min_area >= 1, "min_area", "must be an integer >= 1")
+        need(_is_int(self.n_points) and 2 <= self.n_points <= 100_000, "n_points", "must be an integer in [2, 100000]")
+        need(_is_int(self.min_area) and 1 <= self.min_area <= 10**8, "min_area", "must be an integer in [1, 1e8]")
+        need(_is_int(self.adaptive_block) and 3 <= self.adaptive_block <= 1001 and self.adaptive_block % 2,
+             "adaptive_block", "must be an odd integer in [3, 1001]")
+        for name in ("opening", "closing"):
+            need(_is_int(getattr(self, name)) and 0 <= getattr(self, name) <= 201, name,
+                 "must be an integer size in px in [0, 201] (0 = off)")
         need(self.fmm_order in (1, 2), "fmm_order", "must be 1 or 2")
-        need(self.max_tip_jump is None or (_is_number(self.max_tip_jump) and self.max_tip_jump > 0),
-             "max_tip_jump", "must be a positive number or null")
+        need(self.max_tip_jump is None or (_is_number(self.max_tip_jump) and 0 < self.max_tip_jump <= 1e4),
+             "max_tip_jump", "must be a number in (0, 10000] px or null")
+        for name in ("colour_range", "remove_colour"):
+            need(getattr(self, name) is None or _is_hsv_range(getattr(self, name)), name,
+                 "must be {lower: [h, s, v], upper: [h, s, v]} with h in [0, 179], s and v in [0, 255]")
+        for name in ("include", "exclude"):
+            need(getattr(self, name) is None or (isinstance(getattr(self, name), (list, tuple)) and
+                 all(_is_region(r) for r in getattr(self, name))), name,
+                 "must be a list of regions: [x, y, w, h] rectangles or [[x, y], [x, y], [x, y], ...] polygons")
+        need(self.masks is None or isinstance(self.masks, str), "masks",
+             "must be the path of a video, image folder or TIFF of binary masks")
         need(self.basal is None or _is_point(self.basal), "basal", "must be [x, y] in pixels")
         if self.tips is not None:
             need(isinstance(self.tips, (list, tuple)) and all(_is_point(t) for t in self.tips),
                  "tips", "must be a list of [x, y] points")
             need(len(self.tips) == self.arms, "tips", f"must hold one point per arm ({self.arms})")
         need(self.basal_mode != "track" or self.basal_track, "basal_track",
-             "basal_mode 'track' needs a CSV file with columns frame, x, y")
+             "basal_mode 'track' needs a track file (CSV frame,x,y, DeepLabCut or SLEAP)")
+        need(self.track_point is None or (isinstance(self.track_point, str) and self.track_point.strip()),
+             "track_point", "must be a keypoint name of the basal track file, or null")
+        need(_is_number(self.track_min_confidence) and 0 <= self.track_min_confidence <= 1,
+             "track_min_confidence", "must be a number in [0, 1]")
         need(self.roi is None or (len(self.roi) == 4 and all(_is_int(v) for v in self.roi)), "roi",
              "must be [x, y, w, h] integers")
 
@@ -138,6 +201,35 @@ class SkeletonParams:
         if unknown:
             raise InputError(f"unknown skeletonize parameter(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}")
         return cls(**values)
+
+
+#: (name, exclusive low, high, what the bound is for) of the real-valued parameters
+BOUNDS = [
+    ("alpha", 0, 10, "F = exp(alpha D) spans more than float64 beyond that on thick bodies"),
+    ("delta", 0, 10, "a backtracking step, px"),
+    ("epsilon", 0, 1e4, "a search radius, px"),
+    ("stop_distance", 0, 100, "px"),
+    ("noise_sigmas", 0, 50, "standard deviations of the background noise"),
+    ("max_length_change", 0, 10, "a fraction of the recent length"),
+    ("max_area_change", 0, 100, "a fraction of the recent area"),
+    ("max_extension", 0, 10, "a fraction of the curve's length"),
+    ("max_hole_fraction", 0, 1, "a fraction of the body's area"),
+]
+
+
+def _is_hsv_range(v) -> bool:
+    if not isinstance(v, dict) or set(v) != {"lower", "upper"}:
+        return False
+    limits = (179, 255, 255)
+    return all(isinstance(v[k], (list, tuple)) and len(v[k]) == 3 and
+               all(_is_number(c) and 0 <= c <= m for c, m in zip(v[k], limits)) for k in ("lower", "upper"))
+
+
+def _is_region(v) -> bool:
+    """[x, y, w, h] with w, h > 0, or a polygon of 3 or more [x, y] points."""
+    if isinstance(v, (list, tuple)) and len(v) == 4 and all(_is_number(c) for c in v):
+        return v[2] > 0 and v[3] > 0
+    return isinstance(v, (list, tuple)) and len(v) >= 3 and all(_is_point(p) for p in v)
 
 
 def _is_number(v) -> bool:
@@ -182,33 +274,106 @@ class Tracker:
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
         self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
         self.polarity = params.polarity
+        self.raw_polarity = None if self.uses_image_threshold() else params.polarity
         self.background = None
         self.recent_lengths = [deque(maxlen=9) for _ in range(params.arms)]
+        self.recent_areas = deque(maxlen=9)
         self.start_points = None
         self.last_box = None
+        self.last_curve = None  # mode "end": the previous frame's curve, when it was good
+        self._allowed = {}      # frame shape -> bool mask of the include / exclude regions
+
+    def uses_image_threshold(self) -> bool:
+        """The mask comes from a grey threshold of the frame itself (not a colour range, a background
+        model or an external mask), so the frame's polarity is the one the threshold used."""
+        p = self.p
+        return p.colour_range is None and p.masks is None and p.background == "none"
 
     # -- segmentation ------------------------------------------------------------------------
-    def segment(self, gray):
-        """The body mask, searched first in a window around the previous body (fast), else everywhere."""
+    def grey(self, frame: np.ndarray):
+        """(grey uint8 [H, W], the BGR frame or None): overlay colours removed, the channel picked."""
+        if frame.ndim == 2:
+            return frame, None
+        p = self.p
+        if p.remove_colour:
+            frame = remove_colour(frame, p.remove_colour["lower"], p.remove_colour["upper"])
+        index = {"blue": 0, "green": 1, "red": 2}.get(p.channel)
+        gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if index is None else np.ascontiguousarray(frame[:, :, index])
+        return gray, frame
+
+    def segment(self, gray, bgr=None, given=None):
+        """The body mask, searched first in a window around the previous body (fast), else everywhere.
+
+        ``bgr`` is the colour frame (for a colour range), ``given`` an external mask [H, W] (any
+        non-zero pixel is body) that replaces the segmentation.
+        """
         p = self.p
         image, polarity = gray, self.polarity
         if self.background is not None:
-            image, polarity = self.background(gray), "bright"
+            if self.polarity == "auto":
+                self.polarity = self.background.polarity(gray)
+            image, polarity = self.background(gray, self.polarity), "bright"
         seed = self._seed_point()
         window = self._search_window(gray.shape)
+        min_area = max(p.min_area, int(0.25 * np.median(self.recent_areas))) if self.recent_areas else p.min_area
         if window is not None:
-            x0, y0, x1, y1 = window
-            fg, _ = foreground(image[y0:y1, x0:x1], p.threshold, polarity, None)
-            seg = body_mask(fg, seed, min_area=p.min_area, origin=(x0, y0), frame_shape=gray.shape,
+            fg, _ = self._foreground(image, bgr, given, polarity, None, window)
+            seg = body_mask(fg, seed, min_area=min_area, origin=window[:2], frame_shape=gray.shape,
                             hole_fraction=p.max_hole_fraction)
             if seg is not None and _inside(seg.box, window, gray.shape):
                 self.last_box = seg.box
-                return seg
-        fg, used = foreground(image, p.threshold, polarity, seed)
-        if self.polarity == "auto" and self.background is None:
-            self.polarity = used  # decided once, on the first frame
-        seg = body_mask(fg, seed, min_area=p.min_area, hole_fraction=p.max_hole_fraction)
+                return self._with_contrast(seg, image, polarity, given)
+        fg, used = self._foreground(image, bgr, given, polarity, seed, None)
+        if self.polarity == "auto" and self.uses_image_threshold():
+            self.polarity = self.raw_polarity = used  # decided once, on the first frame
+        seg = body_mask(fg, seed, min_area=min_area, hole_fraction=p.max_hole_fraction)
         self.last_box = None if seg is None else seg.box
+        return None if seg is None else self._with_contrast(seg, image, used, given)
+
+    def _foreground(self, image, bgr, given, polarity, seed, window):
+        """(uint8 0/255 foreground of ``window`` (x0, y0, x1, y1; None: the frame), polarity used)."""
+        p = self.p
+        x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
+        if given is not None:
+            fg, used = (given[y0:y1, x0:x1] > 0).astype(np.uint8) * 255, polarity
+        elif p.colour_range is not None:
+            if bgr is None:
+                raise InputError("colour_range needs colour frames; the input is greyscale (use a threshold)")
+            fg, used = hsv_mask(bgr[y0:y1, x0:x1], p.colour_range["lower"], p.colour_range["upper"]), polarity
+        else:
+            fg, used = foreground(image[y0:y1, x0:x1], p.threshold, polarity, seed, p.noise_sigmas,
+                                  p.adaptive_block)
+        allowed = self._regions(image.shape)
+        if allowed is not None:
+            fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
+        return morphology(fg, p.opening, p.closing), used
+
+    def _regions(self, shape):
+        if shape not in self._allowed:
+            self._allowed[shape] = region_mask(shape, self.p.include, self.p.exclude)
+        return self._allowed[shape]
+
+    def _with_contrast(self, seg, image, polarity, given):
+        """``seg`` with ``low_contrast`` set when the body's grey level does not stand out from the
+        background around it by ``noise_sigmas`` robust standard deviations (a noise blob, a
+        blank frame). Not judged for external masks and background models (their image is not grey)."""
+        if given is not None or (self.background is not None and not isinstance(self.background, MedianBackground)):
+            return seg
+        x0, y0, x1, y1 = seg.box
+        grow = 8
+        H, W = image.shape
+        X0, Y0, X1, Y1 = max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+        body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)
+        body[y0 - Y0:y1 - Y0, x0 - X0:x1 - X0] = seg.mask
+        around = ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
+        if around.sum() < 16:
+            return seg
+        region = image[Y0:Y1, X0:X1]
+        level, spread = robust_stats(region, around)
+        # the strongest fifth of the mask: hole filling may have added background (a coiled body)
+        values = region[body.view(bool)]
+        contrast = level - np.percentile(values, 20) if polarity == "dark" else np.percentile(values, 80) - level
+        seg.low_contrast = bool(contrast < self.p.noise_sigmas * spread)
         return seg
 
     def _search_window(self, shape):
@@ -226,11 +391,16 @@ class Tracker:
         return None
 
     # -- one frame ----------------------------------------------------------------------------
-    def __call__(self, gray: np.ndarray, index: int) -> FrameResult:
+    def __call__(self, frame: np.ndarray, index: int, given: np.ndarray | None = None) -> FrameResult:
+        """Skeletonize one frame (grey uint8 [H, W], or BGR [H, W, 3] for the colour options);
+        ``given``: an external mask of the frame that replaces the segmentation."""
         p = self.p
-        seg = self.segment(gray)
+        gray, bgr = self.grey(frame)
+        seg = self.segment(gray, bgr, given)
         if seg is None:
             return self._flagged(["empty_mask"])
+        if seg.low_contrast and self.start_points is None:
+            return self._flagged(["low_contrast"], seg)  # no automatic start on a blank or noise frame
         x0, y0 = seg.box[:2]
         offset = np.array([x0, y0], float)
         mask, D = seg.mask, distance_field(seg.mask)
@@ -240,29 +410,74 @@ class Tracker:
                     raise InputError(f"the basal track has no entry for the first frame ({index})")
                 self.basal = np.asarray(self.track[index], float)
             self._start(mask, D, offset, gray.shape)
+        before = self.basal.copy(), self.tips.copy()
         source = self._basal_source(mask, D, offset, index)
-        if source is None and self.mode == "end":
+        restarted = source is None and self.mode == "end"
+        if restarted:
             source = self._restart(mask, D, offset)
         if source is None:
             return self._flagged(["basal_lost"], seg)
-        try:
-            T = travel_time(mask, D, source, p.alpha, p.fmm_order)
-        except ValueError as exc:  # scikit-fmm: no front inside the body
-            return self._flagged([f"travel_time_failed ({exc})"], seg)
-        T, T_raw = extend_outside(T, mask), T
+        T_raw = self._travel_time(mask, D, source)
+        if T_raw is None:
+            return self._flagged(["travel_time_failed"], seg)
         if self.mode == "end":
-            result = self._end_to_end(D, T, T_raw, mask, source, seg, offset)
-            if LOST & set(result.reasons[0]):
+            result = self._end_to_end(D, T_raw, mask, source, seg, offset)
+            if not restarted and LOST & set(result.reasons[0]):
                 # tracking slipped (after a coil, a fast turn): find both ends afresh, once
                 source = self._restart(mask, D, offset)
-                if source is not None:
-                    T_raw = travel_time(mask, D, source, p.alpha, p.fmm_order)
-                    result = self._end_to_end(D, extend_outside(T_raw, mask), T_raw, mask, source, seg, offset)
+                T_raw = None if source is None else self._travel_time(mask, D, source)
+                if T_raw is not None:
+                    result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset), True
+            if restarted:  # judge the jump against the last good ends, not the restarted ones
+                result.reasons[0] += [r for r in self._jumps(result.basal, result.tips[0], *before)
+                                      if r not in result.reasons[0]]
+            ends = [(0, -1)]  # both ends of the one curve
         else:
             tips = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
-            result = self._arm_curves(D, T, source, tips, seg, offset)
+            result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset)
+            ends = [(-1,)] * p.arms
+        self._flag_faint_extension(result, gray, seg, ends)
         self._update(result)
         return result
+
+    def _travel_time(self, mask, D, source):
+        """T from ``source`` (box coordinates), or None when no front can start there."""
+        try:
+            T = travel_time(mask, D, source, self.p.alpha, self.p.fmm_order)
+        except ValueError:  # the source is not on the body, or scikit-fmm found no front inside it
+            return None
+        return T if np.isfinite(T).any() else None
+
+    def _jumps(self, basal, tip, last_basal, last_tip) -> list[str]:
+        """basal_jump / tip_jump when an end moved farther than max_tip_jump (or epsilon) from the last good one."""
+        jump = self.p.max_tip_jump or self.p.epsilon
+        return [name for name, now, last in (("basal_jump", basal, last_basal), ("tip_jump", tip, last_tip[0]))
+                if np.hypot(*(now - last)) > jump]
+
+    def _flag_faint_extension(self, result, gray, seg, ends) -> None:
+        """Add ``faint_extension`` to each arm whose curve a faint part of the body continues beyond:
+        the region a lenient hysteresis of the raw frame connects to the mask reaches farther than
+        max_extension of the curve's length ahead of an end (``ends``: per arm, the indices of the
+        curve's points that are body ends). Not needed when the mask is that hysteresis."""
+        p = self.p
+        if p.threshold == "hysteresis" and self.uses_image_threshold():
+            return
+        for arm, why in enumerate(result.reasons):
+            if why or result.lengths[arm] <= 0:
+                continue
+            curve = result.points[arm]
+            k = max(1, len(curve) // 20)
+            points = curve[list(ends[arm])]
+            inward = curve[[k if i == 0 else -1 - k for i in ends[arm]]]
+            outward = (points - inward) / np.maximum(np.hypot(*(points - inward).T), 1e-9)[:, None]
+            if faint_extension(gray, seg, points, outward, result.lengths[arm] * p.max_extension,
+                               self._raw_polarity(gray), p.noise_sigmas):
+                why.append("faint_extension")
+
+    def _raw_polarity(self, gray) -> str:
+        if self.raw_polarity in (None, "auto"):
+            self.raw_polarity = foreground(gray, "hysteresis", "auto", self._seed_point(), self.p.noise_sigmas)[1]
+        return self.raw_polarity
 
     def _flagged(self, reasons: list[str], seg=None):
         """A frame with no curves: every arm flagged with ``reasons``."""
@@ -288,11 +503,12 @@ class Tracker:
         return point
 
     def _frame_flags(self, seg, D):
-        why = []
-        if seg.touches_border:
-            why.append("touches_border")
-        if seg.self_contact:
-            why.append("self_contact")
+        why = [name for name, bad in (("touches_border", seg.touches_border), ("self_contact", seg.self_contact),
+                                      ("low_contrast", seg.low_contrast)) if bad]
+        if self.recent_areas:
+            reference = float(np.median(self.recent_areas))
+            if abs(seg.area - reference) > self.p.max_area_change * reference:
+                why.append("area_change")
         return why
 
     def _path(self, D, T, start, source):
@@ -340,7 +556,7 @@ class Tracker:
         return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area,
                            mask=seg.mask, box=seg.box)
 
-    def _end_to_end(self, D, T, T_raw, mask, source, seg, offset):
+    def _end_to_end(self, D, T_raw, mask, source, seg, offset):
         """Mode "end": the travel time starts in the body's middle, both ends are found like tips
         (identity kept by assignment) and the two backtracked halves are joined through the middle.
 
@@ -348,6 +564,7 @@ class Tracker:
         stretch within the source's depth plus the stop distance is left to the cubic curve.
         """
         p = self.p
+        T = extend_outside(T_raw, mask)
         previous = np.vstack((self.basal, self.tips[0])) - offset
         ends = track_tips(T_raw, mask, previous, p.epsilon)
         why = self._frame_flags(seg, D)
@@ -365,12 +582,38 @@ class Tracker:
         if self._at_search_edge(basal, self.basal) or self._at_search_edge(tip, self.tips[0]):
             why.append("tip_at_search_edge")
         why += self._length_and_jump_flags(0, length, tip)
-        if np.hypot(*(basal - self.basal)) > (p.max_tip_jump or p.epsilon):
+        if np.hypot(*(basal - self.basal)) > (p.max_tip_jump or p.epsilon) or self._basal_hops(curve):
             why.append("basal_jump")
-        if not why or not ({"tip_jump", "basal_jump"} & set(why)):
+        if self._folded(basal, tip, length):
+            why.append("folded")
+        if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = _midpoint(curve)
         return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box)
+
+    def _basal_hops(self, curve) -> bool:
+        """The basal end hops sideways between candidate ends (e.g. between a larva's two eyes)
+        while the body stays put: since the last good frame, relative to the body next to it (the
+        point a tenth of the way along), it moved across the body's axis by more than 6 % of the
+        body's length (and 3 px), while the curve as a whole moved less than 1.5 px (median). Where
+        the body itself moves between frames, a head swinging sideways is ordinary motion and only
+        the epsilon jump test applies."""
+        last = self.last_curve
+        if last is None or np.median(np.hypot(*(curve - last).T)) >= 1.5:
+            return False
+        k = len(curve) // 10
+        axis = curve[k] - curve[0]
+        axis = axis / max(float(np.hypot(*axis)), 1e-9)
+        relative = (curve[0] - last[0]) - (curve[k] - last[k])
+        sideways = abs(relative[0] * axis[1] - relative[1] * axis[0])
+        return bool(sideways > max(3.0, 0.06 * curve_length(curve)))
+
+    def _folded(self, basal, tip, length) -> bool:
+        """Both ends found on the same end of the body: they lie within a few px (a tenth of the
+        recent length), or the curve is under half the recent length."""
+        recent = self.recent_lengths[0]
+        reference = float(np.median(recent)) if recent else length
+        return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference)
 
     def _at_search_edge(self, end, previous) -> bool:
         """The refined end lies on the rim of the search disc: the body's end may lie beyond it.
@@ -401,6 +644,11 @@ class Tracker:
                 self.tips[arm] = result.tips[arm]
             if not why:
                 self.recent_lengths[arm].append(result.lengths[arm])
+        good = not any(result.reasons)
+        if good:
+            self.recent_areas.append(result.mask_area)
+        if self.mode == "end":
+            self.last_curve = result.points[0].copy() if good else None
 
     def _restart(self, mask, D, offset):
         """Mode "end", middle lost: find both ends afresh, keeping the last frame's orientation."""
@@ -419,10 +667,11 @@ class Tracker:
     def _start(self, mask, D, offset, frame_shape):
         """Check the user's first-frame points, or choose them (see :func:`automatic_start`)."""
         x0, y0 = offset.astype(int)
-        if x0 == 0 and y0 == 0 and mask.shape == tuple(frame_shape):
-            seed = "" if self._seed_point() is None else " (does the basal point lie on the background?)"
-            raise InputError(f"the body fills the first frame from edge to edge: the segmentation took the "
-                             f"background for the body{seed}; set --polarity dark or bright, or --threshold")
+        guessed = self.p.polarity == "auto" and self.uses_image_threshold()
+        if guessed and x0 == 0 and y0 == 0 and mask.shape == tuple(frame_shape):
+            raise InputError("the body fills the first frame from edge to edge: the automatic polarity may have "
+                             "taken the background for the body (is the basal point on the body?); set --polarity "
+                             "dark or bright if the body really fills the frame, else a --threshold")
         for name, point in [("basal", self.basal)] + [(f"tip {i + 1}", t) for i, t in enumerate(
                 [] if self.tips is None else self.tips)]:
             if point is not None and self.mode != "track" and snap_inside(D, point - offset, 3.0) is None:
@@ -504,25 +753,6 @@ def anchor_point(D, curve):
 
 # -- the video loop ------------------------------------------------------------------------------
 
-def read_track(path) -> dict[int, tuple[float, float]]:
-    """Annotated basal points from a CSV with columns frame, x, y; linear between annotated frames."""
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"basal track not found: {path} (a CSV with columns frame, x, y)")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    try:
-        data = np.array([[float(r["frame"]), float(r["x"]), float(r["y"])] for r in rows])
-    except (KeyError, ValueError) as exc:
-        raise InputError(f"basal track {path} must have numeric columns frame, x, y ({exc})") from None
-    if len(data) == 0:
-        raise InputError(f"basal track {path} has no rows")
-    data = data[np.argsort(data[:, 0])]
-    frames = np.arange(int(data[0, 0]), int(data[-1, 0]) + 1)
-    xs, ys = np.interp(frames, data[:, 0], data[:, 1]), np.interp(frames, data[:, 0], data[:, 2])
-    return {int(f): (float(x), float(y)) for f, x, y in zip(frames, xs, ys)}
-
-
 def skeletonize_video(source, outdir, params: SkeletonParams | None = None, progress: bool = True,
                       preview: bool = True, workers: int = 1) -> Path:
     """Skeletonize every frame of ``source`` (video, image folder, TIFF, image) into ``outdir``.
@@ -530,65 +760,69 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     Writes skeleton.npz, frames.csv and preview.png (docs/formats.md) and returns the npz path.
     If a frame raises an unexpected error, what was computed so far is still written.
 
+    A KeyboardInterrupt (Ctrl-C; ``sss`` turns SIGTERM into one) also ends with skeleton.npz holding
+    every frame computed, marked ``complete: false``, and is then raised again.
+
     With ``workers`` > 1 a long video is cut into that many consecutive chunks tracked in parallel
-    processes (the fast-marching solver holds the GIL). Each chunk after the first starts with the
-    automatic start a few frames early; on those overlapping frames its arms are matched to the
-    previous chunk's (and, for an end-to-end body, its orientation), so arm identity runs through
-    the whole video. A chunk that cannot be matched is tracked again from the previous chunk's points;
-    a chunk that fails unexpectedly makes the whole video run sequentially (which writes what it
-    computed even if it fails too).
+    processes (the fast-marching solver holds the GIL) and stitched with arm identity and
+    orientation kept across every seam (see :mod:`sss.parallel`).
     """
     params = params or SkeletonParams()
     frames = open_frames(source, params.roi, params.frames, params.channel)
     if params.resolved_mode() == "track":
-        read_track(params.basal_track)  # fail early on a bad track file
+        read_track(params.basal_track, params.track_point, params.track_min_confidence)  # fail early
     background = _background_model(params, source)
-    ranges = _chunk_ranges(frames, workers)
+    from .parallel import chunk_ranges, remove_stale_chunks, track_parallel  # it imports this module
+
+    remove_stale_chunks(outdir)
+    ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
         return _track_range(source, params, frames.start, frames.stop, outdir, background,
                             progress=progress, preview=preview, final=True)["path"]
-    return _track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps)
-
-
-#: frames tracked twice at a chunk boundary, to match the arms of neighbouring chunks
-OVERLAP = 12
-MIN_CHUNK = 400
-
-
-def _chunk_ranges(frames, workers: int):
-    """[(start, stop), ...] consecutive ranges; stop of chunk k is the start of chunk k+1."""
-    n = len(frames)
-    if workers <= 1 or n > 10**9 or n < 2 * MIN_CHUNK:
-        return [(frames.start, frames.start + n if n < 10**9 else frames.stop)]
-    workers = min(workers, n // MIN_CHUNK)
-    edges = [int(e) for e in np.linspace(frames.start, frames.start + n, workers + 1).round()]
-    return list(zip(edges[:-1], edges[1:]))
+    return track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps)
 
 
 def _track_range(source, params, start, stop, outdir, background, progress=True, preview=True,
-                 final=False, counter=None):
-    """Track frames [start, stop) into ``outdir``: skeleton.npz when ``final``, else the raw curves
-    and the per-frame records (a chunk of a parallel run). Returns a summary dict."""
+                 final=False, counter=None, should_stop=None):
+    """Track frames [start, stop) into ``outdir``; returns a summary dict (params, records, raw, dir,
+    complete, error).
+
+    ``final``: write skeleton.npz, also when an error or a KeyboardInterrupt stops the run (raised
+    after writing). Otherwise (a chunk of a parallel run) keep the raw curves and the records, and
+    return what was computed with the exception that stopped it in ``error``. ``should_stop()`` is
+    asked before every frame: True ends the range early (``complete`` false).
+    """
     from tqdm import tqdm
 
     from .output import SkeletonWriter
 
     params = SkeletonParams.from_dict({**asdict(params), "frames": (start, stop)})
-    frames = open_frames(source, params.roi, params.frames, params.channel)
-    track = read_track(params.basal_track) if params.resolved_mode() == "track" else None
+    frames = open_frames(source, params.roi, params.frames, frame_channel(params))
+    masks = MaskReader(params.masks, frames, params) if params.masks else None
+    track = read_track(params.basal_track, params.track_point, params.track_min_confidence) \
+        if params.resolved_mode() == "track" else None
     tracker = Tracker(params, track)
     tracker.background = background
     writer = SkeletonWriter(outdir, params.arms, params.n_points)
-    first, complete = None, False
+    first, complete, error = None, False, None
     try:
-        bar = tqdm(frames, total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
+        bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
                    disable=not progress or len(frames) < 200)
         for index, gray in _prefetch(bar):
+            if should_stop is not None and should_stop():
+                break
             tick = time.perf_counter()
-            result = tracker(gray, index)
+            # a frame in the source that does not decode keeps its row (and the numbering)
+            given = None if masks is None or gray is None else masks.get(index)
+            if gray is None:
+                result = tracker._flagged(["decode_failed"])
+            elif masks is not None and given is None:
+                result = tracker._flagged(["mask_missing"])
+            else:
+                result = tracker(gray, index, given)
             result.ms = 1e3 * (time.perf_counter() - tick)
             writer.add(index, result)
-            if first is None:
+            if first is None and gray is not None:
                 first = (gray, result)
                 if preview:
                     from .plots.preview import save_preview
@@ -596,174 +830,66 @@ def _track_range(source, params, start, stop, outdir, background, progress=True,
             if counter is not None and len(writer.records) % 25 == 0:
                 with counter.get_lock():
                     counter.value += 25
-        complete = True
+        else:
+            complete = True
+    except BaseException as exc:
+        if final:
+            raise
+        error = exc
     finally:
         used = asdict(params)
         used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
-                    source=str(source), complete=complete)
-        summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir)}
+                    source=str(source), complete=complete and not frames.cut_short(), **frames.report())
+        summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir),
+                   "complete": complete, "error": error}
         if final:
             summary["path"] = writer.close(frames.fps, used)
         else:
-            writer.raw.close()
-            writer.csv_file.close()
-    if first is None:
-        raise InputError(f"no frame of {source} could be read in the range {start}:{stop}")
+            writer.close_files()
+    if first is None and complete:
+        summary.update(complete=False, error=InputError(f"no frame of {source} could be read in the "
+                                                        f"range {start}:{stop}"))
+        if final:
+            raise summary["error"]
     return summary
 
 
-_COUNTER = None  # frames done, shared by the chunk workers of a parallel run (for the progress bar)
+def frame_channel(params: SkeletonParams) -> str:
+    """The channel to read frames in: colour ("bgr") when a colour option needs it."""
+    return "bgr" if params.colour_range or params.remove_colour else params.channel
 
 
-def _set_counter(counter):
-    global _COUNTER
-    _COUNTER = counter
+class MaskReader:
+    """External masks (a video, image folder or TIFF of binary masks, one per frame) read in step
+    with the frames: ``get(index)`` is the mask of frame ``index`` (None when the masks end first)."""
 
+    def __init__(self, path, frames, params: SkeletonParams):
+        self.source = open_frames(path, params.roi, (frames.start, frames.stop))
+        if self.source.shape != tuple(frames.shape[:2]):
+            raise InputError(f"the masks in {path} are {self.source.shape[1]}x{self.source.shape[0]} px but the "
+                             f"frames are {frames.shape[1]}x{frames.shape[0]}; give one mask per frame, same size")
+        self.stream = iter(self.source)
+        self.current = (-1, None)
 
-def _chunk_worker(source, params, start, stop, outdir, background, first):
-    """One chunk of a parallel run, in its own process. The first chunk keeps the start points;
-    the others start afresh (keeping the fixed row or column of the basal point)."""
-    if not first:
-        keep_basal = params.resolved_mode() in ("fixed-row", "fixed-column")
-        params = SkeletonParams.from_dict({**asdict(params), "tips": None,
-                                           "basal": params.basal if keep_basal else None})
-    return _track_range(source, params, start, stop, outdir, background, progress=False,
-                        preview=first, counter=_COUNTER)
-
-
-def _track_parallel(source, params, ranges, outdir, background, progress, preview, fps):
-    import multiprocessing as mp
-    import shutil
-    import tempfile
-    from concurrent.futures import ProcessPoolExecutor
-
-    from tqdm import tqdm
-
-    from .output import SkeletonWriter, read_raw_frame
-
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    # the first frame fixes the start points every chunk must agree with (and fails early)
-    probe = _track_range(source, params, ranges[0][0], ranges[0][0] + 1, tempfile.mkdtemp(dir=outdir),
-                         background, progress=False, preview=False)
-    shutil.rmtree(probe["dir"])
-    fixed = {k: probe["params"][k] for k in ("basal", "tips") if probe["params"].get(k) is not None}
-    fixed.update(basal_mode=probe["params"]["basal_mode"], polarity=probe["params"]["polarity"])
-    params = SkeletonParams.from_dict({**asdict(params), **fixed})
-    work = Path(tempfile.mkdtemp(prefix="chunks-", dir=outdir))
-    jobs = [(start if k == 0 else start - OVERLAP, stop) for k, (start, stop) in enumerate(ranges)]
-    total = ranges[-1][1] - ranges[0][0]
-    try:
-        # fork where the platform has it: the workers start at once, with the library already loaded
-        context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-        counter = context.Value("i", 0)
-        with ProcessPoolExecutor(len(jobs), mp_context=context, initializer=_set_counter,
-                                 initargs=(counter,)) as pool:
-            futures = [pool.submit(_chunk_worker, source, params, a, b, work / f"chunk{k}", background,
-                                   k == 0) for k, (a, b) in enumerate(jobs)]
-            with tqdm(total=total, unit="frame", desc="skeletonize", disable=not progress, mininterval=1.0) as bar:
-                while not all(f.done() for f in futures):
-                    time.sleep(0.5)
-                    bar.n = min(counter.value, total)
-                    bar.refresh()
-            chunks = []
-            for k, future in enumerate(futures):
-                try:
-                    chunks.append(future.result())
-                except InputError:
-                    if k == 0:
-                        raise
-                    chunks.append(None)  # e.g. no automatic start on a coiled frame: tracked on below
-                except Exception:  # an unexpected failure: the sequential run writes what it computes
-                    chunks = None
-                    break
-        if chunks is None:
-            return _track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
-                                progress=progress, preview=preview, final=True)["path"]
-        writer = SkeletonWriter(outdir, params.arms, params.n_points)
-        previous = None
-        for k, ((start, stop), chunk) in enumerate(zip(ranges, chunks)):
-            mapping = None if chunk is None else (_identity(previous, chunk, params) if k else _IDENTITY)
-            if mapping is None:  # no match at the boundary: track this chunk on from the last one
-                chunk = _track_range(source, SkeletonParams.from_dict({**asdict(params), **_points_of(
-                    previous["records"][-OVERLAP - 1 if len(previous["records"]) > OVERLAP else -1])}),
-                    start - OVERLAP, stop, work / f"retry{k}", background, progress=False, preview=False)
-                mapping = _IDENTITY
-            for i, record in enumerate(chunk["records"]):
-                if k and record[0] < start:
-                    continue
-                curves = read_raw_frame(chunk["raw"], i, params.arms, params.n_points)
-                writer.add(record[0], _relabel(record, curves, mapping))
-            previous = chunk
-        if preview and (work / "chunk0" / "preview.png").exists():
-            shutil.move(work / "chunk0" / "preview.png", outdir / "preview.png")
-        used = {**chunks[0]["params"], "frames": [ranges[0][0], ranges[-1][1]], "workers": len(ranges),
-                "complete": all(c is not None and c["params"]["complete"] for c in chunks)}
-        return writer.close(fps, used)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-
-
-_IDENTITY = (None, False)
-
-
-def _points_of(record):
-    """First-frame points (for SkeletonParams) from a record of the frame before a chunk."""
-    _, basal, tips, *_ = record
-    return {"basal": tuple(map(float, basal)), "tips": [tuple(map(float, t)) for t in tips]}
-
-
-def _identity(previous, chunk, params, tolerance: float = 3.0):
-    """(arm permutation, flipped) that maps ``chunk``'s arms onto ``previous``'s on their overlap.
-
-    Returns None when no overlapping frame is ok in both, or the match is worse than ``tolerance`` px.
-    """
-    from scipy.optimize import linear_sum_assignment
-
-    if previous is None:
-        return None
-    before = {r[0]: r for r in previous["records"][-3 * OVERLAP:]}
-    for record in chunk["records"][:OVERLAP]:
-        old = before.get(record[0])
-        if old is None or not all(not w for w in old[3]) or not all(not w for w in record[3]):
-            continue
-        cost = np.hypot(*(old[2][:, None] - record[2][None]).transpose(2, 0, 1))
-        rows, perm = linear_sum_assignment(cost)
-        if params.resolved_mode() == "end":
-            straight = np.hypot(*(old[1] - record[1])) + cost[0, 0]
-            flipped = np.hypot(*(old[1] - record[2][0])) + np.hypot(*(old[2][0] - record[1]))
-            if min(straight, flipped) / 2 > tolerance:
-                return None
-            return (None, flipped < straight)
-        if cost[rows, perm].max() > tolerance:
-            return None
-        return (perm, False)
-    return None
-
-
-def _relabel(record, curves, mapping):
-    """A FrameResult from a chunk's record with its arms permuted / its orientation flipped."""
-    index, basal, tips, reasons, lengths, area, ms = record
-    perm, flipped = mapping
-    if perm is not None:
-        curves, tips, lengths = curves[perm], tips[perm], lengths[perm]
-        reasons = [reasons[a] for a in perm]
-    if flipped:
-        curves, basal, tips = curves[:, ::-1], tips[0].copy(), basal[None].copy()
-    return FrameResult(curves, basal, tips, reasons, lengths, area, ms)
+    def get(self, index: int):
+        while self.current[0] < index:
+            self.current = next(self.stream, (np.inf, None))
+        return self.current[1] if self.current[0] == index else None
 
 
 def _background_model(params: SkeletonParams, source):
+    """The background model of ``params.background`` (None for "none"): a median image or MOG2 primed
+    on 50 frames spread over the video, or the user's background image."""
     if params.background == "none":
         return None
-    if params.background == "mog2":
-        return Mog2Background()
     frames = open_frames(source, params.roi, params.frames, params.channel)
+    if params.background not in ("median", "mog2"):
+        return MedianBackground.from_file(params.background, frames.shape)
     count = min(len(frames), 10**6)
     picks = np.unique(np.linspace(frames.start, frames.start + count - 1, 50).astype(int))
     sample = [gray for pick in picks
               for _, gray in open_frames(source, params.roi, (pick, pick + 1), params.channel)]
-    return MedianBackground(sample)
+    return MedianBackground(sample) if params.background == "median" else Mog2Background(sample)
 
 
 def _prefetch(iterable, depth: int = 8):

@@ -2,10 +2,19 @@
 
 Every source yields ``(index, gray)`` pairs where ``gray`` is a uint8 [H, W] image (the chosen
 colour channel, or the luminance), cropped to the region of interest when one is given.
+
+``index`` is the frame's true position in the source, also after damaged frames:
+:meth:`FrameSource.with_damaged` yields ``(index, None)`` for a frame that is in the source but
+cannot be decoded, plain iteration leaves it out. An MJPEG AVI is read through its own index (one
+JPEG per indexed chunk), because FFmpeg's AVI demuxer numbers the packets it finds: after a damaged
+stretch it resynchronises on the next chunk header, and everything after is numbered too low. Other
+videos go through FFmpeg; after a frame it cannot decode, the stream's timestamp says where it goes
+on (exact in containers with timestamps: mkv, mp4, mov).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Iterator
 
@@ -15,7 +24,11 @@ import numpy as np
 from .errors import InputError
 
 IMAGE_SUFFIXES = {".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp", ".pgm"}
-CHANNELS = {"gray": None, "blue": 0, "green": 1, "red": 2}
+CHANNELS = {"gray": None, "blue": 0, "green": 1, "red": 2, "bgr": "all three (colour frames)"}
+#: frame count of a stream that does not report one (raw MJPEG, some network streams)
+UNKNOWN_COUNT = 2**62
+#: consecutive unreadable frames after which an FFmpeg stream counts as ended
+MAX_FAILED_RUN = 32
 
 
 @dataclass
@@ -26,8 +39,11 @@ class FrameSource:
     ----------
     path : the file or folder read.
     fps : frames per second (0.0 when the source does not say, e.g. an image folder).
-    n_frames : number of frames the source reports (may be an estimate for some video codecs).
+    n_frames : number of frames the source reports (may be an estimate for some video codecs; the
+        entries of its index for an MJPEG AVI; UNKNOWN_COUNT for a raw stream).
     shape : (H, W) of the frames as yielded (after the region of interest).
+    decoded, damaged, last_index : frames decoded, frames that would not decode, and the last index
+        of the latest iteration (see :meth:`report` and :meth:`cut_short`).
     """
 
     path: Path
@@ -39,12 +55,45 @@ class FrameSource:
     roi: tuple[int, int, int, int] | None
     channel: str
 
+    decoded: int = 0
+    damaged: int = 0
+    last_index: int | None = None
+
     def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
-        for index, frame in _raw_frames(self.path, self.start, self.stop):
-            yield index, _prepare(frame, self.roi, self.channel)
+        return ((index, gray) for index, gray in self.with_damaged() if gray is not None)
+
+    def with_damaged(self) -> Iterator[tuple[int, np.ndarray | None]]:
+        """Like iteration, plus ``(index, None)`` for each frame of the source that cannot be decoded.
+
+        Counts what it yields in ``decoded``, ``damaged`` and ``last_index`` (see :meth:`report`)."""
+        self.decoded, self.damaged, self.last_index = 0, 0, None
+        for index, frame in _raw_frames(self.path, self.start, self.stop, keep_damaged=True):
+            self.last_index = index
+            if frame is None:
+                self.damaged += 1
+                yield index, None
+            else:
+                self.decoded += 1
+                yield index, _prepare(frame, self.roi, self.channel)
 
     def __len__(self) -> int:
         return max(0, min(self.stop, self.n_frames) - self.start)
+
+    @property
+    def count_known(self) -> bool:
+        """Whether the source says how many frames it holds (a raw stream does not)."""
+        return self.n_frames < UNKNOWN_COUNT
+
+    def cut_short(self) -> bool:
+        """After iterating: the source ended before the frames its container reports (a cut file)."""
+        end = min(self.stop, self.n_frames)
+        return self.count_known and (self.last_index is None or self.last_index + 1 < end)
+
+    def report(self) -> dict:
+        """After iterating: frames_reported (the container's count, None when it has none),
+        frames_decoded and frames_damaged (decode_failed rows) in the range iterated."""
+        return {"frames_reported": int(self.n_frames) if self.count_known else None,
+                "frames_decoded": self.decoded, "frames_damaged": self.damaged}
 
 
 def open_frames(path, roi=None, frames=None, channel="gray") -> FrameSource:
@@ -69,10 +118,14 @@ def open_frames(path, roi=None, frames=None, channel="gray") -> FrameSource:
         raise InputError(f"channel must be one of {sorted(CHANNELS)}, got {channel!r}")
     fps, n_frames = _probe(path)
     start, stop = _frame_range(frames, n_frames)
-    first = next(iter(_raw_frames(path, start, start + 1)), None)
+    if start >= n_frames:
+        raise InputError(f"the frame range starts at frame {start}, after the last frame: {path} has "
+                         f"{n_frames} frames (0:{n_frames})")
+    first = next(iter(_raw_frames(path, start, stop)), None)
     if first is None:
-        raise InputError(f"could not decode any frame of {path} from frame {start} "
-                         "(is it a video OpenCV can read, and is the frame range inside it?)")
+        raise InputError(f"could not decode any frame of {path} in the frame range {start}:"
+                         f"{stop if stop < UNKNOWN_COUNT else ''} (is it a video OpenCV can read? "
+                         f"does it have more than {start} frames?)")
     _, first_frame = first
     if roi is not None:
         roi = _check_roi(roi, first_frame.shape[:2])
@@ -126,25 +179,61 @@ def _probe(path: Path) -> tuple[float, int]:
         count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
     finally:
         cap.release()
+    index = avi_mjpeg_index(path)
+    if index is not None:
+        return fps, len(index)
     # Some containers do not report a count; stream until the decoder stops.
-    return fps, count if count > 0 else 2**62
+    return fps, count if count > 0 else UNKNOWN_COUNT
 
 
-def _raw_frames(path: Path, start: int, stop: int) -> Iterator[tuple[int, np.ndarray]]:
+def _raw_frames(path: Path, start: int, stop: int, keep_damaged: bool = False):
+    """(true index, frame as read) of frames [start, stop); frame None for a damaged frame,
+    which is left out unless ``keep_damaged``."""
+    for index, frame in _source_frames(path, start, stop):
+        if frame is not None or keep_damaged:
+            yield index, frame
+
+
+def _source_frames(path: Path, start: int, stop: int) -> Iterator[tuple[int, np.ndarray | None]]:
     if path.is_dir():
-        for index, file in enumerate(_image_files(path)[start:stop], start):
-            yield index, _read_image(file)
+        files = _image_files(path)
+        yield from _sequence([partial(_read_image, f, must=False) for f in files], start, stop,
+                             [f"image {f}" for f in files], f"the folder's first image {files[0].name}")
     elif _is_multipage_tiff(path):
-        for index in range(start, stop):
-            ok, pages = cv2.imreadmulti(str(path), start=index, count=1, flags=cv2.IMREAD_UNCHANGED)
-            if not ok or not pages:
-                raise InputError(f"cannot read page {index} of {path}")
-            yield index, pages[0]
+        pages = range(cv2.imcount(str(path)))
+        yield from _sequence([partial(_tiff_page, path, k) for k in pages], start, stop,
+                             [f"page {k} of {path}" for k in pages], "its first page")
     elif path.suffix.lower() in IMAGE_SUFFIXES:
         if start == 0:
             yield 0, _read_image(path)
     else:
-        yield from _video_frames(path, start, stop)
+        index = avi_mjpeg_index(path)
+        yield from (_indexed_jpeg_frames(path, index, start, stop) if index is not None
+                    else _video_frames(path, start, stop))
+
+
+def _sequence(readers, start: int, stop: int, names: list[str], first_name: str):
+    """Frames [start, stop) of an image sequence (``readers[k]()`` gives frame k, None when it is
+    unreadable); a frame whose size differs from the first readable frame's is an InputError."""
+    size = None
+    for k in range(start, min(stop, len(readers))):
+        image = readers[k]()
+        if image is not None:
+            size = size or next(im.shape[:2] for im in (read() for read in readers) if im is not None)
+            _check_same_size(image, size, names[k], first_name)
+        yield k, image
+
+
+def _tiff_page(path: Path, page: int) -> np.ndarray | None:
+    ok, pages = cv2.imreadmulti(str(path), start=page, count=1, flags=cv2.IMREAD_UNCHANGED)
+    return pages[0] if ok and pages else None
+
+
+def _check_same_size(image: np.ndarray, size: tuple[int, int], what: str, reference: str) -> None:
+    if image.shape[:2] != tuple(size):
+        (h, w), (H, W) = image.shape[:2], size
+        raise InputError(f"{what} is {w}x{h} px but {reference} is {W}x{H}: every frame of a sequence "
+                         "must have the same size (resize or remove it)")
 
 
 def _capture(path: Path):
@@ -153,36 +242,172 @@ def _capture(path: Path):
 
 
 def _video_frames(path: Path, start: int, stop: int):
+    """Frames [start, stop) through FFmpeg; (index, None) for a frame it could not decode in the middle.
+
+    A stream that cannot seek (a raw MJPEG stream) is read from its start and the frames before
+    ``start`` are discarded, so the indices stay true."""
     cap = _capture(path)
     try:
-        if start:
-            cap.set(cv2.CAP_PROP_POS_FRAMES, start)
-        for index in range(start, stop):
+        if start and not _seek(cap, start):
+            cap.release()
+            cap = _capture(path)
+            if _discard(cap, start) < start:
+                return  # the stream ends before ``start``
+        fps = cap.get(cv2.CAP_PROP_FPS) or 0.0
+        index, failed = start, []
+        while index < stop and len(failed) < MAX_FAILED_RUN:
             ok, frame = cap.read()
             if not ok:
-                return
-            yield index, frame
+                failed.append(index)
+                index += 1
+                continue
+            if failed and fps > 0:  # where the stream resumes, from its timestamp
+                index = max(index, int(round(cap.get(cv2.CAP_PROP_POS_MSEC) * fps / 1000)))
+                failed += range(failed[-1] + 1, min(index, stop))
+            yield from ((k, None) for k in failed)
+            failed = []
+            if index < stop:
+                yield index, frame
+            index += 1
     finally:
         cap.release()
 
 
-def _read_image(file: Path) -> np.ndarray:
+def _seek(cap, start: int) -> bool:
+    """Seek to frame ``start``; False when the stream does not move there (it cannot seek)."""
+    return cap.set(cv2.CAP_PROP_POS_FRAMES, start) and int(cap.get(cv2.CAP_PROP_POS_FRAMES)) == start
+
+
+def _discard(cap, count: int) -> int:
+    """Read and drop up to ``count`` frames; returns how many the stream had."""
+    done, failed = 0, 0
+    while done < count and failed < MAX_FAILED_RUN:
+        if cap.grab():
+            done, failed = done + 1 + failed, 0
+        else:
+            failed += 1
+    return done
+
+
+# -- MJPEG AVI through its own index ----------------------------------------------------------------
+
+MJPEG_CODECS = {b"MJPG", b"mjpg"}
+
+
+def avi_mjpeg_index(path: Path) -> list[tuple[int, int, bytes]] | None:
+    """(file offset of the chunk header, data size, chunk id) of each video frame of an MJPEG AVI, in order,
+    from its idx1 index; None when ``path`` is not an MJPEG AVI with an intact index in a single
+    RIFF chunk (a cut file, an OpenDML file over 1 GB, another codec: FFmpeg reads those)."""
+    if path.suffix.lower() != ".avi":
+        return None
+    try:
+        with open(path, "rb") as f:
+            head = f.read(12)
+            if head[:4] != b"RIFF" or head[8:12] != b"AVI ":
+                return None
+            top = {kind or cid: (offset, size) for cid, offset, size, kind in _chunks(f, 12, f.seek(0, 2))}
+            if b"RIFF" in top or not {b"hdrl", b"movi", b"idx1"} <= top.keys():
+                return None  # no index (a cut file), or OpenDML (AVIX parts the idx1 does not cover)
+            stream = _mjpeg_stream(f, *top[b"hdrl"])
+            if stream is None:
+                return None
+            f.seek(top[b"idx1"][0])
+            entries = np.frombuffer(f.read(top[b"idx1"][1] // 16 * 16), dtype=[
+                ("id", "S4"), ("flags", "<u4"), ("offset", "<u4"), ("size", "<u4")])
+            entries = entries[np.isin(entries["id"], [stream + b"dc", stream + b"db"])]
+            if not len(entries):
+                return None
+            movi = top[b"movi"][0] - 4  # offsets count from the list type 'movi', or from the file start
+            base = movi if _chunk_id_at(f, movi + int(entries["offset"][0])) == entries["id"][0] else 0
+    except OSError:
+        return None
+    return [(base + int(o), int(n), bytes(c)) for o, n, c in zip(entries["offset"], entries["size"], entries["id"])]
+
+
+def _chunks(f, offset: int, end: int):
+    """(chunk id, data offset, data size, LIST type or None) of the RIFF chunks in [offset, end)
+    that fit in it; a LIST's data starts after its type."""
+    while offset + 8 <= end:
+        f.seek(offset)
+        cid, size = f.read(4), int.from_bytes(f.read(4), "little")
+        if offset + 8 + size > end:
+            return
+        if cid == b"LIST":
+            yield cid, offset + 12, size - 4, f.read(4)
+        else:
+            yield cid, offset + 8, size, None
+        offset += 8 + size + (size & 1)
+
+
+def _mjpeg_stream(f, offset: int, size: int) -> bytes | None:
+    """The chunk prefix (b"00", b"01", ...) of the first video stream in the hdrl list, when its
+    codec is MJPEG; else None."""
+    streams = [(o, n) for cid, o, n, kind in _chunks(f, offset, offset + size) if kind == b"strl"]
+    for number, (o, n) in enumerate(streams):
+        parts = {cid: (po, pn) for cid, po, pn, _ in _chunks(f, o, o + n)}
+        if b"strh" not in parts or b"strf" not in parts:
+            return None
+        f.seek(parts[b"strh"][0])
+        kind, handler = f.read(4), f.read(4)
+        if kind != b"vids":
+            continue
+        f.seek(parts[b"strf"][0] + 16)  # BITMAPINFOHEADER.biCompression
+        return b"%02d" % number if {handler, f.read(4)} & MJPEG_CODECS else None
+    return None
+
+
+def _chunk_id_at(f, offset: int) -> bytes:
+    f.seek(offset)
+    return f.read(4)
+
+
+def _indexed_jpeg_frames(path: Path, index, start: int, stop: int):
+    """Frames [start, stop) of an MJPEG AVI, one JPEG per index entry; None for a damaged frame
+    (the chunk header does not match the index, or the JPEG does not decode completely)."""
+    with open(path, "rb") as f:
+        for k in range(start, min(stop, len(index))):
+            offset, size, chunk_id = index[k]
+            f.seek(offset)
+            header = f.read(8)
+            data = f.read(size)
+            whole = (header == chunk_id + size.to_bytes(4, "little") and len(data) == size
+                     and data[:2] == b"\xff\xd8" and data.rstrip(b"\x00")[-2:] == b"\xff\xd9")
+            frame = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if whole else None
+            yield k, frame
+
+
+def _read_image(file: Path, must: bool = True) -> np.ndarray | None:
+    """The image as stored; an unreadable file raises InputError, or gives None unless ``must``."""
     image = cv2.imread(str(file), cv2.IMREAD_UNCHANGED)
-    if image is None:
+    if image is None and must:
         raise InputError(f"cannot read image {file} (corrupt or unsupported format)")
     return image
 
 
 def _prepare(frame: np.ndarray, roi, channel: str) -> np.ndarray:
-    """Crop, pick the channel and bring the frame to uint8 [H, W]."""
+    """Crop, pick the channel and bring the frame to uint8 [H, W] (channel "bgr": [H, W, 3])."""
     if roi is not None:
         x, y, w, h = roi
         frame = frame[y:y + h, x:x + w]
-    if frame.ndim == 3:
-        if frame.shape[2] == 4:
-            frame = frame[:, :, :3]
+    if frame.ndim == 3 and frame.shape[2] == 4:
+        frame = frame[:, :, :3]
+    if channel == "bgr":
+        frame = frame if frame.ndim == 3 else cv2.cvtColor(_to_uint8(frame), cv2.COLOR_GRAY2BGR)
+    elif frame.ndim == 3:
         index = CHANNELS[channel]
         frame = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if index is None else frame[:, :, index]
-    if frame.dtype != np.uint8:
-        frame = cv2.normalize(frame, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-    return np.ascontiguousarray(frame)
+    return np.ascontiguousarray(_to_uint8(frame))
+
+
+def _to_uint8(frame: np.ndarray) -> np.ndarray:
+    """uint8 as it is; other depths stretched over their finite range (NaN and inf count as 0 and as
+    the range's ends, so one hot or broken pixel does not blank the frame)."""
+    if frame.dtype == np.uint8:
+        return frame
+    frame = frame.astype(np.float64)
+    finite = np.isfinite(frame)
+    if not finite.any():
+        return np.zeros(frame.shape, np.uint8)
+    low, high = float(frame[finite].min()), float(frame[finite].max())
+    frame = np.nan_to_num(frame, nan=low, posinf=high, neginf=low)
+    return np.round(255 * (frame - low) / max(high - low, 1e-12)).astype(np.uint8)

@@ -51,6 +51,7 @@ def check_config(config: dict, search_dirs) -> list[str]:
     Checks every case with a video source: the video (and the input/sensor CSVs) exist and can be
     read, the skeletonize parameters are accepted by SkeletonParams, the first-frame points lie
     inside the frame (or the ROI). Synthetic cases are checked for parameters the library rejects.
+    Every case: a frame range within the video, figures it can make (:func:`_case_rule_errors`).
     """
     errors = []
     for name, case in config["cases"].items():
@@ -69,14 +70,17 @@ def check_config(config: dict, search_dirs) -> list[str]:
         elif any(field in source for field in ("input", "sensors")):
             errors.append(f"{key}.source: 'input'/'sensors' belong to a video source; a synthetic "
                           f"case ({source['synth']}) brings its own")
-        try:
-            params = SkeletonParams.from_dict(_tuples(skel)) if "video" in source else None
+        try:  # a synthetic case: the overrides on top of what its generator fixes (e.g. arms)
+            params = SkeletonParams.from_dict(_tuples(skel if "video" in source else
+                                                      {**_synth_stub(source["synth"]), **skel}))
         except InputError as exc:
             errors.append(f"{key}.skeletonize: {exc}")
             continue
         if "memory" in case and "video" in source and "input" not in source:
             errors.append(f"{key}.memory needs source.input (CSV frame,u) for a video source")
-        if params is None or missing:
+        if not missing:
+            errors += _case_rule_errors(key, case, params, frame_count(source, search_dirs))
+        if "video" not in source or missing:
             continue
         size = _frame_size(find_file(source["video"], search_dirs))
         if size is None:
@@ -113,6 +117,274 @@ def schema_errors(config: dict, schema_path) -> list[str]:
             out.append(f"{key} = {e.instance!r}: give exactly one of 'synth' (a generator) or 'video' (a file)")
         else:
             out.append(f"{key} = {e.instance!r}: {e.message}")
+    return out
+
+
+#: case keys a sample-sheet row may set besides the skeletonize keys (and basal_x, basal_y)
+SHEET_CASE_KEYS = ("export", "figures")
+#: fewest frames a fig2b (speed correlations between arms) is computed from
+MIN_FIG2B_FRAMES = 10
+#: fewest arms fig2b compares (the paper's arm pairs #1/#3 and #2/#4)
+MIN_FIG2B_ARMS = 4
+
+
+def yaml_duplicate_keys(path) -> list[str]:
+    """One message per key that appears twice in one mapping of the YAML file ``path``.
+
+    YAML loaders (and so Snakemake's --configfile) silently keep the last of two equal keys, so two
+    cases with one name would make one case vanish; this reads the file again to catch that.
+    """
+    import yaml
+
+    problems = []
+
+    def mapping(loader, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key, line = loader.construct_object(key_node, deep=True), key_node.start_mark.line + 1
+            if key in seen:
+                problems.append(f"{path}, line {line}: key {key!r} appears twice (first on line {seen[key]}); "
+                                "YAML keeps only the last one, so rename one of them")
+            seen.setdefault(key, line)
+        return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+    class Strict(yaml.SafeLoader):
+        pass
+
+    Strict.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    try:
+        yaml.load(Path(path).read_text(), Loader=Strict)
+    except (yaml.YAMLError, OSError, UnicodeDecodeError) as exc:
+        return [f"{path}: cannot be read as YAML ({str(exc).splitlines()[0]})"]
+    return problems
+
+
+def sheet_cases(config: dict, search_dirs, schema_dir) -> tuple[dict, list[str]]:
+    """The cases of ``config["samples"]`` (a TSV sample sheet) and ``config["videos"]`` (a glob).
+
+    Each row or matched file becomes an ordinary case entry: ``config["defaults"]`` (figures, export,
+    skeletonize, ...) overlaid with the row's own columns (any skeletonize key; basal_x, basal_y ->
+    basal; export; figures). Returns (cases, problems): a row with a problem is left out, and each
+    problem names the sheet, the row and the column. ``schema_dir`` holds samples.schema.yaml and
+    config/schema.yaml's directory is ``schema_dir/../../config``.
+    """
+    defaults = config.get("defaults") or {}
+    cases, problems = {}, []
+    if config.get("samples"):
+        rows, problems = _read_sheet(config["samples"], search_dirs, Path(schema_dir))
+        for where, row in rows:
+            case = _row_case(row, defaults)
+            errors = _case_errors(case, row["name"], where, Path(schema_dir))
+            if errors:
+                problems += errors
+            elif row["name"] in cases:
+                problems.append(f"{where}: name {row['name']!r} is used twice in the sheet; names must be unique")
+            else:
+                cases[row["name"]] = case
+    if config.get("videos"):
+        found, errors = _glob_videos(config["videos"], search_dirs)
+        problems += errors
+        for name, video in found:
+            where = f"videos: {config['videos']!r} -> {video}"
+            if name in cases:
+                problems.append(f"{where}: case name {name!r} (the file name) is also a sample-sheet name or "
+                                "another matched file's name; rename one")
+                continue
+            case = _row_case({"name": name, "video": video}, defaults)
+            errors = _case_errors(case, name, where, Path(schema_dir))
+            problems += errors
+            if not errors:
+                cases[name] = case
+    return cases, problems
+
+
+def merge_sheet_cases(config: dict, search_dirs, schema_dir) -> list[str]:
+    """Add :func:`sheet_cases` to ``config["cases"]``; problems (incl. a name also in ``cases:``)."""
+    extra, problems = sheet_cases(config, search_dirs, schema_dir)
+    cases = config.setdefault("cases", {})
+    for name, case in extra.items():
+        if name in cases:
+            problems.append(f"case name {name!r} is both in cases: of the config and in the sample sheet / "
+                            "videos glob; rename one")
+        else:
+            cases[name] = case
+    if not cases:
+        problems.append("no case: give cases:, a samples: sheet or a videos: glob in the config")
+    return problems
+
+
+def _read_sheet(sheet, search_dirs, schema_dir: Path):
+    """([(where, row dict)], problems) of a TSV sheet; cells other than name and video are parsed as
+    YAML scalars or flow lists (``5``, ``otsu``, ``[0, 60]``); empty cells are left out."""
+    import csv
+
+    import jsonschema
+    import yaml
+
+    path = find_file(sheet, search_dirs)
+    if path is None:
+        return [], [f"samples = {sheet!r}: file not found (looked in {', '.join(map(str, search_dirs))})"]
+    try:
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        return [], [f"samples = {sheet!r}: cannot be read as UTF-8 text ({exc})"]
+    numbered = [(i + 1, line) for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
+    if not numbered:
+        return [], []
+    header = [c.strip() for c in next(csv.reader([numbered[0][1]], delimiter="\t"))]
+    schema = yaml.safe_load((schema_dir / "samples.schema.yaml").read_text())
+    skeleton_keys = set(yaml.safe_load((schema_dir.parent.parent / "config" / "schema.yaml").read_text())
+                        ["$defs"]["skeletonize"]["properties"])
+    allowed = set(schema["properties"]) | skeleton_keys
+    problems = [f"{sheet}: unknown column {c!r}; allowed: name, video, basal_x, basal_y, export, figures "
+                "or a skeletonize key of config/schema.yaml" for c in header if c not in allowed]
+    problems += [f"{sheet}: no column {c!r} (the header line has: {', '.join(header)}; separate columns "
+                 "with tabs)" for c in schema["required"] if c not in header]
+    problems += [f"{sheet}: column {c!r} appears twice" for c in sorted(set(header)) if header.count(c) > 1]
+    if problems:
+        return [], problems
+    validator = jsonschema.validators.validator_for(schema)(schema)
+    rows = []
+    for k, (line, text) in enumerate(numbered[1:], start=1):
+        cells = next(csv.reader([text], delimiter="\t"))
+        where = f"{sheet}, row {k} (line {line})"
+        if len(cells) > len(header):
+            problems.append(f"{where}: {len(cells)} cells but {len(header)} columns")
+            continue
+        row = {c: _cell(c, v) for c, v in zip(header, cells) if v.strip()}
+        errors = sorted(validator.iter_errors(row), key=lambda e: list(map(str, e.absolute_path)))
+        for e in errors:
+            column = ".".join(map(str, e.absolute_path)) or ", ".join(
+                c for c in schema["required"] + ["basal_x", "basal_y"] if c in e.message) or "(row)"
+            problems.append(f"{where}, column {column}: {e.message}")
+        if errors:
+            continue
+        video = find_file(row["video"], search_dirs)
+        if video is None:
+            problems.append(f"{where}, column video = {row['video']!r}: file not found (looked in "
+                            f"{', '.join(map(str, search_dirs))})")
+            continue
+        rows.append((f"{where}, name {row['name']!r}", row))
+    return rows, problems
+
+
+def _cell(column: str, text: str):
+    import yaml
+
+    text = text.strip()
+    if column in ("name", "video"):
+        return text
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _row_case(row: dict, defaults: dict) -> dict:
+    """A case entry from the defaults block overlaid with one sheet row."""
+    import copy
+
+    case = copy.deepcopy({k: v for k, v in defaults.items() if k != "skeletonize"})
+    skel = dict(copy.deepcopy(defaults.get("skeletonize") or {}))
+    skel.update({k: v for k, v in row.items()
+                 if k not in ("name", "video", "basal_x", "basal_y") and k not in SHEET_CASE_KEYS})
+    if "basal_x" in row:
+        skel["basal"] = [row["basal_x"], row["basal_y"]]
+    case.update({k: row[k] for k in SHEET_CASE_KEYS if k in row})
+    case.update(source={"video": str(row["video"])}, skeletonize=skel)
+    return case
+
+
+def _case_errors(case: dict, name: str, where: str, schema_dir: Path) -> list[str]:
+    """Schema and SkeletonParams problems of one sheet case, named by the sheet's row and column."""
+    errors = schema_errors({"cases": {name: case}}, schema_dir.parent.parent / "config" / "schema.yaml")
+    out = []
+    for e in errors:
+        text = e.replace(f"cases.{name}.skeletonize.basal ", "cases.basal_x, basal_y ")
+        for prefix in (f"cases.{name}.skeletonize.", f"cases.{name}.", "cases."):
+            if text.startswith(prefix):
+                text = text[len(prefix):]
+                break
+        out.append(f"{where}, column {text}")
+    if not out:
+        try:
+            SkeletonParams.from_dict(_tuples(case["skeletonize"]))
+        except InputError as exc:
+            out.append(f"{where}: {exc}")
+    return out
+
+
+def _glob_videos(pattern: str, search_dirs) -> tuple[list[tuple[str, str]], list[str]]:
+    """[(case name, path)] of the files ``pattern`` matches (in the first search dir where it matches
+    any); the name is the file name without its suffix, other characters than A-Z a-z 0-9 _ -> _."""
+    import glob
+    import re
+
+    for base in ([Path()] if Path(pattern).is_absolute() else [Path(d) for d in search_dirs]):
+        files = sorted(Path(p) for p in glob.glob(str(base / pattern)) if Path(p).is_file() or Path(p).is_dir())
+        if files:
+            return [(re.sub(r"[^A-Za-z0-9_]", "_", f.stem) or "video", str(f)) for f in files], []
+    return [], [f"videos = {pattern!r}: matches no file (looked in {', '.join(map(str, search_dirs))})"]
+
+
+def frame_count(source: dict, search_dirs) -> int | None:
+    """Frames of a case's source: a generator's n_frames (or its default length), else the count the
+    video reports; None when unknown (a raw stream) or unreadable."""
+    if "synth" in source:
+        from importlib import import_module
+
+        from .synth import _MODULES
+
+        module = import_module(f"sss.synth.{_MODULES[source['synth']]}")
+        return int(source.get("n_frames") or (module.QUICK_FRAMES if source.get("quick") else module.N_FRAMES))
+    from .video import open_frames
+
+    video = find_file(source["video"], search_dirs)
+    try:
+        frames = open_frames(video)
+    except (InputError, OSError, ValueError, TypeError):
+        return None
+    return int(frames.n_frames) if frames.count_known else None
+
+
+def _synth_stub(synth: str) -> dict:
+    """What a generator's suggested parameters fix before the overrides apply: its number of arms,
+    and for the trout its annotated head track (written with the video)."""
+    from importlib import import_module
+
+    from .synth import _MODULES
+
+    stub = {"arms": int(getattr(import_module(f"sss.synth.{_MODULES[synth]}"), "ARMS", 1))}
+    if synth == "dead_trout":
+        stub.update(basal_mode="track", basal_track="basal_track.csv")
+    return stub
+
+
+def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_frames: int | None) -> list[str]:
+    """Problems of a case that only show when its jobs run: frames beyond the video, figures the
+    case cannot make, exports of a two-camera case."""
+    out, figures, source = [], case.get("figures") or [], case["source"]
+    start, stop = (params.frames or (None, None)) if params is not None else (None, None)
+    start = start or 0
+    if n_frames is not None and params is not None and params.frames is not None:
+        if start >= n_frames or (stop is not None and stop > n_frames):
+            out.append(f"{key}.skeletonize.frames = {list(params.frames)}: beyond the video's {n_frames} frames "
+                       f"(0 .. {n_frames - 1}); use null as the stop for 'to the end'")
+    used = None if n_frames is None else max(0, min(stop or n_frames, n_frames) - start)
+    for fig in ("fig3", "fig4"):
+        if fig in figures and "memory" not in case:
+            out.append(f"{key}.figures: {fig} needs a memory: block (the short-term memory task)"
+                       + (" and source.input (CSV frame,u)" if "video" in source and "input" not in source else ""))
+    if "3d" in figures and source.get("synth") != "stereo_arm":
+        out.append(f"{key}.figures: 3d needs a two-camera case (source.synth: stereo_arm)")
+    if "fig2b" in figures and params is not None and params.arms < MIN_FIG2B_ARMS:
+        out.append(f"{key}.figures: fig2b compares arms (pairs #1/#3 and #2/#4) and needs arms >= "
+                   f"{MIN_FIG2B_ARMS}; this case has {params.arms} (use generic or fig2a for one body)")
+    if "fig2b" in figures and used is not None and used < MIN_FIG2B_FRAMES:
+        out.append(f"{key}.figures: fig2b correlates speeds over frames and needs at least {MIN_FIG2B_FRAMES}; "
+                   f"this case has {used}")
+    if case.get("export") and source.get("synth") == "stereo_arm":
+        out.append(f"{key}.export: a two-camera case has two skeletons; export each view with sss export")
     return out
 
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from snakemake.utils import validate
 
-from sss.workflow_config import check_config, schema_errors
+from sss.workflow_config import check_config, merge_sheet_cases, schema_errors, yaml_duplicate_keys
 
 
 def _stop(problems):
@@ -13,11 +13,20 @@ def _stop(problems):
 
 
 # One line per problem naming the key and the value; then Snakemake's validate fills in the defaults.
+# A key twice in a config file (e.g. two cases with one name) is an error: YAML would keep the last.
+_stop([p for f in workflow.configfiles for p in yaml_duplicate_keys(f)])
 _stop(schema_errors(config, Path(workflow.basedir) / "config/schema.yaml"))
 validate(config, "../../config/schema.yaml", set_default=True)
 
 # A relative path in the config is looked up in the working directory, then next to the Snakefile.
 SEARCH = [Path.cwd(), Path(workflow.basedir)]
+# The rows of a sample sheet (samples:) and the files of a videos: glob become ordinary cases.
+_stop(merge_sheet_cases(config, SEARCH, Path(workflow.basedir) / "workflow/schemas"))
+validate(config, "../../config/schema.yaml", set_default=True)
+# A missing video whose source names its origin (the paper's GIFs) says in one line where to get it.
+_stop([f"cases.{c}.source.video = {e['source']['video']!r} is missing: get it from {e['source']['origin']}"
+       for c, e in config["cases"].items() if "video" in e["source"] and e["source"].get("origin")
+       and not any((p / e["source"]["video"]).exists() for p in SEARCH)])
 _stop(check_config(config, SEARCH))
 
 R = config["results"]
@@ -83,7 +92,7 @@ def case_figures(case):
 
 
 def all_outputs():
-    out = [f"{R}/claims.md"]
+    out = [f"{R}/claims.md"] + summary_outputs()  # workflow/rules/batch.smk
     if config["table1_cases"]:
         out += list(multiext(f"{R}/figures/table1", ".csv", ".md"))
     for case in CASES:
@@ -91,6 +100,11 @@ def all_outputs():
         out += [f"{R}/{case}/skeleton{v}/frames.csv" for v in views(case)]
         if case in STEREO:
             out.append(f"{R}/{case}/stereo/error.csv")
+        if CASES[case].get("agreement"):  # workflow/rules/paper.smk
+            out.append(f"{R}/{case}/agreement.csv")
+        out += case_exports(case)  # workflow/rules/batch.smk
+        if case in MEMORY:  # sensor placement (workflow/rules/placement.smk)
+            out += [f"{R}/{case}/analysis/placement.csv"] + list(figure("placement", case))
     return out
 
 
@@ -125,6 +139,7 @@ def claims_inputs(wildcards):
     for case in MEMORY:
         out[f"capacity_{case}"] = f"{R}/{case}/analysis/capacity.csv"
         out[f"nmse_{case}"] = f"{R}/{case}/analysis/nmse.csv"
+        out[f"placement_{case}"] = f"{R}/{case}/analysis/placement.csv"
     for case, entry in CASES.items():
         if "fig2b" in entry["figures"]:
             out[f"arms_{case}"] = f"{R}/{case}/movement/arm_speed_correlation.csv"
@@ -133,10 +148,14 @@ def claims_inputs(wildcards):
         out["table1"] = f"{R}/figures/table1.csv"
     for case in STEREO:
         out[f"stereo_{case}"] = f"{R}/{case}/stereo/error.csv"
+    for case, entry in CASES.items():
+        if entry.get("agreement"):
+            out[f"agreement_{case}"] = f"{R}/{case}/agreement.csv"
     return out
 
 
 FIGURES = ["fig1", "fig2a", "fig2b", "body", "fig3", "fig4a", "fig4b", "3d", "generic"]
+PAPER_FIGURES = ["agreement", "kinematics", "arms"]  # rule paper_figure (workflow/rules/paper.smk)
 
 
 def figure_inputs(w):

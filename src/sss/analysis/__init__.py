@@ -4,6 +4,7 @@
 - :mod:`.memory`: short-term memory task (logistic read-out, mutual information, capacity).
 - :mod:`.reconstruct`: ridge reconstruction of sensor signals, NMSE (eq. 7).
 - :mod:`.sweep`: the Fig. 4 sweep over node subsets as tidy tables.
+- :mod:`.placement`: where to put k sensors along the body (greedy + swaps on a memory surrogate).
 - :mod:`.movement`: relative coordinates, speeds, arm speed correlations, leading arm.
 
 Column meanings and estimator choices: ``docs/analysis.md``.
@@ -13,6 +14,7 @@ from .features import effective_rank, random_subsets, sample_every, tangent_feat
 from .memory import logistic_path, memory_capacity, memory_function, mutual_information
 from .movement import (arm_speed, arm_speed_correlation, leading_arm, point_correlation_blocks,
                        relative_coordinates, speed)
+from .placement import greedy_placement, memory_scorer, placement_table, position_features
 from .reconstruct import nmse, reconstruction_nmse, ridge_path
 from .sweep import PAPER_SIZES, SENSORS, sweep
 
@@ -22,4 +24,5 @@ __all__ = [
     "reconstruction_nmse", "nmse", "ridge_path", "sweep", "PAPER_SIZES", "SENSORS",
     "relative_coordinates", "speed", "arm_speed", "arm_speed_correlation",
     "point_correlation_blocks", "leading_arm",
+    "placement_table", "greedy_placement", "memory_scorer", "position_features",
 ]

@@ -10,8 +10,9 @@ ARM_COLOURS = [(180, 119, 31), (14, 127, 255), (44, 160, 44), (40, 39, 214), (18
 
 
 def draw_skeleton(gray: np.ndarray, result, scale: int = 1) -> np.ndarray:
-    """BGR uint8 image of ``gray`` with the skeleton of ``result`` (a FrameResult) drawn on it."""
-    image = cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR)
+    """BGR uint8 image of ``gray`` (grey [H, W] or BGR [H, W, 3]) with the skeleton of ``result``
+    (a FrameResult) drawn on it."""
+    image = cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR) if gray.ndim == 2 else gray.copy()
     if scale > 1:
         image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
     shift = 4  # sub-pixel drawing

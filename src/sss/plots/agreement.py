@@ -1,0 +1,84 @@
+"""Figure ``agreement``: our skeleton against the curves drawn over the frames (sss.agreement).
+
+Top row: the distributions over frames of the two directed mean distances per curve, and the
+length ratio over time; bottom row: the worst frames with both curves drawn.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .figures import ARM_COLOURS, plt, read_frames, time_axis
+
+
+def panel_distance_histograms(ax, table: pd.DataFrame):
+    """Histograms of ours -> theirs and theirs -> ours (px) over the ok frames, one colour per curve."""
+    good = table[table["ours_ok"]].dropna(subset=["mean_ours_to_theirs_px"])
+    top = float(np.nanpercentile(good[["mean_ours_to_theirs_px", "mean_theirs_to_ours_px"]], 99)) if len(good) else 1
+    bins = np.linspace(0, max(top, 1.0), 40)
+    for k, (name, g) in enumerate(good.groupby("curve", sort=False)):
+        c = ARM_COLOURS[k % 10]
+        ax.hist(g["mean_ours_to_theirs_px"], bins, histtype="step", color=c, label=f"{name}: ours -> theirs")
+        ax.hist(g["mean_theirs_to_ours_px"], bins, histtype="step", color=c, ls="--", label=f"{name}: theirs -> ours")
+    ax.set(xlabel="mean distance per frame (px)", ylabel="frames", title="distance distributions (ok frames)")
+    ax.legend(fontsize=6)
+
+
+def panel_length_ratio(ax, table: pd.DataFrame, fps: float):
+    """Our length over theirs per frame and curve (flagged frames hollow)."""
+    t, tl = time_axis(int(table["frame"].max()) + 1, fps)
+    for k, (name, g) in enumerate(table.groupby("curve", sort=False)):
+        c = ARM_COLOURS[k % 10]
+        ok = g["ours_ok"].to_numpy()
+        ax.plot(t[g["frame"][ok]], g["length_ratio"][ok], ".", ms=3, color=c, label=name)
+        ax.plot(t[g["frame"][~ok]], g["length_ratio"][~ok], "o", ms=3, mfc="none", color=c)
+    ax.axhline(1, color="k", lw=0.5)
+    ax.set(xlabel=tl, ylabel="length ours / theirs", title="length ratio (hollow: our frame flagged)")
+    ax.legend(fontsize=6)
+
+
+def panel_frame_pair(ax, gray, ours: np.ndarray, theirs: dict, title: str, margin: int = 15):
+    """One frame with our curves [arms, N, 2] (solid) and the drawn ones {name: [n, 2]} (dashed),
+    cropped to both."""
+    ax.imshow(gray, cmap="gray", interpolation="nearest")
+    xy = [c for c in ours if np.isfinite(c).all()] + [c for c in theirs.values() if c is not None]
+    for a, c in enumerate(ours):
+        if np.isfinite(c).all():
+            ax.plot(c[:, 0], c[:, 1], color="red", lw=1.2, label="ours" if a == 0 else None)
+            ax.plot(*c[0], "r+", ms=8)
+    for k, c in enumerate(v for v in theirs.values() if v is not None):
+        ax.plot(c[:, 0], c[:, 1], color="cyan", lw=1.0, ls="--", label="theirs (drawn)" if k == 0 else None)
+        ax.plot(*c[0], "cx", ms=6)
+    if xy:
+        allxy = np.vstack(xy)
+        (x0, y0), (x1, y1) = allxy.min(0) - margin, allxy.max(0) + margin
+        ax.set(xlim=(max(x0, 0), min(x1, gray.shape[1] - 1)), ylim=(min(y1, gray.shape[0] - 1), max(y0, 0)))
+    ax.set(title=title, xticks=[], yticks=[])
+    ax.legend(fontsize=6, loc="lower right")
+
+
+def agreement_figure(inputs, params, case, worst: int = 3):
+    """The agreement figure of a case (inputs: skeleton, source, agreement, drawn)."""
+    from ..agreement import load_drawn, worst_frames
+    from ..workflow_config import load_skeleton, params_from_skeleton
+
+    sk = load_skeleton(inputs["skeleton"])
+    p = params_from_skeleton(inputs["skeleton"])
+    table = pd.read_csv(inputs["agreement"])
+    frames, curves, _ = load_drawn(inputs["drawn"])
+    bad = worst_frames(table, worst)
+    picks = list(dict.fromkeys(int(f) for f in bad["frame"]))
+    grays = read_frames(inputs["source"], picks, p.roi, p.channel) if picks else {}
+    row_of = {int(f): k for k, f in enumerate(sk["frame"])}
+    drawn_of = {int(f): k for k, f in enumerate(frames)}
+    fig = plt.figure(figsize=(13, 8), constrained_layout=True)
+    grid = fig.add_gridspec(2, max(len(picks), 2))
+    panel_distance_histograms(fig.add_subplot(grid[0, : grid.ncols // 2]), table)
+    panel_length_ratio(fig.add_subplot(grid[0, grid.ncols // 2:]), table, float(sk["fps"]))
+    for j, f in enumerate(picks):
+        r = bad[bad["frame"] == f].iloc[0]
+        panel_frame_pair(fig.add_subplot(grid[1, j]), grays[f], sk["points"][row_of[f]], curves[drawn_of[f]],
+                         f"frame {f}: {r.mean_ours_to_theirs_px:.1f} / {r.mean_theirs_to_ours_px:.1f} px, "
+                         f"length x{r.length_ratio:.2f}")
+    fig.suptitle(f"{case}: our skeleton (red) against the authors' drawn skeleton (cyan, dashed)")
+    return fig

@@ -1,0 +1,60 @@
+# Many videos: results/summary.csv (one row per case and camera view: frames, fraction ok, flag reasons
+# counted, median length, ms/frame) with its figure, and each case's exports (config `export:`) into
+# results/<case>/export/<case>.<suffix> (sss.export; docs/formats.md, Exports).
+
+from sss.export import SUFFIXES
+
+
+def summary_outputs():
+    return [f"{R}/summary.csv"] + list(multiext(f"{R}/figures/summary", *[f".{f}" for f in FORMATS]))
+
+
+def case_exports(case):
+    """Files of the exports a case asks for (config `export:`, e.g. [dlc, nwb])."""
+    return [f"{R}/{case}/export/{case}{s}" for fmt in CASES[case]["export"] for s in SUFFIXES[fmt]]
+
+
+def summary_videos():
+    """{row name: the video it was read from} for every case and view (a generator's name for synth)."""
+    return {f"{c}{v}": CASES[c]["source"].get("video") or f"synth:{CASES[c]['source']['synth']}"
+            for c in CASES for v in views(c)}
+
+
+rule summary:
+    input:
+        unpack(lambda w: {f"{c}{v}": f"{R}/{c}/skeleton{v}/frames.csv" for c in CASES for v in views(c)}),
+    output:
+        csv=f"{R}/summary.csv",
+        figures=multiext(f"{R}/figures/summary", *[f".{f}" for f in FORMATS]),
+    params:
+        videos=summary_videos(),
+    log:
+        f"{R}/logs/summary.log",
+    benchmark:
+        f"{R}/benchmarks/summary.tsv"
+    resources:
+        mem_mb=1000,
+    script:
+        "../scripts/summary.py"
+
+
+for _fmt, _suffixes in SUFFIXES.items():
+
+    rule:
+        name:
+            f"export_{_fmt}"
+        input:
+            skeleton=lambda w: skeleton_of(w.case),
+        output:
+            [f"{R}/{{case}}/export/{{case}}{s}" for s in _suffixes],
+        params:
+            fmt=_fmt,
+            points=case_param("export_points"),
+        log:
+            f"{R}/logs/export/{{case}}_{_fmt}.log",
+        benchmark:
+            f"{R}/benchmarks/export/{{case}}_{_fmt}.tsv"
+        resources:
+            mem_mb=1000,
+        script:
+            "../scripts/export.py"
