@@ -51,6 +51,12 @@ properties:
       snapshots: {$ref: "#/$defs/case/properties/snapshots"}
 
 $defs:
+  region:
+    description: a rectangle [x, y, w, h] or a polygon [[x, y], [x, y], [x, y], ...], in pixels
+    anyOf:
+      - {type: array, items: {type: number}, minItems: 4, maxItems: 4}
+      - {type: array, items: {$ref: "#/$defs/point"}, minItems: 3}
+
   point:
     type: array
     items: {type: number}
@@ -95,22 +101,34 @@ $defs:
       basal_track: {type: [string, "null"]}
       track_point: {type: [string, "null"], minLength: 1}
       track_min_confidence: {type: number, minimum: 0, maximum: 1}
-      threshold: {anyOf: [{type: number, minimum: 0, maximum: 255}, {type: string, enum: [otsu, triangle]}]}
+      threshold: {anyOf: [{type: number, minimum: 0, maximum: 255}, {type: string, enum: [otsu, triangle, hysteresis, adaptive]}]}
+      noise_sigmas: {type: number, exclusiveMinimum: 0, maximum: 50}
+      adaptive_block: {type: integer, minimum: 3, maximum: 1001}
+      presmooth: {type: number, minimum: 0, maximum: 20}
       polarity: {type: string, enum: [auto, dark, bright]}
-      background: {type: string, enum: [none, median, mog2]}
-      alpha: {type: number, exclusiveMinimum: 0}
-      delta: {type: number, exclusiveMinimum: 0}
-      smooth: {type: integer, minimum: 0}
-      n_points: {type: integer, minimum: 2}
-      epsilon: {type: number, exclusiveMinimum: 0}
+      background: {type: string, description: "none, median, mog2 or the path of a background image"}
+      colour_range: {anyOf: [{$ref: "#/$defs/hsv_range"}, {type: "null"}]}
+      remove_colour: {anyOf: [{$ref: "#/$defs/hsv_range"}, {type: "null"}]}
+      include: {anyOf: [{type: array, items: {$ref: "#/$defs/region"}}, {type: "null"}]}
+      exclude: {anyOf: [{type: array, items: {$ref: "#/$defs/region"}}, {type: "null"}]}
+      opening: {type: integer, minimum: 0, maximum: 201}
+      closing: {type: integer, minimum: 0, maximum: 201}
+      masks: {type: [string, "null"]}
+      alpha: {type: number, exclusiveMinimum: 0, maximum: 10}
+      delta: {type: number, exclusiveMinimum: 0, maximum: 10}
+      smooth: {type: integer, minimum: 0, maximum: 1000}
+      n_points: {type: integer, minimum: 2, maximum: 100000}
+      epsilon: {type: number, exclusiveMinimum: 0, maximum: 10000}
       frames: {anyOf: [{type: array, items: {type: [integer, "null"]}, minItems: 2, maxItems: 2}, {type: "null"}]}
       roi: {anyOf: [{type: array, items: {type: integer}, minItems: 4, maxItems: 4}, {type: "null"}]}
       channel: {type: string, enum: [gray, blue, green, red]}
-      min_area: {type: integer, minimum: 1}
-      max_length_change: {type: number, exclusiveMinimum: 0}
-      max_tip_jump: {type: [number, "null"], exclusiveMinimum: 0}
-      max_hole_fraction: {type: number, exclusiveMinimum: 0}
-      stop_distance: {type: number, exclusiveMinimum: 0}
+      min_area: {type: integer, minimum: 1, maximum: 100000000}
+      max_length_change: {type: number, exclusiveMinimum: 0, maximum: 10}
+      max_area_change: {type: number, exclusiveMinimum: 0, maximum: 100}
+      max_extension: {type: number, exclusiveMinimum: 0, maximum: 10}
+      max_tip_jump: {type: [number, "null"], exclusiveMinimum: 0, maximum: 10000}
+      max_hole_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      stop_distance: {type: number, exclusiveMinimum: 0, maximum: 100}
       fmm_order: {type: integer, enum: [1, 2]}
       refine_ends: {type: boolean}
 

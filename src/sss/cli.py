@@ -19,12 +19,35 @@ def _frame_range(text: str):
 
 
 def _threshold(text: str):
-    if text in ("otsu", "triangle"):
+    from .segment import METHODS
+
+    if text in METHODS:
         return text
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a grey level, 'otsu' or 'triangle', got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a grey level or one of {', '.join(METHODS)}, got {text!r}") from None
+
+
+def _hsv_range(values):
+    """[h, s, v, h, s, v] -> {"lower": [h, s, v], "upper": [h, s, v]}."""
+    return None if values is None else {"lower": values[:3], "upper": values[3:]}
+
+
+def _regions(groups):
+    """--include/--exclude values: 4 numbers a rectangle x y w h, 6 or more a polygon x1 y1 x2 y2 ..."""
+    if not groups:
+        return None
+    regions = []
+    for values in groups:
+        if len(values) == 4:
+            regions.append(list(values))
+        elif len(values) >= 6 and len(values) % 2 == 0:
+            regions.append([list(values[i:i + 2]) for i in range(0, len(values), 2)])
+        else:
+            raise InputError(f"a region is X Y W H (a rectangle) or X1 Y1 X2 Y2 X3 Y3 ... (a polygon), "
+                             f"got {len(values)} numbers: {' '.join(f'{v:g}' for v in values)}")
+    return regions
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -36,32 +59,7 @@ def _parser() -> argparse.ArgumentParser:
                                     "skeleton.npz, frames.csv and preview.png to OUTDIR.")
     sk.add_argument("input", help="video file, image folder, multi-page TIFF or image")
     sk.add_argument("-o", "--outdir", required=True)
-    sk.add_argument("--arms", type=int, default=1, help="number of arms (curves) N")
-    sk.add_argument("--basal", type=float, nargs=2, metavar=("X", "Y"), help="first-frame basal point")
-    sk.add_argument("--tip", type=float, nargs=2, metavar=("X", "Y"), action="append",
-                    help="first-frame tip point (once per arm)")
-    sk.add_argument("--basal-mode", default="auto",
-                    choices=["auto", "end", "max-distance", "fixed-row", "fixed-column", "track"])
-    sk.add_argument("--basal-track", help="annotated basal point: CSV frame,x,y, DeepLabCut CSV/H5 or SLEAP "
-                                          "analysis HDF5")
-    sk.add_argument("--track-point", help="keypoint of a DeepLabCut/SLEAP basal track (e.g. snout)")
-    sk.add_argument("--track-min-confidence", type=float, default=0.5,
-                    help="track entries below this confidence count as missing")
-    sk.add_argument("--threshold", type=_threshold, default="otsu", help="grey level, 'otsu' or 'triangle'")
-    sk.add_argument("--polarity", default="auto", choices=["auto", "dark", "bright"])
-    sk.add_argument("--background", default="none", choices=["none", "median", "mog2"])
-    sk.add_argument("--alpha", type=float, default=0.5, help="speed convexity (eq. 1)")
-    sk.add_argument("--delta", type=float, default=0.5, help="backtracking step, px")
-    sk.add_argument("--smooth", type=int, default=4, help="moving-average half-width K (eq. 5)")
-    sk.add_argument("--smooth-ends", default="reflect", choices=["reflect", "clamp"],
-                    help="moving average at the curve's ends: reflect (keeps the end points) or clamp (eq. 5 as printed)")
-    sk.add_argument("--n-points", type=int, default=1000, help="points per curve N_dim")
-    sk.add_argument("--epsilon", type=float, default=20.0, help="search radius, px")
-    sk.add_argument("--frames", type=_frame_range, help="frame range START:STOP")
-    sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"),
-                    help="region of interest, px; every coordinate in and out (--basal, --tip, the basal track, "
-                         "skeleton.npz, frames.csv) is then relative to its top-left corner (X, Y)")
-    sk.add_argument("--channel", default="gray", choices=["gray", "blue", "green", "red"])
+    add_skeleton_options(sk)
     sk.add_argument("--workers", type=int, default=None,
                     help="parallel processes for long videos (default: the CPU cores available, at most 4)")
     sk.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -89,18 +87,79 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _skeletonize(args) -> None:
-    from .skeletonize import SkeletonParams, skeletonize_video
+def add_skeleton_options(parser) -> None:
+    """The SkeletonParams options (unset ones keep the library's defaults: sss.skeletonize)."""
+    sk = parser
+    sk.add_argument("--arms", type=int, help="number of arms (curves) N (default 1)")
+    sk.add_argument("--basal", type=float, nargs=2, metavar=("X", "Y"), help="first-frame basal point")
+    sk.add_argument("--tip", type=float, nargs=2, metavar=("X", "Y"), action="append",
+                    help="first-frame tip point (once per arm)")
+    sk.add_argument("--basal-mode", choices=["auto", "end", "max-distance", "fixed-row", "fixed-column", "track"])
+    sk.add_argument("--basal-track", help="annotated basal point: CSV frame,x,y, DeepLabCut CSV/H5 or SLEAP "
+                                          "analysis HDF5")
+    sk.add_argument("--track-point", help="keypoint of a DeepLabCut/SLEAP basal track (e.g. snout)")
+    sk.add_argument("--track-min-confidence", type=float,
+                    help="track entries below this confidence count as missing (default 0.5)")
+    sk.add_argument("--threshold", type=_threshold,
+                    help="grey level, otsu, triangle, hysteresis (faint parts kept) or adaptive (uneven light); "
+                         "default hysteresis")
+    sk.add_argument("--noise-sigmas", type=float,
+                    help="hysteresis/adaptive: noise standard deviations a faint body pixel stands out by (default 3)")
+    sk.add_argument("--adaptive-block", type=int, help="adaptive: local window side, px, odd (default 51)")
+    sk.add_argument("--presmooth", type=float, help="Gaussian blur of the frame before segmentation, px (default 0)")
+    sk.add_argument("--polarity", choices=["auto", "dark", "bright"])
+    sk.add_argument("--background", help="none, median, mog2 or a background image file (default none)")
+    sk.add_argument("--colour-range", type=int, nargs=6, metavar=("H", "S", "V", "H2", "S2", "V2"),
+                    help="the body is the pixels in this OpenCV HSV range (H 0-179), instead of a threshold")
+    sk.add_argument("--remove-colour", type=int, nargs=6, metavar=("H", "S", "V", "H2", "S2", "V2"),
+                    help="inpaint the pixels in this HSV range (an overlay drawn on the video) first")
+    sk.add_argument("--include", type=float, nargs="+", action="append", metavar="N",
+                    help="only here may the body be: X Y W H (rectangle) or X1 Y1 X2 Y2 X3 Y3 ... (polygon); repeatable")
+    sk.add_argument("--exclude", type=float, nargs="+", action="append", metavar="N",
+                    help="never body (text, a dish rim): X Y W H or a polygon, as --include; repeatable")
+    sk.add_argument("--opening", type=int, help="morphological opening size, px (removes thinner parts, e.g. fins)")
+    sk.add_argument("--closing", type=int, help="morphological closing size, px (bridges narrower gaps)")
+    sk.add_argument("--masks", help="video, image folder or TIFF of binary masks (one per frame) to use "
+                                    "instead of the segmentation")
+    sk.add_argument("--alpha", type=float, help="speed convexity (eq. 1; default 0.5)")
+    sk.add_argument("--delta", type=float, help="backtracking step, px (default 0.5)")
+    sk.add_argument("--smooth", type=int, help="moving-average half-width K (eq. 5; default 4)")
+    sk.add_argument("--smooth-ends", choices=["reflect", "clamp"],
+                    help="moving average at the curve's ends: reflect (keeps the end points; default) or clamp "
+                         "(eq. 5 as printed)")
+    sk.add_argument("--n-points", type=int, help="points per curve N_dim (default 1000)")
+    sk.add_argument("--epsilon", type=float, help="search radius, px (default 20)")
+    sk.add_argument("--frames", type=_frame_range, help="frame range START:STOP")
+    sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"),
+                    help="region of interest, px; every coordinate in and out (--basal, --tip, the basal track, "
+                         "regions, skeleton.npz, frames.csv) is then relative to its top-left corner (X, Y)")
+    sk.add_argument("--channel", choices=["gray", "blue", "green", "red"])
 
-    params = SkeletonParams(
-        arms=args.arms, basal=tuple(args.basal) if args.basal else None,
-        tips=[tuple(t) for t in args.tip] if args.tip else None, basal_mode=args.basal_mode,
-        basal_track=args.basal_track, track_point=args.track_point,
-        track_min_confidence=args.track_min_confidence, threshold=args.threshold, polarity=args.polarity,
-        background=args.background, alpha=args.alpha, delta=args.delta, smooth=args.smooth,
-        smooth_ends=args.smooth_ends,
-        n_points=args.n_points, epsilon=args.epsilon, frames=args.frames,
-        roi=tuple(args.roi) if args.roi else None, channel=args.channel)
+
+def skeleton_params(args):
+    """SkeletonParams from the options of :func:`add_skeleton_options` that were given."""
+    from .skeletonize import SkeletonParams
+
+    given = {
+        "arms": args.arms, "basal": tuple(args.basal) if args.basal else None,
+        "tips": [tuple(t) for t in args.tip] if args.tip else None, "basal_mode": args.basal_mode,
+        "basal_track": args.basal_track, "track_point": args.track_point,
+        "track_min_confidence": args.track_min_confidence, "threshold": args.threshold,
+        "noise_sigmas": args.noise_sigmas, "adaptive_block": args.adaptive_block, "presmooth": args.presmooth, "polarity": args.polarity,
+        "background": args.background, "colour_range": _hsv_range(args.colour_range),
+        "remove_colour": _hsv_range(args.remove_colour), "include": _regions(args.include),
+        "exclude": _regions(args.exclude), "opening": args.opening, "closing": args.closing,
+        "masks": args.masks, "alpha": args.alpha, "delta": args.delta, "smooth": args.smooth,
+        "smooth_ends": args.smooth_ends, "n_points": args.n_points, "epsilon": args.epsilon,
+        "frames": args.frames, "roi": tuple(args.roi) if args.roi else None, "channel": args.channel,
+    }
+    return SkeletonParams.from_dict({k: v for k, v in given.items() if v is not None})
+
+
+def _skeletonize(args) -> None:
+    from .skeletonize import skeletonize_video
+
+    params = skeleton_params(args)
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be 1 or more (1: no parallel processes), got {args.workers}")
     workers = args.workers if args.workers is not None else min(4, len(os.sched_getaffinity(0)))

@@ -53,6 +53,8 @@ class SkeletonParams:
     noise_sigmas : hysteresis / adaptive: robust standard deviations of the background's noise a faint
         body pixel must stand out by (the core twice as many); also the contrast a body needs.
     adaptive_block : adaptive: side of the local window, px (odd).
+    presmooth : standard deviation, px, of a Gaussian blur of the grey frame before segmentation (joins
+        a dithered or grainy faint part, e.g. a GIF's thin tentacles); 0 = off.
     polarity : "auto", "dark" (body darker than background) or "bright".
     background : "none", "median" (median image of frames spread over the video), "mog2" (OpenCV's
         adaptive mixture model, primed on those frames) or the path of a background image file.
@@ -101,9 +103,10 @@ class SkeletonParams:
     basal_track: str | None = None
     track_point: str | None = None
     track_min_confidence: float = 0.5
-    threshold: float | str = "otsu"
+    threshold: float | str = "hysteresis"
     noise_sigmas: float = 3.0
     adaptive_block: int = 51
+    presmooth: float = 0.0
     polarity: str = "auto"
     background: str = "none"
     colour_range: dict | None = None
@@ -159,6 +162,8 @@ class SkeletonParams:
         need(_is_int(self.min_area) and 1 <= self.min_area <= 10**8, "min_area", "must be an integer in [1, 1e8]")
         need(_is_int(self.adaptive_block) and 3 <= self.adaptive_block <= 1001 and self.adaptive_block % 2,
              "adaptive_block", "must be an odd integer in [3, 1001]")
+        need(_is_number(self.presmooth) and 0 <= self.presmooth <= 20, "presmooth",
+             "must be a blur width in px in [0, 20] (0 = off)")
         for name in ("opening", "closing"):
             need(_is_int(getattr(self, name)) and 0 <= getattr(self, name) <= 201, name,
                  "must be an integer size in px in [0, 201] (0 = off)")
@@ -291,15 +296,18 @@ class Tracker:
 
     # -- segmentation ------------------------------------------------------------------------
     def grey(self, frame: np.ndarray):
-        """(grey uint8 [H, W], the BGR frame or None): overlay colours removed, the channel picked."""
-        if frame.ndim == 2:
-            return frame, None
+        """(grey uint8 [H, W], the BGR frame or None): overlay colours removed, the channel picked,
+        smoothed by ``presmooth``."""
         p = self.p
-        if p.remove_colour:
-            frame = remove_colour(frame, p.remove_colour["lower"], p.remove_colour["upper"])
-        index = {"blue": 0, "green": 1, "red": 2}.get(p.channel)
-        gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if index is None else np.ascontiguousarray(frame[:, :, index])
-        return gray, frame
+        gray, bgr = frame, None
+        if frame.ndim == 3:
+            bgr = frame if not p.remove_colour else remove_colour(frame, p.remove_colour["lower"],
+                                                                  p.remove_colour["upper"])
+            index = {"blue": 0, "green": 1, "red": 2}.get(p.channel)
+            gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY) if index is None else np.ascontiguousarray(bgr[:, :, index])
+        if p.presmooth:
+            gray = cv2.GaussianBlur(gray, (0, 0), p.presmooth)
+        return gray, bgr
 
     def segment(self, gray, bgr=None, given=None):
         """The body mask, searched first in a window around the previous body (fast), else everywhere.
@@ -651,14 +659,17 @@ class Tracker:
             self.last_curve = result.points[0].copy() if good else None
 
     def _restart(self, mask, D, offset):
-        """Mode "end", middle lost: find both ends afresh, keeping the last frame's orientation."""
+        """Mode "end", middle lost: find both ends afresh, keeping the last frame's orientation where
+        it tells (one assignment of the new ends to the last ones clearly nearer), else the
+        automatic start's own (the thicker end basal, as on the first frame)."""
         try:
             basal, anchor, tips = automatic_start(mask, D, 1, self.p.alpha, "end")
         except (InputError, ValueError):
             return None
         basal, tip = basal + offset, tips[0] + offset
-        if np.hypot(*(tip - self.basal)) + np.hypot(*(basal - self.tips[0])) < \
-                np.hypot(*(basal - self.basal)) + np.hypot(*(tip - self.tips[0])):
+        straight = np.hypot(*(basal - self.basal)) + np.hypot(*(tip - self.tips[0]))
+        swapped = np.hypot(*(tip - self.basal)) + np.hypot(*(basal - self.tips[0]))
+        if swapped < 0.5 * straight:
             basal, tip = tip, basal
         self.basal, self.tips, self.anchor = basal, tip[None], anchor + offset
         return anchor
@@ -721,8 +732,10 @@ def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
             raise InputError(f"automatic start found fewer than {arms} separate arm ends in the first frame; "
                              "give --basal and --tip points, or fewer --arms")
         return basal, basal, tips
-    end_a = argmax_in(travel_time(mask, D, deepest, alpha), mask)
-    end_b = argmax_in(travel_time(mask, D, end_a, alpha), mask)
+    # the ends by unit speed (alpha 0: geodesic length inside the body), so that a thin side branch
+    # such as a fin, slow at speed exp(alpha D), is not taken for an end of the body
+    end_a = argmax_in(travel_time(mask, D, deepest, 0.0), mask)
+    end_b = argmax_in(travel_time(mask, D, end_a, 0.0), mask)
     path = geodesic(mask, D, end_a, end_b, alpha)  # from end_b to end_a
     # the raw maxima of T can sit anywhere on a round end's rim: move both to the extreme points
     path = bt.refine_end(bt.refine_end(path, D, 0.5)[::-1], D, 0.5)[::-1]

@@ -49,7 +49,7 @@ def summary_figure(table: pd.DataFrame):
         left += table[flag].to_numpy()
     axes[1].set(xlabel="flagged frame/arms (count)", title="flags by reason")
     if flags:
-        axes[1].legend(fontsize=6, loc="lower right")
+        axes[1].legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=4, frameon=False)
     else:
         axes[1].text(0.5, 0.5, "no flagged frames", transform=axes[1].transAxes, ha="center", va="center")
     axes[2].barh(y, table["ms_per_frame"], color="tab:blue")

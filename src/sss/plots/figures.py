@@ -337,7 +337,8 @@ def fig2a(inputs, params, case):
     pts = np.where(sk["ok"][:, :1, None, None], sk["points"][:, :1], np.nan)[:, 0]
     t, tl = time_axis(len(pts), float(sk["fps"]))
     rows = snapshot_rows(len(pts), params["snapshots"])
-    frames = read_frames(_video(inputs), sk["frame"][rows])
+    used = sk["params"]  # a video case's skeleton is in ROI coordinates
+    frames = read_frames(_video(inputs), sk["frame"][rows], used.get("roi"), used.get("channel", "gray"))
     fig = plt.figure(figsize=(13, 8), constrained_layout=True)
     grid = fig.add_gridspec(2, 3)
     panel_map(fig.add_subplot(grid[0, 0]), pts[..., 0], t, tl, "x (px)", "x coordinate of each point")
