@@ -72,6 +72,7 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--out", help="write the placement table (placement.csv) here")
     ap.add_argument("--k", type=int, nargs="+", default=[5, 10], help="sizes to summarise")
+    ap.add_argument("--kind", default="tangent", choices=["tangent", "curvature"], help="what a sensor reads")
     args = ap.parse_args()
 
     t0 = time.perf_counter()
@@ -81,13 +82,13 @@ def main() -> None:
           f"{os.cpu_count()} cores", flush=True)
 
     train, _ = split_parts(len(states), WASHOUT, N_TRAIN, N_EVAL)
-    feats = position_features(states, candidate_positions(N_CANDIDATES), K_TANGENT)
+    feats = position_features(states, candidate_positions(N_CANDIDATES), K_TANGENT, args.kind)
     greedy_placement(memory_scorer(feats, u, DELAYS, train), N_CANDIDATES, K_MAX)
     t2 = time.perf_counter()
     print(f"greedy + swaps, k = 1..{K_MAX} over {N_CANDIDATES} candidates: {t2 - t1:.1f} s", flush=True)
 
     table = placement_table(states, u, K_TANGENT, sensors=sensors, sensor_positions=positions, k_max=K_MAX,
-                            trials=TRIALS, n_candidates=N_CANDIDATES, delays=DELAYS, n_train=N_TRAIN,
+                            trials=TRIALS, n_candidates=N_CANDIDATES, kind=args.kind, delays=DELAYS, n_train=N_TRAIN,
                             n_eval=N_EVAL, washout=WASHOUT, seed=0, n_jobs=args.n_jobs)
     t3 = time.perf_counter()
     get_reusable_executor().shutdown(wait=True)          # reap the workers: their CPU time counts

@@ -92,6 +92,30 @@ cases:
       start: [240, 125]       # the head end of the drawn line in the first frame (ROI px)
     figures: [fig2a, kinematics, agreement, generic]
 
-  # paper_hydra (data/inoue/hydra.gif, the authors' tentacle curves on the right half) waits for a
-  # pre-smoothing of the grey frame before the threshold (the GIF dithers the faint tentacles into
-  # 0/32/42 grey dots that no threshold of the raw pixels keeps connected); docs/paper_cases.md.
+  paper_hydra:                # the paper's hydra (Supplementary Video S5), the authors' curves on the right half
+    source:                   # (MIT, katsuma-inoue/soft_skeleton_solver; data/inoue/README.md, LICENSE)
+      video: data/inoue/hydra.gif
+      origin: katsuma-inoue/soft_skeleton_solver, path assets/hydra.gif, commit bd66112106bff9b3149825379c486004c92eb965
+    skeletonize:
+      roi: [0, 0, 480, 480]   # the left half: the recording as it was
+      exclude: [[0, 0, 230, 50], [360, 0, 120, 45], [20, 450, 70, 30]]   # caption, clock, scale bar
+      presmooth: 1.5          # the GIF dithers the faint tentacles into dots: blur them back together
+      threshold: 12           # a bright body on black (hysteresis stops at the tentacles' contrast)
+      polarity: bright
+      arms: 6                 # the six tentacles the authors drew (a short seventh one they left out)
+      basal_mode: max-distance  # eq. A1-A2, as the authors: their curves all start at the body column's
+      basal: [278, 361]       # deepest point and share the way up through the hypostome
+      tips: [[305, 55], [175, 120], [190, 134], [138, 183], [53, 217], [33, 282]]   # frame 0, by eye
+      epsilon: 30.0           # the GIF repeats each picture 4 times: a tip moves up to ~25 px at once
+    agreement:                # against the authors' coloured curves (docs/paper_cases.md)
+      drawn_roi: [480, 0, 480, 480]
+      reference_roi: [0, 0, 480, 480]
+      colours:
+        blue:   {lower: [92, 100, 60],  upper: [110, 255, 255]}
+        orange: {lower: [10, 150, 60],  upper: [24, 255, 255]}
+        green:  {lower: [45, 90, 60],   upper: [80, 255, 255]}
+        red:    {lower: [170, 141, 60], upper: [8, 255, 255]}
+        purple: {lower: [120, 40, 60],  upper: [155, 255, 255]}
+        brown:  {lower: [170, 40, 60],  upper: [14, 140, 255], split: [brown, stem]}
+      stem: stem              # the shared stretch from the basal point to the hypostome, drawn over in brown
+    figures: [arms, agreement, generic]

@@ -43,10 +43,15 @@ def test_start_point_outside_the_body(s_video, tmp_path):
     assert_one_line_error(proc, "basal", "(5.0, 5.0)", "outside the body")
 
 
-def test_start_point_on_the_background_with_automatic_polarity(s_video, tmp_path):
+@pytest.mark.parametrize("threshold, words", [("otsu", ("background", "--polarity")),
+                                               ("hysteresis", ("basal", "(5.0, 5.0)", "outside the body"))])
+def test_start_point_on_the_background_with_automatic_polarity(s_video, tmp_path, threshold, words):
+    # Otsu's polarity follows the class under the point, so the background becomes the body;
+    # hysteresis takes the side of the strong outliers, and the point is then off the body
     path, _ = s_video
-    proc = run_cli("skeletonize", path, "-o", tmp_path / "o", "--basal", "5", "5", "--basal-mode", "max-distance")
-    assert_one_line_error(proc, "background", "--polarity")
+    proc = run_cli("skeletonize", path, "-o", tmp_path / "o", "--basal", "5", "5", "--basal-mode", "max-distance",
+                   "--threshold", threshold)
+    assert_one_line_error(proc, *words)
 
 
 def test_wrong_parameter_type_names_the_parameter():

@@ -138,13 +138,15 @@ def test_a_parallel_run_stopped_part_way_writes_every_frame_computed(video, tmp_
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     data = assert_written_part_way(out, done)
-    # the second chunk stopped before the frames it shares with the first: its arms cannot be
-    # matched, so its frames are kept but flagged
-    first = data["frame"] < CHUNK - OVERLAP
-    assert first.sum() >= 10 and (~first).sum() >= 10
-    assert data["ok"][first].all() and not data["ok"][~first].any()
-    with open(out / "frames.csv", newline="") as f:
-        assert all(r["reason"].endswith(UNMATCHED) for r in csv.DictReader(f) if int(r["frame"]) >= CHUNK - OVERLAP)
+    first = data["frame"] < CHUNK - OVERLAP  # the second chunk starts at CHUNK - OVERLAP
+    assert first.sum() >= 10 and (~first).sum() >= 10 and data["ok"][first].all()
+    if data["frame"][first].max() < CHUNK - OVERLAP - 1:
+        # the first chunk stopped before the frames it shares with the second: the second's arms
+        # cannot be matched, so its frames are kept but flagged
+        assert not data["ok"][~first].any()
+        with open(out / "frames.csv", newline="") as f:
+            assert all(r["reason"].endswith(UNMATCHED) for r in csv.DictReader(f)
+                       if int(r["frame"]) >= CHUNK - OVERLAP)
     assert not [pid for pid in workers if alive(pid)]
 
 

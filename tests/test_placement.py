@@ -154,3 +154,5 @@ def test_bad_input_is_named():
         position_features(np.zeros((5, 8)), [0.5], k=1, kind="angle")
     with pytest.raises(InputError, match="arc-length"):
         tangent_index([1.5], 10, 1)
+    with pytest.raises(InputError, match="n_candidates"):
+        placement_table(np.zeros((50, 8)), np.zeros(50), k=1, n_candidates=5)

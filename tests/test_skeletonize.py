@@ -103,9 +103,11 @@ def test_image_folder_tiff_and_single_image_give_the_same_curve(s_video, tmp_pat
 
 def test_region_of_interest_keeps_frame_coordinates_of_the_crop(s_video, tmp_path):
     path, _ = s_video
-    full = np.load(skeletonize_video(path, tmp_path / "a", SkeletonParams(n_points=100, frames=(0, 2)),
+    # Otsu: the same segmentation whatever the crop (hysteresis measures the noise of the whole
+    # frame it is given, which moves the faint edge by up to 0.1 px), so this tests the coordinates only
+    full = np.load(skeletonize_video(path, tmp_path / "a", SkeletonParams(n_points=100, frames=(0, 2), threshold="otsu"),
                                      progress=False))["points"]
-    roi = np.load(skeletonize_video(path, tmp_path / "b", SkeletonParams(n_points=100, frames=(0, 2),
+    roi = np.load(skeletonize_video(path, tmp_path / "b", SkeletonParams(n_points=100, frames=(0, 2), threshold="otsu",
                                                                           roi=(50, 100, 540, 300)),
                                     progress=False))["points"]
     # points are in the coordinates of the region of interest

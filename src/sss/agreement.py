@@ -70,6 +70,11 @@ class DrawnSpec:
     bridge : gaps in a drawn line up to about 2 * bridge px (where another curve crosses over it) are
         closed before thinning.
     min_pixels : a colour with fewer pixels than this is "not drawn in this frame".
+    stem : with start "hub", the name of a drawn curve that is the stretch every curve shares from
+        the basal point to the hub, visible only in the colour drawn last (the authors' hydra: all
+        curves start at the body column's deepest point, eq. A1, and run up through the hypostome;
+        their brown line shows the shared stretch). It is put, reversed, in front of every other
+        curve, so each runs from the basal point like ours; the stem stays a curve of its own too.
     """
 
     colours: list[DrawnColour]
@@ -80,6 +85,7 @@ class DrawnSpec:
     bridge: int = 3
     min_change: float = 40.0
     min_pixels: int = 15
+    stem: str | None = None
     names: list[str] = field(init=False)
 
     def __post_init__(self):
@@ -88,6 +94,9 @@ class DrawnSpec:
             raise InputError(f"agreement.colours: curve names must be unique, got {self.names}")
         if not (self.start == "hub" or _is_xy(self.start)):
             raise InputError(f"agreement.start = {self.start!r}: give 'hub' or a first-frame point [x, y]")
+        if self.stem is not None and (self.stem not in self.names or self.start != "hub"):
+            raise InputError(f"agreement.stem = {self.stem!r}: name one of the curves {self.names} "
+                             "(and keep start: hub)")
 
     @classmethod
     def from_config(cls, block: dict, skeleton_roi=None) -> "DrawnSpec":
@@ -100,7 +109,7 @@ class DrawnSpec:
         return cls(colours, None if roi is None else tuple(roi),
                    None if block.get("reference_roi") is None else tuple(block["reference_roi"]),
                    start if start == "hub" else tuple(start),
-                   **{k: block[k] for k in ("blur", "bridge", "min_change", "min_pixels") if k in block})
+                   **{k: block[k] for k in ("blur", "bridge", "min_change", "min_pixels", "stem") if k in block})
 
 
 def _is_xy(v) -> bool:
@@ -312,7 +321,8 @@ def drawn_curves(bgr: np.ndarray, spec: DrawnSpec, previous_start: dict | None =
                                                         spec.min_pixels, others))))
             else:
                 out[c.name] = orient(line, hub)
-        return join_hidden_starts(out, hub, spec.bridge)
+        out = join_hidden_starts(out, hub, spec.bridge)
+        return out if spec.stem is None else prefix_stem(out, spec.stem)
 
     previous_start = {} if previous_start is None else previous_start
     for c in spec.colours:
@@ -356,6 +366,16 @@ def join_hidden_starts(curves: dict, hub: np.ndarray, bridge: int = 3) -> dict:
     return out
 
 
+def prefix_stem(curves: dict, stem: str) -> dict:
+    """Every curve but ``stem`` (all ordered from the hub) with the stem, reversed, in front: the
+    curves then run from the stem's far end (the basal point) through the hub. A curve stays None
+    where it is; without a stem the curves are left as they are."""
+    s = curves.get(stem)
+    if s is None:
+        return curves
+    return {name: c if name == stem or c is None else np.vstack((s[::-1], c)) for name, c in curves.items()}
+
+
 def colour_frames(video, frames=None):
     """Yield (index, BGR uint8 [H, W, 3]) of a video, image folder or image (``frames``: (start, stop))."""
     from .video import _raw_frames, open_frames
@@ -372,6 +392,25 @@ def drawn_video(video, spec: DrawnSpec, frames=None) -> tuple[np.ndarray, list[d
         indices.append(index)
         curves.append(drawn_curves(bgr, spec, starts))
     return np.asarray(indices, int), curves
+
+
+def shared_stretch(curves: list[np.ndarray], tol: float = 2.0) -> float:
+    """Arc length, px, from the basal point along which the curves of one frame (each [n, 2], basal
+    -> tip) run together: the body column up to where the arms part (the hydra's hypostome).
+
+    Per curve, the length along it to its first point farther than ``tol`` px from every other
+    curve; the median over the curves (robust to two arms that share their way out further).
+    NaN with fewer than two curves.
+    """
+    curves = [np.asarray(c, float) for c in curves if c is not None and np.isfinite(c).all()]
+    if len(curves) < 2:
+        return np.nan
+    parts = []
+    for k, c in enumerate(curves):
+        gap = np.min([nearest_distances(c, o) for j, o in enumerate(curves) if j != k], axis=0)
+        away = np.flatnonzero(gap > tol)
+        parts.append(arc_length(c)[away[0]] if len(away) else arc_length(c)[-1])
+    return float(np.median(parts))
 
 
 # -- agreement -----------------------------------------------------------------------------------

@@ -88,8 +88,8 @@ def placement_claims(placement_csv) -> list[dict]:
     if not m["n_sensors"]:
         return []
     rho = surrogate_rank_correlation(t)["within_k_mean"]
-    return [dict(claim=f"placement: fewer greedy-placed skeleton sensors than evenly spaced ones match the "
-                       f"{m['n_sensors']} bend sensors (issue 13)",
+    return [dict(claim=f"placement: greedy-placed skeleton sensors match the {m['n_sensors']} bend sensors' "
+                       f"capacity with no more positions than evenly spaced ones (issue 13)",
                  paper="beyond the paper (it draws random subsets)",
                  run=f"sensors C = {m['sensors']:.2f} bits; reached by {m['greedy']} greedy-placed and "
                      f"{m['even']} evenly spaced positions (of k <= {int(t['k'].max())}); surrogate vs exact "

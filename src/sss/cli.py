@@ -79,6 +79,20 @@ def _parser() -> argparse.ArgumentParser:
     ex.add_argument("-o", "--output", required=True, help="output file (its suffix is the format's own)")
     ex.add_argument("--points", type=int, help="keypoints per curve, equally spaced (default: all)")
 
+    ins = sub.add_parser("inspect", help="contact sheet of the segmentation methods on a few frames",
+                         description="Skeletonize about 6 frames spread over the input with each segmentation "
+                                     "method (or each --thresholds value) and write DIR/inspect.png (one row per "
+                                     "method) and DIR/inspect.csv; the top line recommends settings.")
+    ins.add_argument("input", help="video file, image folder, multi-page TIFF or image")
+    ins.add_argument("-o", "--outdir", default=".", help="output directory (default: the current one)")
+    add_skeleton_options(ins)
+    ins.add_argument("--thresholds", type=_threshold, nargs="+", metavar="T",
+                     help="one row per threshold (grey levels or method names) instead of one per method")
+    ins.add_argument("--columns", type=int, default=6, help="frames spread over the input (default 6)")
+    ins.add_argument("--cell-size", type=int, default=320, help="long side of each cell, px (default 320)")
+    ins.add_argument("--zoom", action="store_true", help="show in each column only the part of the frame "
+                                                         "that holds the bodies found (small animals)")
+
     st = sub.add_parser("stereo", help="3D skeletons from a front and a side view")
     st.add_argument("front", help="sss skeletonize output of the front camera")
     st.add_argument("side", help="sss skeletonize output of the side camera")
@@ -252,6 +266,11 @@ def main(argv=None) -> int:
         elif args.command == "export":
             from .export import export
             print("wrote " + ", ".join(map(str, export(args.skeleton, args.format, args.output, args.points))))
+        elif args.command == "inspect":
+            from .inspect import inspect_video
+            png, table, _, line = inspect_video(args.input, args.outdir, skeleton_params(args), args.thresholds,
+                                                args.columns, args.cell_size, args.zoom)
+            print(f"{line}\nwrote {png} and {table}")
         elif args.command == "stereo":
             from .stereo import run
             run(args.front, args.side, args.outdir, n_points=args.n_points)

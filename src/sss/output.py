@@ -32,13 +32,15 @@ class Records:
         self.reasons: list[tuple] = []
 
     def append(self, index, basal, tips, reasons, lengths, area, ms) -> None:
-        self.index.append(int(index))
+        """Add one frame; it counts once its index is in (last: a run stopped half-way through this
+        leaves longer arrays, cut to length by :meth:`arrays`)."""
         self.basal.extend(np.asarray(basal, np.float32).ravel())
         self.tips.extend(np.asarray(tips, np.float32).ravel())
         self.lengths.extend(np.asarray(lengths, float).ravel())
         self.area.append(int(area))
         self.ms.append(float(ms))
         self.reasons.append(tuple(tuple(r) for r in reasons) if any(reasons) else self._all_ok())
+        self.index.append(int(index))
 
     def _all_ok(self):
         return ((),) * self.arms
@@ -61,9 +63,9 @@ class Records:
 
     def arrays(self) -> dict:
         n, a = len(self), self.arms
-        return {"basal": np.frombuffer(self.basal, np.float32).reshape(n, 2),
-                "tips": np.frombuffer(self.tips, np.float32).reshape(n, a, 2),
-                "ok": np.array([[not r for r in why] for why in self.reasons], bool).reshape(n, a),
+        return {"basal": np.frombuffer(self.basal, np.float32)[:2 * n].reshape(n, 2),
+                "tips": np.frombuffer(self.tips, np.float32)[:2 * a * n].reshape(n, a, 2),
+                "ok": np.array([[not r for r in why] for why in self.reasons[:n]], bool).reshape(n, a),
                 "frame": np.frombuffer(self.index, np.int64).copy()}
 
 
@@ -85,21 +87,30 @@ class SkeletonWriter:
         self.csv = csv.writer(self.csv_file)
         self.csv.writerow(CSV_COLUMNS)
         self.records = Records(arms)
+        self._adding = None  # (frames kept, frames.csv position) while ``add`` runs
 
     def add(self, index: int, r) -> None:
-        """Append one frame (a :class:`sss.skeletonize.FrameResult`)."""
+        """Append one frame (a :class:`sss.skeletonize.FrameResult`).
+
+        The frame counts once it is in ``records``; a run stopped (Ctrl-C) before that leaves at most
+        a part of its rows in frames.csv, which :meth:`close_files` cuts off, and a raw frame more.
+        """
+        self._adding = (len(self.records), self.csv_file.tell())
         self.raw.write(np.asarray(r.points, np.float32).tobytes())
         self.raw.flush()  # on disk before its frames.csv rows: a killed run leaves them consistent
-        self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
         for arm in range(self.arms):
             why = r.reasons[arm]
             self.csv.writerow([index, arm + 1, "flagged" if why else "ok", ";".join(why),
                                f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
                                f"{r.ms:.2f}"])
         self.csv_file.flush()
+        self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
+        self._adding = None
 
     def close_files(self) -> None:
         """Close frames.csv and the raw curves (kept: a chunk of a parallel run is read back)."""
+        if self._adding is not None and len(self.records) == self._adding[0]:  # stopped inside add
+            self.csv_file.truncate(self._adding[1])
         self.raw.close()
         self.csv_file.close()
 

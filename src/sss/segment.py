@@ -49,6 +49,9 @@ class Segmentation:
 #: compression leave around a high-contrast body)
 FAINT_CONTRAST = 0.25
 
+#: faint_extension: extra Gaussian smoothing, px, of the reference it checks the mask against
+REFERENCE_SMOOTH = 1.5
+
 #: hysteresis: px around the core within which the lenient level adds nothing (see hysteresis_foreground)
 CORE_BAND = 2
 
@@ -83,8 +86,12 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
         _, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | method)
     else:
         _, bright = cv2.threshold(gray, float(threshold), 255, cv2.THRESH_BINARY)
-    if polarity == "auto":
-        polarity = _auto_polarity(bright, seed_xy, gray if threshold in ("hysteresis", "adaptive") else None)
+    if polarity == "auto" and threshold in ("hysteresis", "adaptive"):
+        # the side of the strong outliers; a seed point is checked against the body later (a point
+        # on the background would make the background the body here, and its core empty)
+        polarity = _auto_polarity(bright, None, gray)
+    elif polarity == "auto":
+        polarity = _auto_polarity(bright, seed_xy)
     if threshold == "hysteresis":
         return hysteresis_foreground(gray, polarity, noise_sigmas, bright), polarity
     if threshold == "adaptive":
@@ -184,44 +191,56 @@ def adaptive_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3
     return ((body - local) > level + noise_sigmas * spread).astype(np.uint8) * 255
 
 
-def faint_extension(gray: np.ndarray, seg: "Segmentation", ends: np.ndarray, directions: np.ndarray,
+def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, direction: np.ndarray,
                     reach: float, polarity: str, noise_sigmas: float = 3.0) -> bool:
-    """True when a faint part of the body continues beyond one of ``ends`` [k, 2] (x, y, frame px)
-    by more than ``reach`` px along its outward unit ``directions`` [k, 2]: a lenient hysteresis of
-    the raw frame ``gray`` connects a region to the mask ``seg`` that starts at the end and reaches
-    that far ahead (a larva's tail that a global threshold dropped). Regions beside the body (fins,
-    debris next to it) do not count: only what starts at an end and lies ahead of it.
+    """True when a faint part of the body continues beyond ``end`` (x, y, frame px) by more than
+    ``reach`` px along its outward unit ``direction``: a lenient hysteresis of the frame ``gray``,
+    smoothed by REFERENCE_SMOOTH px more than the mask's (so a thin, faint, grainy tail joins up
+    even where the mask's own threshold lost it), connects a region to the mask ``seg`` that starts
+    at the end and reaches that far ahead (a larva's tail that a global threshold dropped).
+
+    Regions beside the body (fins) do not count, nor regions as contrasted as the body itself
+    (debris that the lenient level merely joins to it). Computed on a square of side 2 (reach + 8)
+    around the end only.
     """
-    ends, directions = np.asarray(ends, float).reshape(-1, 2), np.asarray(directions, float).reshape(-1, 2)
-    if not (np.isfinite(ends).all() and np.isfinite(directions).all()):
+    end, direction = np.asarray(end, float), np.asarray(direction, float)
+    if not (np.isfinite(end).all() and np.isfinite(direction).all()):
         return False
     H, W = gray.shape
     x0, y0, x1, y1 = seg.box
     grow = int(reach) + 8
-    X0, Y0, X1, Y1 = max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+    X0, Y0 = max(int(end[0]) - grow, 0), max(int(end[1]) - grow, 0)
+    X1, Y1 = min(int(end[0]) + grow + 1, W), min(int(end[1]) + grow + 1, H)
     body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)
-    body[y0 - Y0:y1 - Y0, x0 - X0:x1 - X0] = seg.mask
-    lenient = hysteresis_foreground(gray[Y0:Y1, X0:X1], polarity, noise_sigmas) > 0
+    bx0, by0, bx1, by1 = max(x0, X0), max(y0, Y0), min(x1, X1), min(y1, Y1)
+    if bx1 <= bx0 or by1 <= by0:
+        return False
+    body[by0 - Y0:by1 - Y0, bx0 - X0:bx1 - X0] = seg.mask[by0 - y0:by1 - y0, bx0 - x0:bx1 - x0]
+    window = gray[Y0:Y1, X0:X1]
+    # the lenient level of the smoother window: its own noise statistics (the window is small, so no
+    # local background is needed), then only what connects to the body
+    smoother = _body_bright(window, polarity) if REFERENCE_SMOOTH <= 0 else \
+        _body_bright(cv2.GaussianBlur(window, (0, 0), REFERENCE_SMOOTH), polarity)
+    level, spread = robust_stats(smoother, ~body.view(bool))
+    lenient = smoother > level + noise_sigmas * spread
     region = keep_connected(lenient | body.view(bool), body.view(bool)) > 0
     extra = region & ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
     if not extra.any():
         return False
-    # a faint part is fainter than the body: a piece as contrasted as the body is another object
-    # (debris) that the lenient level merely joins to it
-    window = gray[Y0:Y1, X0:X1].astype(np.float32)
-    contrast = window - float(np.median(window[~region])) if (~region).any() else window
+    values = window.astype(np.float32)
+    contrast = values - float(np.median(values[~region])) if (~region).any() else values
     contrast = contrast if polarity == "bright" else -contrast
     faint_limit = 0.5 * float(np.median(contrast[body.view(bool)]))
     _, labels = cv2.connectedComponents(extra.view(np.uint8), connectivity=8)
     ys, xs = np.nonzero(extra)
     pieces = labels[ys, xs]
-    for (ex, ey), (dx, dy) in zip(ends - (X0, Y0), directions):
-        for label in np.unique(pieces[np.hypot(xs - ex, ys - ey) < 6.0]):
-            piece = pieces == label
-            if np.percentile(contrast[ys[piece], xs[piece]], 90) >= faint_limit:
-                continue
-            if ((xs[piece] - ex) * dx + (ys[piece] - ey) * dy).max() > reach:
-                return True
+    ex, ey = end[0] - X0, end[1] - Y0
+    for label in np.unique(pieces[np.hypot(xs - ex, ys - ey) < 6.0]):
+        piece = pieces == label
+        if np.percentile(contrast[ys[piece], xs[piece]], 90) >= faint_limit:
+            continue
+        if ((xs[piece] - ex) * direction[0] + (ys[piece] - ey) * direction[1]).max() > reach:
+            return True
     return False
 
 

@@ -464,23 +464,22 @@ class Tracker:
 
     def _flag_faint_extension(self, result, gray, seg, ends) -> None:
         """Add ``faint_extension`` to each arm whose curve a faint part of the body continues beyond:
-        the region a lenient hysteresis of the raw frame connects to the mask reaches farther than
+        the region a lenient, smoother hysteresis of the frame connects to the mask reaches farther than
         max_extension of the curve's length ahead of an end (``ends``: per arm, the indices of the
-        curve's points that are body ends). Not needed when the mask is that hysteresis."""
+        curve's points that are body ends)."""
         p = self.p
-        if p.threshold == "hysteresis" and self.uses_image_threshold():
-            return
         for arm, why in enumerate(result.reasons):
             if why or result.lengths[arm] <= 0:
                 continue
             curve = result.points[arm]
             k = max(1, len(curve) // 20)
-            points = curve[list(ends[arm])]
-            inward = curve[[k if i == 0 else -1 - k for i in ends[arm]]]
-            outward = (points - inward) / np.maximum(np.hypot(*(points - inward).T), 1e-9)[:, None]
-            if faint_extension(gray, seg, points, outward, result.lengths[arm] * p.max_extension,
-                               self._raw_polarity(gray), p.noise_sigmas):
-                why.append("faint_extension")
+            for i in ends[arm]:
+                outward = curve[i] - curve[k if i == 0 else -1 - k]
+                outward = outward / max(float(np.hypot(*outward)), 1e-9)
+                if faint_extension(gray, seg, curve[i], outward, result.lengths[arm] * p.max_extension,
+                                   self._raw_polarity(gray), p.noise_sigmas):
+                    why.append("faint_extension")
+                    break
 
     def _raw_polarity(self, gray) -> str:
         if self.raw_polarity in (None, "auto"):

@@ -75,6 +75,7 @@ rule paper_figure:
         },
     params:
         snapshots=case_param("snapshots"),
+        agreement=case_param("agreement"),
     wildcard_constraints:
         fig="|".join(PAPER_FIGURES),
     log:

@@ -36,8 +36,9 @@ METHODS = ("greedy", "even", "random", "sensor_positions", "sensors")
 #: Columns of placement.csv.
 COLUMNS = ["k", "method", "trial", "positions", "capacity", "capacity_corrected", "nmse", "surrogate"]
 #: Ridge strength of the surrogate, per sample on standardised features (a floor for collinear
-#: neighbouring positions; the surrogate's ranking is insensitive to it between 1e-6 and 1e-2).
-SURROGATE_RIDGE = 1e-3
+#: neighbouring positions). On the soft arm the surrogate ranks random placements alike from 1e-6 to
+#: 1e-3 (Spearman with the exact task 0.90 within k) and worse at 1e-2 (0.79).
+SURROGATE_RIDGE = 1e-4
 
 
 # -- positions and their features ------------------------------------------------------------------
@@ -292,7 +293,12 @@ def placement_table(states, u, k, sensors=None, sensor_positions=None, k_max=20,
         sensors and for the sensors themselves), ``surrogate`` (the surrogate score on the training
         part; NaN for the sensor signals).
     """
-    x = as_matrix(states)
+    x = np.asarray(states)                 # float32 stays float32: only the chosen columns are copied
+    if x.ndim != 2:
+        raise InputError(f"states must be [samples, 2 * n_vectors] tangent features, got shape {x.shape}")
+    if not 1 <= n_candidates <= x.shape[1] // 2:
+        raise InputError(f"n_candidates = {n_candidates} must be in [1, {x.shape[1] // 2}] (the tangent "
+                         f"vectors of the states); lower it")
     train, _ = split_parts(len(x), washout, n_train, n_eval)
     delays = list(delays)
     cand = candidate_positions(n_candidates)

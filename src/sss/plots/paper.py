@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from .agreement import agreement_figure
-from .figures import (_results_at, curvature, panel_lines, panel_map, panel_snapshots, plt, read_frames,
+from .figures import (ARM_COLOURS, _results_at, curvature, panel_map, panel_snapshots, plt, read_frames,
                       snapshot_rows, time_axis)
 
 
@@ -60,23 +60,71 @@ def kinematics(inputs, params, case):
     return fig
 
 
+def stem_and_arm_lengths(points: np.ndarray, ok: np.ndarray, stride: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """(stem [frames], arms [frames, arms]) px: the stretch the ok curves share from the basal point
+    (:func:`sss.agreement.shared_stretch`, the body column up to where the arms part) and each ok
+    arm's length beyond it (NaN where an arm is flagged). points [frames, arms, N, 2]; every
+    ``stride``-th point is used for the shared stretch (1000 points on a ~300 px arm: ~1 px)."""
+    from ..agreement import shared_stretch
+    from ..curve import arc_length
+
+    stem = np.array([shared_stretch([c[::stride] for c, good in zip(frame, keep) if good])
+                     for frame, keep in zip(points, ok)])
+    total = np.array([[arc_length(c)[-1] if good else np.nan for c, good in zip(frame, keep)]
+                      for frame, keep in zip(points, ok)])
+    return stem, total - stem[:, None]
+
+
+def drawn_stem_and_arm_lengths(curves: list[dict], stem: str, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The same from the drawn curves (each run from the basal point through the hub, the stem
+    ``stem`` put in front, sss.agreement.prefix_stem): (stem length [frames], length beyond it
+    [frames, len(names)]) px, NaN where a curve was not found."""
+    from ..curve import arc_length
+
+    def length(c):
+        return np.nan if c is None else arc_length(c)[-1]
+
+    stems = np.array([length(c.get(stem)) for c in curves])
+    return stems, np.array([[length(c.get(n)) for n in names] for c in curves]) - stems[:, None]
+
+
 def arms(inputs, params, case):
-    """Several arms from one basal point: snapshots with skeletons and every arm's length over time."""
+    """Several arms from one basal point: snapshots with skeletons, every arm's length beyond the
+    body column, and the body column's length (basal point to where the arms part) over time; with
+    drawn curves (an ``agreement:`` case) theirs dashed beside ours."""
+    from ..agreement import load_drawn
     from ..workflow_config import load_skeleton
 
     sk = load_skeleton(inputs["skeleton"])
-    fr = pd.read_csv(inputs["frames"])
     n_arms = sk["points"].shape[1]
     t, tl = time_axis(len(sk["frame"]), float(sk["fps"]))
-    lengths = np.full((len(t), n_arms), np.nan)
-    row_of = {int(f): k for k, f in enumerate(sk["frame"])}
-    good = fr[fr["status"] == "ok"]
-    lengths[[row_of[int(f)] for f in good["frame"]], good["arm"].to_numpy() - 1] = good["length_px"]
-    fig = plt.figure(figsize=(13, 8), constrained_layout=True)
-    grid = fig.add_gridspec(2, 1)
+    stem, lengths = stem_and_arm_lengths(np.asarray(sk["points"], float), np.asarray(sk["ok"]))
+    fig = plt.figure(figsize=(13, 11), constrained_layout=True)
+    grid = fig.add_gridspec(3, 1, height_ratios=[1.2, 1, 0.7])
     _snapshots(fig, grid[0, 0], inputs, sk, snapshot_rows(len(t), params["snapshots"]), "snapshots with skeletons")
-    panel_lines(fig.add_subplot(grid[1, 0]), t, lengths, tl, "length (px)", "arm lengths (ok frames)",
-                labels=[f"arm #{a + 1}" for a in range(n_arms)])
+    ax_arm, ax_stem = fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[2, 0])
+    for a in range(n_arms):
+        ax_arm.plot(t, lengths[:, a], lw=0.9, color=ARM_COLOURS[a % 10], label=f"arm #{a + 1}")
+    ax_stem.plot(t, stem, lw=0.9, color="k", label="ours (where our curves part)")
+    if "drawn" in inputs and "agreement" in inputs:
+        frames, curves, names = load_drawn(inputs["drawn"])
+        matched = pd.read_csv(inputs["agreement"]).groupby("arm")["curve"].first()
+        stem_name = (params.get("agreement") or {}).get("stem")
+        row_of = {int(f): k for k, f in enumerate(frames)}
+        take = [row_of.get(int(f)) for f in sk["frame"]]
+        curves = [curves[k] if k is not None else {} for k in take]
+        if stem_name in names:
+            their_stem, theirs = drawn_stem_and_arm_lengths(curves, stem_name, list(matched))
+            for j, a in enumerate(matched.index):
+                ax_arm.plot(t, theirs[:, j], lw=0.7, ls="--", color=ARM_COLOURS[(a - 1) % 10],
+                            label=f"theirs ({matched[a]})")
+            ax_stem.plot(t, their_stem, lw=0.9, ls="--", color="tab:red", label=f"theirs (drawn {stem_name})")
+    ax_arm.set(xlabel=tl, ylabel="length (px)", title="arm lengths beyond the body column (ok frames; dashed: "
+                                                       "the authors' drawn curves)")
+    ax_arm.legend(fontsize=6, ncol=6, loc="upper right")
+    ax_stem.set(xlabel=tl, ylabel="length (px)", title="body column: basal point (deepest point) to where the "
+                                                        "arms part (the hypostome)")
+    ax_stem.legend(fontsize=7, loc="upper right")
     fig.suptitle(f"{case}: arms from one basal point")
     return fig
 

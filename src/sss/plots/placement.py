@@ -34,8 +34,8 @@ def points_at(curve, positions):
 
 
 def panel_capacity_vs_k(ax, table, column="capacity_corrected", ylabel="capacity $\\sum_n$ MI$_n$ (bits)",
-                        title="memory capacity (evaluation part)"):
-    """``column`` against k for each method; random: mean, min-max band and std error bars."""
+                        title="memory capacity (evaluation part)", std_bars=True):
+    """``column`` against k for each method; random: mean, min-max band (and std error bars)."""
     for method in ("greedy", "even"):
         rows = table[table["method"] == method].sort_values("k")
         if len(rows):
@@ -45,8 +45,8 @@ def panel_capacity_vs_k(ax, table, column="capacity_corrected", ylabel="capacity
     if len(rnd):
         st = STYLES["random"]
         ax.fill_between(rnd.index, rnd["min"], rnd["max"], color=st["color"], alpha=0.2, lw=0)
-        ax.errorbar(rnd.index, rnd["mean"], yerr=rnd["std"].fillna(0), color=st["color"], marker=st["marker"],
-                    capsize=2, label=st["label"])
+        ax.errorbar(rnd.index, rnd["mean"], yerr=rnd["std"].fillna(0) if std_bars else None, color=st["color"],
+                    marker=st["marker"], capsize=2, label=st["label"])
     for method in ("sensor_positions", "sensors"):
         rows = table[(table["method"] == method) & table[column].notna()]
         if len(rows):
@@ -99,7 +99,7 @@ def placement_figure(table, gray, curve, case, ks=(3, 5, 10), sensor_positions=N
     if has_nmse:
         ax = fig.add_subplot(grid[0, -1])
         panel_capacity_vs_k(ax, table[table["method"] != "sensors"], "nmse", "$\\sum_i$ NMSE$(y_i, z_i)$",
-                            "sensor reconstruction error")
+                            "sensor reconstruction error (random: mean, min-max)", std_bars=False)
         ax.set_yscale("log")
         ax.get_legend().remove()
     for j, k in enumerate(ks):

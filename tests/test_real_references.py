@@ -1,0 +1,172 @@
+"""Real recordings against reference frames whose ends and lengths were read off zoomed images by eye
+(tests/data/real_references.csv, how: tests/data/real_references.md), never from sss's output.
+
+Each reference frame is skeletonized on a short excerpt that ends with it (LEAD frames before it, so
+the tracker has a history), with the settings the README recommends for that kind of recording.
+A reference frame must be either flagged or right: both ends within END_TOLERANCE x its reading
+uncertainty of the reference ends, and the length within 10 %. No frame reported ok may have its
+tail cut off (a curve shorter than 85 % of the reference), and enough reference frames must be ok
+that the test cannot pass by flagging everything.
+
+The GPL trackter/ files (and the others) are read from ../shared/realdata, never copied here.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from sss.skeletonize import SkeletonParams, skeletonize_video
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "realdata"
+REFERENCES = pd.read_csv(Path(__file__).parent / "data" / "real_references.csv")
+
+#: the settings per recording (those the README recommends for that kind of recording)
+DEAD_TROUT_ROI = [0, 130, 480, 225]
+SETTINGS = {
+    # a faint, transparent tail on a grainy dish: a local threshold of the lightly blurred frame
+    "zebrafish_larva": dict(threshold="adaptive", presmooth=1.5, noise_sigmas=1.5),
+    "trackter/trout.avi": {},
+    "trackter/sunfish_pect.avi": {},
+    "tierpsy/test.avi": {},
+    "wormtracer/WT_grayscale.avi": {},
+    # as config/config.yaml's paper_dead_trout: the tank, the drawn green line inpainted, the cylinder out
+    "inoue/dead_trout.gif": dict(roi=DEAD_TROUT_ROI, remove_colour={"lower": [40, 80, 60], "upper": [85, 255, 255]},
+                                 exclude=[[0, 0, 125, 225]], polarity="dark"),
+}
+#: recordings whose head is told apart by eye (fish): the curve must start there (sss: the thicker end)
+HEAD_KNOWN = {"zebrafish_larva", "trackter/trout.avi", "trackter/sunfish_pect.avi", "inoue/dead_trout.gif"}
+#: the fraction of the reference frames that must be reported ok
+MIN_OK = {"zebrafish_larva": 0.8, "trackter/trout.avi": 0.8, "trackter/sunfish_pect.avi": 0.4,
+          "tierpsy/test.avi": 0.6, "wormtracer/WT_grayscale.avi": 0.6, "inoue/dead_trout.gif": 0.8}
+LEAD = 8
+#: an end may be off by the reading's uncertainty plus as much again for where a threshold puts the
+#: body's blurred edge (1-3 px of grey ramp on these recordings)
+END_TOLERANCE = 2.0
+LENGTH_TOLERANCE = 0.10
+CUT_TAIL = 0.85
+
+#: frames where sss is wrong although the frame is reported ok (findings, see the report of issue 9)
+FINDINGS = {
+    ("trackter/sunfish_pect.avi", 30): "the head end slides 12 px down the blunt nose's rim, off the midline",
+    ("trackter/sunfish_pect.avi", 60): "the head end slides 12 px down the blunt nose's rim, off the midline",
+    ("trackter/trout.avi", 28): "the pale last 14 px of the thin caudal-fin lobe are not in the mask (tail 15 px short)",
+    ("wormtracer/WT_grayscale.avi", 50): "the curve's end folds back 8 px inside the hooked tail (length +14 %)",
+    ("inoue/dead_trout.gif", 88): "the grey caudal fin beyond the inpainted line is not reached (tail 26 px short)",
+    ("inoue/dead_trout.gif", 132): "the head end sits 8 px off the snout, on the side of the blunt head",
+}
+
+pytestmark = pytest.mark.skipif(not REAL.exists(), reason="../shared/realdata (the real recordings, "
+                                "trackter/ under GPL) is not beside the checkout")
+
+
+def reference_rows(recording: str) -> pd.DataFrame:
+    return REFERENCES[REFERENCES.recording == recording]
+
+
+def other_lobe(how: str) -> np.ndarray | None:
+    """The tip [x, y] of a forked caudal fin's other lobe, when the reference names one."""
+    match = re.search(r"other lobe (\d+(?:\.\d+)?) (\d+(?:\.\d+)?)", how)
+    return None if match is None else np.array([float(match[1]), float(match[2])])
+
+
+def frame_offset(recording: str) -> np.ndarray:
+    """(x, y) of the region of interest's corner: sss's coordinates + this = the frame's."""
+    roi = SETTINGS[recording].get("roi")
+    return np.zeros(2) if roi is None else np.array(roi[:2], float)
+
+
+def skeletonize_reference_frame(recording: str, frame: int, outdir: Path):
+    """(ok, reasons, curve [N, 2] in frame pixels (x, y), basal end first) of one reference frame,
+    tracked on the LEAD frames before it."""
+    params = SkeletonParams(**SETTINGS[recording], frames=(max(0, frame - LEAD), frame + 1))
+    data = np.load(skeletonize_video(REAL / recording, outdir, params, progress=False, preview=False))
+    k = int(np.nonzero(data["frame"] == frame)[0][0])
+    table = pd.read_csv(outdir / "frames.csv")
+    reason = table.loc[table.frame == frame, "reason"].fillna("").astype(str).iloc[0]
+    return bool(data["ok"][k, 0]), reason, data["points"][k, 0].astype(float) + frame_offset(recording)
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """recording -> {frame: (ok, reasons, curve)}, computed once for the module."""
+    cache: dict[str, dict] = {}
+
+    def get(recording):
+        if recording not in cache:
+            base = tmp_path_factory.mktemp(Path(recording).stem)
+            cache[recording] = {int(r.frame): skeletonize_reference_frame(recording, int(r.frame), base / str(r.frame))
+                                for r in reference_rows(recording).itertuples()}
+        return cache[recording]
+    return get
+
+
+def curve_length(curve: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(curve, axis=0).T).sum())
+
+
+def end_errors(curve, row, head_known: bool):
+    """(head error, tail error) px of the curve's ends; the tail may be either lobe tip of a forked
+    fin; either orientation unless the head is known."""
+    head, tail, lobe = np.array([row.head_x, row.head_y]), np.array([row.tail_x, row.tail_y]), other_lobe(row.how)
+
+    def errors(first, last):
+        to_tail = np.hypot(*(last - tail))
+        if lobe is not None:
+            to_tail = min(to_tail, np.hypot(*(last - lobe)))
+        return float(np.hypot(*(first - head))), float(to_tail)
+
+    straight = errors(curve[0], curve[-1])
+    if head_known:
+        return straight
+    return min(straight, errors(curve[-1], curve[0]), key=max)
+
+
+def _cases():
+    for row in REFERENCES.itertuples():
+        finding = FINDINGS.get((row.recording, int(row.frame)))
+        marks = [pytest.mark.xfail(strict=True, reason=finding)] if finding else []
+        yield pytest.param(row.recording, int(row.frame), id=f"{Path(row.recording).stem}-{row.frame}", marks=marks)
+
+
+@pytest.mark.parametrize("recording, frame", list(_cases()))
+def test_reference_frame_is_flagged_or_right(results, recording, frame):
+    ok, reasons, curve = results(recording)[frame]
+    if not ok:
+        return  # flagged: sss says it does not know, which is allowed
+    row = next(r for r in reference_rows(recording).itertuples() if r.frame == frame)
+    head_error, tail_error = end_errors(curve, row, recording in HEAD_KNOWN)
+    tolerance = END_TOLERANCE * row.uncertainty_px
+    assert head_error <= tolerance and tail_error <= tolerance, \
+        f"ok frame {frame}: head end {head_error:.1f} px, tail end {tail_error:.1f} px from the reference (> {tolerance:g})"
+    ratio = curve_length(curve) / row.length_px
+    assert abs(ratio - 1) <= LENGTH_TOLERANCE, f"ok frame {frame}: length {ratio:.3f} of the reference"
+
+
+@pytest.mark.parametrize("recording", list(SETTINGS))
+def test_no_ok_reference_frame_has_its_tail_cut_off(results, recording):
+    short = {}
+    for row in reference_rows(recording).itertuples():
+        ok, _, curve = results(recording)[int(row.frame)]
+        if ok and curve_length(curve) < CUT_TAIL * row.length_px:
+            short[int(row.frame)] = round(curve_length(curve) / row.length_px, 3)
+    assert not short, f"ok frames shorter than {CUT_TAIL:.0%} of the reference (frame: length ratio): {short}"
+
+
+@pytest.mark.parametrize("recording", list(SETTINGS))
+def test_enough_reference_frames_are_ok(results, recording):
+    ok = [v[0] for v in results(recording).values()]
+    assert np.mean(ok) >= MIN_OK[recording], \
+        f"{sum(ok)} of {len(ok)} reference frames ok; flags: {[v[1] for v in results(recording).values() if not v[0]]}"
+
+
+def test_references_are_self_consistent():
+    """The table itself: the midline runs from head to tail and its length is the one written."""
+    for row in REFERENCES.itertuples():
+        points = np.array([[float(v) for v in p.split()] for p in row.midline.split(";")])
+        assert np.allclose(points[0], [row.head_x, row.head_y]) and np.allclose(points[-1], [row.tail_x, row.tail_y])
+        assert abs(curve_length(points) - row.length_px) < 0.1
+        assert 6 <= len(points) <= 16 and row.uncertainty_px > 0
