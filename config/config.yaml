@@ -98,7 +98,8 @@ cases:
       origin: katsuma-inoue/soft_skeleton_solver, path assets/hydra.gif, commit bd66112106bff9b3149825379c486004c92eb965
     skeletonize:
       roi: [0, 0, 480, 480]   # the left half: the recording as it was
-      exclude: [[0, 0, 230, 50], [360, 0, 120, 45], [20, 450, 70, 30]]   # caption, clock, scale bar
+      exclude: [[0, 0, 230, 50], [360, 0, 120, 45], [20, 450, 70, 30],   # caption, clock, scale bar,
+                [0, 50, 8, 30], [0, 372, 32, 68]]   # and the dish's bright rim in two corners
       presmooth: 1.5          # the GIF dithers the faint tentacles into dots: blur them back together
       threshold: 12           # a bright body on black (hysteresis stops at the tentacles' contrast)
       polarity: bright
@@ -106,7 +107,9 @@ cases:
       basal_mode: max-distance  # eq. A1-A2, as the authors: their curves all start at the body column's
       basal: [278, 361]       # deepest point and share the way up through the hypostome
       tips: [[305, 55], [175, 120], [190, 134], [138, 183], [53, 217], [33, 282]]   # frame 0, by eye
-      epsilon: 30.0           # the GIF repeats each picture 4 times: a tip moves up to ~25 px at once
+      epsilon: 14.0           # search radius: two tentacle tips come within 19 px (a larger one puts
+                              # two arms on one tentacle in frame 0)
+      max_tip_jump: 30.0      # the GIF shows each picture 4 times, so a tip moves up to ~29 px at once
     agreement:                # against the authors' coloured curves (docs/paper_cases.md)
       drawn_roi: [480, 0, 480, 480]
       reference_roi: [0, 0, 480, 480]

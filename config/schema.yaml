@@ -188,6 +188,7 @@ $defs:
       bridge: {type: integer, minimum: 0, description: "closes gaps of about 2 x bridge px in a drawn line"}
       min_change: {type: number, minimum: 0, description: "with reference_roi: smallest colour change of a drawn pixel (sum over B, G, R)"}
       min_pixels: {type: integer, minimum: 1}
+      notes: {type: array, items: {type: string}, description: "the case's reading of where the curves differ and which is right (from looking at the frames), copied into agreement.md"}
       stem: {type: string, description: "with start hub: the drawn curve all curves share from the basal point to the hub (drawn over by the last colour); put in front of every other curve"}
 
   case:

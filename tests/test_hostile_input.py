@@ -4,7 +4,8 @@ a frame reported ok is a promise that its curve is the body's midline, and nothi
 Every input is generated here: tapered tubes along known centrelines (sss.synth.shapes renders them on a
 lit, textured, noisy background), blank and noise frames, bodies drawn with OpenCV. Points are (x, y) px.
 """
-import os
+import contextlib
+import io
 import re
 import subprocess
 import sys
@@ -15,11 +16,13 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 from conftest import write_video
+from sss.cli import main
+from sss.curve import resample
 from sss.errors import InputError
 from sss.skeletonize import SkeletonParams, Tracker, skeletonize_video
 from sss.synth import shapes
@@ -83,6 +86,7 @@ def blank(rng, style=PLAIN, shape=SIZE):
 
 
 def render(arms, rng, style=shapes.STYLE, shape=SIZE):
+    """uint8 [H, W] frame of ``arms`` (the synthetic cases' look by default) on a small frame."""
     return shapes.render(arms, rng, style, shape)
 
 
@@ -115,9 +119,9 @@ def write_pngs(folder, images):
 
 
 def cli(*args):
-    """``python -m sss.cli skeletonize ARGS`` in a subprocess: the CompletedProcess."""
+    """``python -m sss.cli skeletonize ARGS`` in a subprocess, as a user runs it: the CompletedProcess."""
     return subprocess.run([sys.executable, "-m", "sss.cli", "skeletonize", *map(str, args), "--no-progress"],
-                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+                          capture_output=True, text=True, timeout=120)
 
 
 def assert_no_traceback(proc):
@@ -243,10 +247,9 @@ def test_item6_curve_running_into_a_crossing_worm_is_flagged(rng):
     others = [tube(np.column_stack([165 + 3 * np.sin(2 * np.pi * s), -60 + 8 * k + 80 * s]), 3.5, 2.0)
               for k in range(25)]
     results = track([render(a + b, rng) for a, b in zip(truths, others)])
-    off_body = [(k, round(float(shapes.curve_errors(r.points[0], *a[0], exclude_start=6).max()), 1))
-                for k, (r, a) in enumerate(zip(results, truths)) if r.ok[0] and
-                shapes.curve_errors(r.points[0], *a[0], exclude_start=6).max() > 3.0]
-    assert off_body == []
+    worst = {k: float(shapes.curve_errors(r.points[0], *a[0], exclude_start=6).max())
+             for k, (r, a) in enumerate(zip(results, truths)) if r.ok[0]}
+    assert {k: round(error, 1) for k, error in worst.items() if error > 3.0} == {}
     assert sum(r.ok[0] for r in results[:6]) == 6  # before the contact: tracked
 
 
@@ -286,3 +289,262 @@ def test_item6_jump_across_an_end_mode_restart_is_flagged(rng):
     assert not results[5].ok[0] and {"basal_jump", "tip_jump"} & set(results[5].reasons[0]), results[5].reasons
     assert wrong_ok_frames(results, truths) == []
     assert all(r.ok[0] for r in results[6:]), [r.reasons[0] for r in results[6:]]
+
+
+# -- item 7: no traceback on the end-mode restart path -----------------------------------------
+
+def blanks_then_worm(rng, blanks=5, frames=15):
+    """``blanks`` noisy frames with no body, then a worm (uint8 frames), in the smooth PLAIN look."""
+    return [blank(rng) for _ in range(blanks)] + [render(worm(k), rng, PLAIN) for k in range(frames)]
+
+
+def test_item7_blank_noisy_frames_before_a_worm_no_traceback(tmp_path, rng):
+    """In this process (faster): an exception that escapes ``main`` fails the test."""
+    folder = write_pngs(tmp_path / "frames", blanks_then_worm(rng))
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["skeletonize", str(folder), "-o", str(tmp_path / "out"), "--no-progress"])
+    assert_no_traceback(subprocess.CompletedProcess([], code, "", stderr.getvalue()))
+
+
+def sixteen_bit_tiff(path, rng, scale, frames=8):
+    """A multi-page 16-bit TIFF of the worm (grey levels times ``scale``) with one hot pixel (65535)."""
+    pages = []
+    for k in range(frames):
+        page = (render(worm(k), rng).astype(np.float64) * scale).astype(np.uint16)
+        page[10, 10] = 65535
+        pages.append(page)
+    assert cv2.imwritemulti(str(path), pages)
+    return path
+
+
+def test_item7_sixteen_bit_tiff_with_a_hot_pixel_and_threshold_128_no_traceback(tmp_path, rng):
+    """The hot pixel squeezes the grey levels so that level 128 cuts through the background's noise."""
+    tiff = sixteen_bit_tiff(tmp_path / "worm16.tif", rng, scale=180)
+    assert_no_traceback(cli(tiff, "-o", tmp_path / "out", "--threshold", "128"))
+
+
+# -- item 8: unbounded parameters --------------------------------------------------------------
+
+@pytest.mark.parametrize("name, value, bound", [("epsilon", 1e20, "10000"), ("alpha", 20, "10"),
+                                                ("alpha", 15.0, "10")])
+def test_item8_out_of_range_parameter_is_a_one_line_error(name, value, bound):
+    with pytest.raises(InputError) as error:
+        SkeletonParams(**{name: value})
+    message = str(error.value)
+    assert "\n" not in message and name in message and bound in message, message
+    config = yaml.safe_load((ROOT / "tests" / "data" / "config_tiny.yaml").read_text())
+    config["cases"]["hydra"].setdefault("skeletonize", {})[name] = value
+    problems = schema_errors(config, ROOT / "config" / "schema.yaml")
+    assert len(problems) == 1 and f"cases.hydra.skeletonize.{name}" in problems[0] and bound in problems[0], problems
+
+
+# -- item 15: a MOG2 background ----------------------------------------------------------------
+
+@pytest.mark.xfail(strict=True, reason=(
+    "8 of 30 frames ok (1, 2, 5, 6, 13, 14, 16, 17), each a curve 3.4-5.0 px (mean) off the midline, "
+    "covering 0-3 % of it; the other 22 flagged (area_change, length_change, ...): MOG2, primed on the "
+    "video itself, takes much of the slowly moving body for background"))
+def test_item15_mog2_background_tracks_a_moving_tube(tmp_path, rng):
+    shape = (160, 280)
+    truths = [worm(k, x0=30.0 + 3 * k, amplitude=6.0, speed=0.4) for k in range(30)]
+    skeleton, _ = run_video([render(arms, rng, shape=shape) for arms in truths], tmp_path, background="mog2")
+    assert skeleton["ok"].mean() >= 0.8
+    for k, arms in enumerate(truths):
+        if skeleton["ok"][k, 0]:
+            errors = shapes.curve_errors(skeleton["points"][k, 0], *arms[0], exclude_start=arms[0][1][0] + 1)
+            assert errors.mean() < 0.5 and errors.max() < 3.0, (k, errors.mean(), errors.max())
+    assert midline_failures(skeleton, truths) == []
+
+
+# -- item 16: a body that fills the frame, blank first frames ----------------------------------
+
+#: a frames.csv reason: flag names joined by ";"
+REASON_TOKENS = re.compile(r"[a-z_]+(;[a-z_]+)*")
+
+
+def noisy(image, rng, sigma=3.0):
+    """uint8 ``image`` plus Gaussian noise of ``sigma`` grey levels."""
+    return np.clip(image + rng.normal(0, sigma, image.shape), 0, 255).astype(np.uint8)
+
+
+def plus_touching_all_borders(rng, shape=(120, 160)):
+    """A dark plus sign whose bars run from edge to edge of the frame."""
+    H, W = shape
+    image = np.full(shape, 200, np.uint8)
+    cv2.rectangle(image, (0, 50), (W - 1, 70), 60, -1)
+    cv2.rectangle(image, (70, 0), (90, H - 1), 60, -1)
+    return noisy(image, rng)
+
+
+def rectangle_filling_91_percent(rng, shape=(108, 162)):
+    """A dark rectangle 3 px from every edge: 91 % of the frame."""
+    H, W = shape
+    image = np.full(shape, 200, np.uint8)
+    cv2.rectangle(image, (3, 3), (W - 4, H - 4), 60, -1)
+    assert 0.905 < np.mean(image < 128) < 0.915
+    return noisy(image, rng)
+
+
+@pytest.mark.parametrize("make, basal", [(plus_touching_all_borders, (20.0, 60.0)),
+                                         (rectangle_filling_91_percent, (81.0, 54.0))],
+                         ids=["touching all four borders", "filling 91 %"])
+def test_item16_body_filling_the_frame_with_polarity_dark_is_processed(make, basal, rng):
+    """Once rejected with "took the background for the body; set --polarity": now tracked or flagged."""
+    results = track([make(rng) for _ in range(3)], polarity="dark", basal=basal)  # no InputError
+    assert all(r.ok[0] or REASON_TOKENS.fullmatch(";".join(r.reasons[0])) for r in results)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "all 15 worm frames (5-19) are flagged empty_mask: the automatic polarity is decided once, on the first "
+    "(blank) frame, as bright (Tracker.segment), so the dark worm is never segmented"))
+def test_item16_automatic_start_waits_for_the_body_after_blank_frames(tmp_path, rng):
+    skeleton, table = run_video(blanks_then_worm(rng), tmp_path, name="frames")
+    assert all(REASON_TOKENS.fullmatch(r) for r in table.reason[table.status == "flagged"]), set(table.reason)
+    assert skeleton["ok"][5:, 0].mean() >= 0.8, list(table.reason)
+
+
+# -- item 18: an inf pixel, a speck left behind ------------------------------------------------
+
+def test_item18_float_tiff_with_an_inf_pixel_is_processed(tmp_path, rng):
+    truths = [worm(k) for k in range(8)]
+    pages = [render(arms, rng).astype(np.float32) / 255 for arms in truths]
+    for page in pages:
+        page[10, 10] = np.inf
+    assert cv2.imwritemulti(str(tmp_path / "float.tif"), pages)
+    skeletonize_video(tmp_path / "float.tif", tmp_path / "out", SkeletonParams(**FAST), progress=False, preview=False)
+    with np.load(tmp_path / "out" / "skeleton.npz") as data:
+        skeleton = {k: data[k] for k in ("points", "basal", "ok")}
+    assert skeleton["ok"].mean() >= 0.8
+    assert midline_failures(skeleton, truths) == []
+
+
+def test_item18_tracker_leaves_a_speck_when_the_body_comes_back_elsewhere(rng):
+    """The worm vanishes, leaving a speck (a disc of radius 5 px) where it was; 4 frames later it comes
+    back 80 px lower. The tracker must take the worm, not stay on the speck."""
+    shape = (200, 280)
+    speck = np.zeros(shape, np.float32)
+    cv2.circle(speck, (110, 80), 5, 1.0, -1)
+    images, truths = [], []
+    for k in range(30):
+        arms = worm(k) if k < 8 else [(c + [20.0, 80.0], r) for c, r in worm(k)] if k >= 12 else None
+        cover = speck.copy() if k >= 8 else np.zeros(shape, np.float32)
+        if arms is not None:
+            cover = np.maximum(cover, body_coverage([arms[0][0]], [arms[0][1]], shape))
+        images.append(compose_frame(cover, shapes.STYLE, rng))
+        truths.append(arms)
+    results = track(images)
+    assert not any(r.ok[0] for r in results[8:12]), [r.reasons[0] for r in results[8:12]]
+    back = list(zip(results[12:], truths[12:]))
+    assert [coverage(r.points[0], arms[0][0]) >= 0.85 for r, arms in back if r.ok[0]] == [True] * sum(
+        r.ok[0] for r, _ in back)
+    assert all(r.ok[0] for r, _ in back[2:]), [r.reasons[0] for r, _ in back]
+
+
+# -- property: every frame is ok and right, or flagged -----------------------------------------
+
+PROPERTY_SIZE = (200, 280)  # (H, W)
+
+
+def centreline(kind, length, bend, angle, centre, m=600):
+    """A centreline [m, 2], equally spaced, through ``centre`` (x, y) and turned by ``angle``:
+    "straight" (``length`` px), "arc" (``length`` px turning by ``bend`` rad) or "s" (one sine period
+    ``length`` px long whose amplitude is ``bend`` times a sixth of that)."""
+    s = np.linspace(-0.5, 0.5, m)
+    if kind == "straight":
+        xy = np.column_stack([length * s, 0 * s])
+    elif kind == "arc":
+        radius = length / bend
+        xy = np.column_stack([radius * np.sin(bend * s), radius * (1 - np.cos(bend * s))])
+    else:
+        xy = resample(np.column_stack([length * s, bend * length / 6 * np.sin(2 * np.pi * s)]), m)
+    rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    return (xy - xy.mean(axis=0)) @ rotation.T + centre
+
+
+@st.composite
+def tube_scenes(draw, max_noise=8.0, max_blur=1.5):
+    """(three frames' arms, style, seed): a tapered tube, straight, arc or S, 4-20 px wide at its thick
+    end, moving a little between frames, under noise (grey levels, up to ``max_noise``; the body's
+    contrast is 140) and blur (px, up to ``max_blur``)."""
+    kind = draw(st.sampled_from(["straight", "arc", "s"]))
+    thick = draw(st.floats(2.0, 10.0))                    # half-width, px: widths 4-20 px
+    thin = max(1.5, thick * draw(st.floats(0.3, 1.0)))
+    length = draw(st.floats(max(60.0, 8 * thick), 150.0))
+    # bends whose inner radius of curvature stays above twice the half-width (no self-contact)
+    bend = draw(st.floats(0.5, min(np.pi, length / (3 * thick)))) if kind == "arc" else \
+        draw(st.floats(0.3, min(1.2, length / (2 * np.pi ** 2 * thick)))) if kind == "s" else 0.0
+    angle = draw(st.floats(0, 2 * np.pi))
+    style = Style(noise_sigma=draw(st.floats(0.0, max_noise)), blur_sigma=draw(st.floats(0.0, max_blur)),
+                  texture=4, gradient=0.2)
+    step = np.array([draw(st.floats(-2, 2)), draw(st.floats(-2, 2))])
+    centre = np.array(PROPERTY_SIZE[::-1]) / 2
+    frames = []
+    for k in range(3):
+        line = centreline(kind, length, bend, angle + 0.02 * k, centre + k * step)
+        frames.append(tube(line, thick, thin))
+    return frames, style, draw(st.integers(0, 2 ** 16))
+
+
+def frame_error(result, arms):
+    """(mean, max) distance px of an ok frame's curve to the true midline (one radius left out at each
+    end, the curve oriented like the truth), and the larger distance of its two ends to the true ends."""
+    curve = result.points[0]
+    start, end = true_ends(arms[0])
+    if np.hypot(*(curve[0] - start)) > np.hypot(*(curve[-1] - start)):
+        curve = curve[::-1]
+    errors = shapes.curve_errors(curve, *arms[0], exclude_start=arms[0][1][0] + 1)
+    return errors.mean(), errors.max(), max(np.hypot(*(curve[0] - start)), np.hypot(*(curve[-1] - end)))
+
+
+def assert_ok_frames_accurate(scene):
+    """Every frame of the scene is flagged with a reason, or ok with its curve within tolerance: mean
+    error < 0.5 px, max < 3 px, both ends within 3 px of the silhouette's ends."""
+    truths, style, seed = scene
+    rng = np.random.default_rng(seed)
+    results = track([render(arms, rng, style, PROPERTY_SIZE) for arms in truths])
+    for k, (result, arms) in enumerate(zip(results, truths)):
+        if result.ok[0]:
+            mean, worst, ends = frame_error(result, arms)
+            assert mean < 0.5 and worst < 3.0 and ends < 3.0, (k, round(mean, 2), round(worst, 2), round(ends, 2))
+        else:
+            assert result.reasons[0], k
+
+
+#: deterministic (derandomize: the examples follow from the test's code) and quick
+PROPERTY = settings(max_examples=25, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+@PROPERTY
+@given(tube_scenes())
+def test_property_every_frame_is_ok_and_accurate_or_flagged(scene):
+    """Noise up to 8 grey levels, blur up to 1.5 px (the synthetic cases use 3 and 0.8)."""
+    assert_ok_frames_accurate(scene)
+
+
+@PROPERTY
+@given(tube_scenes(max_noise=15.0, max_blur=2.0))
+@example(([tube(np.column_stack([np.linspace(110, 170, 600), np.full(600, 100.0)]), 2.0, 2.0)] * 3,
+          Style(noise_sigma=0.0, blur_sigma=2.0, texture=4, gradient=0.2), 0))
+def test_property_holds_under_heavier_noise_and_blur(scene):
+    """Noise up to 15 grey levels, blur up to 2 px; the example is a counterexample found before the
+    hysteresis measured its noise in the search window (a 4 px tube blurred by 2 px with no noise:
+    ok, 3.5 px off at the tip)."""
+    assert_ok_frames_accurate(scene)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "ok on all 6 angles with a mean error of 0.66-0.78 px (max about 2 px): found by a wider search of the "
+    "property above (a 60 px arc, 10.5 px wide, bent 165 degrees: mean 0.61 px); the error grows with the "
+    "width at a given bend, in the old code as well; nothing flags it"))
+def test_property_counterexample_thick_short_arc_is_accurate_or_flagged():
+    """A 60 px arc, 13 px wide, turning 2.5 rad (radius of curvature 24 px), at six angles."""
+    style = Style(noise_sigma=3.5, blur_sigma=0.0, texture=4, gradient=0.2)
+    errors = []
+    for angle in np.linspace(0, 2 * np.pi, 6, endpoint=False):
+        arms = tube(centreline("arc", 60.0, 2.5, angle, np.array([140.0, 100.0])), 6.5, 6.5)
+        (result,) = track([render(arms, np.random.default_rng(1), style, PROPERTY_SIZE)])
+        if result.ok[0]:
+            errors.append(round(float(frame_error(result, arms)[0]), 2))
+    assert all(mean < 0.5 for mean in errors), errors

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from sss.agreement import (DrawnColour, DrawnSpec, compare, drawn_curves, drawn_video, nearest_distances,
-                           summary)
+                           prefix_stem, shared_stretch, summary)
 from sss.curve import arc_length
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,11 +99,66 @@ def test_hydra_drawn_curves_start_at_the_hypostome():
     _, curves = drawn_video(HYDRA, spec, (0, 8))
     hypostome = np.array([232.0, 289.0])   # read off frame 0 (left half), where the tentacles join the body
     for frame in curves:
-        assert all(frame[n] is not None for n in spec.names), [n for n in spec.names if frame[n] is None]
-        for name in spec.names:
+        found = [n for n in spec.names if frame[n] is not None]
+        assert set(spec.names) - set(found) <= {"body"}, found
+        for name in found:
             assert np.hypot(*(frame[name][0] - hypostome)) < 15, name
             assert arc_length(frame[name])[-1] > (60 if name == "body" else 140), name
-    # the body-column curve runs down into the body; in frames 0-3 a faint stretch of brown-range pixels
-    # along an undrawn short tentacle is taken instead (docs/paper_cases.md, known limitation)
-    down = [frame["body"][-1][1] > hypostome[1] + 40 for frame in curves]
-    assert sum(down) >= 4, down
+    # the body-column curve runs down into the body where it is found. In frames 0-3 it is not: its
+    # start is hidden at the hub, and the red line's rim, which falls in the brown range there, is
+    # kept out of the split colour (before, that rim was taken for the body curve)
+    body = [frame["body"] for frame in curves]
+    assert all(b[-1][1] > hypostome[1] + 40 for b in body if b is not None)
+    assert sum(b is not None for b in body) >= 4
+
+
+def test_stem_is_put_in_front_of_every_curve():
+    hub, basal = np.array([100.0, 100.0]), np.array([130.0, 160.0])
+    t = np.linspace(0, 1, 50)[:, None]
+    stem = hub + t * (basal - hub)                      # drawn from the hub down to the basal point
+    arm = hub + t * np.array([-80.0, -60.0])
+    out = prefix_stem({"stem": stem, "arm": arm, "lost": None}, "stem")
+    assert np.allclose(out["arm"][0], basal) and np.allclose(out["arm"][-1], arm[-1])
+    assert abs(arc_length(out["arm"])[-1] - (arc_length(stem)[-1] + 100.0)) < 1e-6
+    assert out["stem"] is stem and out["lost"] is None
+    assert all(v is None for v in prefix_stem({"stem": None, "arm": arm}, "stem").values())
+
+
+def test_shared_stretch_is_the_common_trunk():
+    trunk = np.column_stack((np.zeros(41), np.linspace(0, -40, 41)))      # 40 px straight up
+    arms = []
+    for angle in (-60.0, 0.0, 60.0):                                      # then three ways, 60 deg apart
+        a = np.radians(angle)
+        out = trunk[-1] + np.linspace(0, 80, 81)[1:, None] * np.array([np.sin(a), -np.cos(a)])
+        arms.append(np.vstack((trunk, out)))
+    # each arm leaves the nearest other where their gap exceeds 2 px: 2 / (2 sin 30 deg) = 2 px on
+    assert 40.0 <= shared_stretch(arms, tol=2.0) <= 44.0
+    assert np.isnan(shared_stretch(arms[:1]))
+
+
+@pytest.mark.skipif(not HYDRA.exists(), reason="data/inoue/hydra.gif missing")
+def test_hydra_excerpt_agrees_with_authors_tentacles(tmp_path):
+    """Frames 0-39 of the real hydra, end to end with the case's config. Tolerances from the whole
+    video (docs/paper_cases.md): per tentacle, the median of either directed mean distance is
+    0.66-1.20 px and the length ratio 0.99-1.02 over the ok frames; on these 40 frames every arm
+    is ok and the 95th percentile is at most 1.56 px. The basal points (ours: eq. A1; theirs: the end
+    of their drawn stem) lie 1.9 px apart (median), the tips 2.6-3.9 px."""
+    from sss.skeletonize import skeletonize_video
+    from sss.workflow_config import load_skeleton, skeleton_params
+
+    case = _case("paper_hydra")
+    params = skeleton_params(None, {**case["skeletonize"], "frames": [0, 40]}, search_dirs=[ROOT])
+    skeleton = load_skeleton(skeletonize_video(HYDRA, tmp_path, params, progress=False, preview=False))
+    spec = DrawnSpec.from_config(case["agreement"], case["skeletonize"]["roi"])
+    frames, curves = drawn_video(HYDRA, spec, (0, 40))
+    s = summary(compare(skeleton, frames, curves, spec.names))
+    # each of our six arms follows one of the six drawn tentacles, none the drawn stem alone
+    assert sorted(s["curve"]) == sorted(n for n in spec.names if n != spec.stem)
+    assert (s["compared"] >= 25).all()                         # 8 frames: their stem is not found
+    assert (s["mean_ours_to_theirs_px_median"] <= 2.0).all()   # within the drawn line's width
+    assert (s["mean_theirs_to_ours_px_median"] <= 2.0).all()
+    assert (s["mean_ours_to_theirs_px_p95"] <= 2.5).all()
+    assert (s["mean_theirs_to_ours_px_p95"] <= 2.5).all()
+    assert s["length_ratio_median"].between(0.9, 1.1).all()
+    assert (s["basal_distance_median"] <= 5.0).all()            # the same basal point (eq. A1)
+    assert (s["tip_distance_median"] <= 6.0).all()

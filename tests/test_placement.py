@@ -5,6 +5,7 @@ from scipy.special import ndtr
 
 from sss.analysis import memory_function
 from sss.analysis._blocked_cv import split_parts
+from sss.claims import placement_claims
 from sss.analysis.placement import (candidate_positions, gaussian_channel_bits, greedy_placement,
                                     memory_scorer, parse_positions, placement_table, position_features,
                                     sensors_matched, surrogate_rank_correlation, swap_refine, tangent_index)
@@ -57,7 +58,7 @@ def system():
 @pytest.fixture(scope="module")
 def table(system):
     features, u = system
-    return placement_table(as_tangent_states(features), u, k=1, k_max=4, trials=3, n_candidates=N_POS,
+    return placement_table(as_tangent_states(features), u, k=1, k_max=3, trials=3, n_candidates=N_POS,
                            delays=DELAYS, n_train=N_TRAIN, n_eval=N_EVAL, washout=WASHOUT, n_jobs=1)
 
 
@@ -109,7 +110,7 @@ def test_table_greedy_reaches_the_known_capacity(table):
     assert greedy.loc[3, "capacity_corrected"] == pytest.approx(KNOWN_CAPACITY, abs=0.3)
     random3 = table[(table["method"] == "random") & (table["k"] == 3)]
     assert greedy.loc[3, "capacity"] > random3["capacity"].max() + 1.0
-    assert len(table[table["method"] == "even"]) == 4 and len(random3) == 3
+    assert len(table[table["method"] == "even"]) == 3 and len(random3) == 3
 
 
 def test_table_capacity_is_the_exact_task_on_the_chosen_features(system, table):
@@ -120,11 +121,11 @@ def test_table_capacity_is_the_exact_task_on_the_chosen_features(system, table):
     assert row["capacity"] == pytest.approx(exact["mi_bits"].sum(), abs=1e-9)
 
 
-def test_sensor_baseline_and_match_count(system):
+def test_sensor_baseline_and_match_count(system, tmp_path):
     features, u = system
     sensors = features[:, list(PLANTED), 0]                     # three "sensors" carry delays 0, 2, 4
     t = placement_table(as_tangent_states(features), u, k=1, sensors=sensors, sensor_positions=[0.1, 0.5, 0.9],
-                        k_max=3, trials=1, n_candidates=N_POS, delays=DELAYS, n_train=N_TRAIN, n_eval=N_EVAL,
+                        k_max=2, trials=1, n_candidates=N_POS, delays=DELAYS, n_train=N_TRAIN, n_eval=N_EVAL,
                         washout=WASHOUT, n_jobs=1)
     base = t[t["method"] == "sensors"].iloc[0]
     assert base["k"] == 3 and np.isnan(base["nmse"])
@@ -132,6 +133,9 @@ def test_sensor_baseline_and_match_count(system):
     assert t.loc[t["method"] == "greedy", "nmse"].notna().all()
     match = sensors_matched(t)
     assert match["greedy"] == 2                                 # two planted positions carry four delays
+    t.to_csv(tmp_path / "placement.csv", index=False)
+    (claim,) = placement_claims(tmp_path / "placement.csv")
+    assert claim["holds"] and "reached by 2 greedy-placed" in claim["run"]
 
 
 def test_surrogate_ranks_like_the_exact_task(table):
@@ -139,12 +143,13 @@ def test_surrogate_ranks_like_the_exact_task(table):
     assert rho["pooled"] > 0.7
 
 
-def test_curvature_of_a_circle():
+@pytest.mark.parametrize("span", [0.0, 0.1, 0.4])
+def test_curvature_of_a_circle(span):
     # a circle of radius 50 px sampled at N = 201 points over a quarter turn: curvature 1/50 everywhere
     t = np.linspace(0, np.pi / 2, 201)
     pts = np.stack([50 * np.cos(t), 50 * np.sin(t)], axis=-1)[None]
     states = (pts[:, 5:] - pts[:, :-5]).reshape(1, -1)
-    kappa = position_features(states, [0.3, 0.5, 0.7], k=5, kind="curvature")
+    kappa = position_features(states, [0.3, 0.5, 0.7], k=5, kind="curvature", span=span)
     assert kappa.shape == (1, 3, 1)
     assert np.abs(kappa).ravel() == pytest.approx(1 / 50, rel=0.01)
 

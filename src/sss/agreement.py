@@ -267,6 +267,25 @@ def orient(curve: np.ndarray, start: np.ndarray) -> np.ndarray:
     return curve if np.hypot(*(curve[0] - start)) <= np.hypot(*(curve[-1] - start)) else curve[::-1].copy()
 
 
+def is_rim(curve: np.ndarray, others, distance: float) -> bool:
+    """The curve [n, 2] runs along another drawn line (polylines ``others``) for most of its length:
+    its median distance to the nearest of them is at most ``distance`` px. It is then that line's
+    anti-aliased rim, which falls in a wide colour range (the hydra's brown takes in the red line's
+    rim beside the hub), not a curve of its own."""
+    if not others:
+        return False
+    nearest = np.min([nearest_distances(curve, o) for o in others], axis=0)
+    return bool(np.median(nearest) <= distance)
+
+
+def without_lines(mask: np.ndarray, lines, thickness: int) -> np.ndarray:
+    """bool mask [H, W] with the polylines ``lines`` (each [n, 2], x, y) erased, ``thickness`` px wide."""
+    out = mask.astype(np.uint8)
+    if lines:
+        cv2.polylines(out, [np.round(o).astype(np.int32) for o in lines], False, 0, thickness=thickness)
+    return out > 0
+
+
 def split_line(mask: np.ndarray, line: np.ndarray, hub: np.ndarray, bridge: int = 3,
                min_pixels: int = 15, others=()) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Two curves from the hub drawn in one colour: (longer, shorter), each ordered from the hub.
@@ -283,10 +302,8 @@ def split_line(mask: np.ndarray, line: np.ndarray, hub: np.ndarray, bridge: int 
         a, b = line[k::-1].copy(), line[k:].copy()
         return (a, b) if s[k] >= s[-1] - s[k] else (b, a)
     first = orient(line, hub)
-    rest = mask.astype(np.uint8)
-    cv2.polylines(rest, [np.round(line).astype(np.int32)] + [np.round(o).astype(np.int32) for o in others],
-                  False, 0, thickness=2 * bridge + 3)
-    second = mask_polyline(rest > 0, bridge, min_pixels)
+    rest = without_lines(mask, [line, *others], 2 * bridge + 3)
+    second = mask_polyline(rest, bridge, min_pixels)
     if second is None:
         return first, None
     second = orient(second, hub)
@@ -317,8 +334,9 @@ def drawn_curves(bgr: np.ndarray, spec: DrawnSpec, previous_start: dict | None =
                 out.update({n: None for n in c.curve_names()})
             elif c.split:
                 others = [v for k, v in lines.items() if k != c.name and v is not None]
-                out.update(dict(zip(c.split, split_line(masks[c.name], line, hub, spec.bridge,
-                                                        spec.min_pixels, others))))
+                parts = split_line(masks[c.name], line, hub, spec.bridge, spec.min_pixels, others)
+                out.update({n: None if p is None or is_rim(p, others, 2 * spec.bridge + 1) else p
+                            for n, p in zip(c.split, parts)})
             else:
                 out[c.name] = orient(line, hub)
         out = join_hidden_starts(out, hub, spec.bridge)
@@ -368,11 +386,11 @@ def join_hidden_starts(curves: dict, hub: np.ndarray, bridge: int = 3) -> dict:
 
 def prefix_stem(curves: dict, stem: str) -> dict:
     """Every curve but ``stem`` (all ordered from the hub) with the stem, reversed, in front: the
-    curves then run from the stem's far end (the basal point) through the hub. A curve stays None
-    where it is; without a stem the curves are left as they are."""
+    curves then run from the stem's far end (the basal point) through the hub. Without the stem no
+    curve can be started at the basal point: all are None then."""
     s = curves.get(stem)
     if s is None:
-        return curves
+        return {name: None for name in curves}
     return {name: c if name == stem or c is None else np.vstack((s[::-1], c)) for name, c in curves.items()}
 
 
@@ -386,11 +404,18 @@ def colour_frames(video, frames=None):
 
 
 def drawn_video(video, spec: DrawnSpec, frames=None) -> tuple[np.ndarray, list[dict]]:
-    """(frame indices [F], [{name: polyline or None}] per frame) of every frame of ``video``."""
-    indices, curves, starts = [], [], {}
+    """(frame indices [F], [{name: polyline or None}] per frame) of every frame of ``video``.
+
+    A frame identical to the one before it (a GIF that shows each picture several times, as the
+    authors' hydra) gets that frame's curves without reading them again."""
+    indices, curves, starts, last = [], [], {}, None
     for index, bgr in colour_frames(video, frames):
         indices.append(index)
-        curves.append(drawn_curves(bgr, spec, starts))
+        if last is not None and np.array_equal(bgr, last):
+            curves.append(curves[-1])
+        else:
+            curves.append(drawn_curves(bgr, spec, starts))
+        last = bgr
     return np.asarray(indices, int), curves
 
 
@@ -399,8 +424,8 @@ def shared_stretch(curves: list[np.ndarray], tol: float = 2.0) -> float:
     -> tip) run together: the body column up to where the arms part (the hydra's hypostome).
 
     Per curve, the length along it to its first point farther than ``tol`` px from every other
-    curve; the median over the curves (robust to two arms that share their way out further).
-    NaN with fewer than two curves.
+    curve; the smallest over the curves (where the first arm leaves: two arms that share their way
+    out further do not lengthen the column). NaN with fewer than two curves.
     """
     curves = [np.asarray(c, float) for c in curves if c is not None and np.isfinite(c).all()]
     if len(curves) < 2:
@@ -410,7 +435,7 @@ def shared_stretch(curves: list[np.ndarray], tol: float = 2.0) -> float:
         gap = np.min([nearest_distances(c, o) for j, o in enumerate(curves) if j != k], axis=0)
         away = np.flatnonzero(gap > tol)
         parts.append(arc_length(c)[away[0]] if len(away) else arc_length(c)[-1])
-    return float(np.median(parts))
+    return float(np.min(parts))
 
 
 # -- agreement -----------------------------------------------------------------------------------
@@ -507,11 +532,20 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def worst_frames(table: pd.DataFrame, count: int = 3) -> pd.DataFrame:
-    """The ``count`` rows (compared, ours ok) with the largest symmetric mean distance."""
+def worst_frames(table: pd.DataFrame, count: int = 3, apart: int = 4) -> pd.DataFrame:
+    """The ``count`` rows (compared, ours ok) with the largest symmetric mean distance, in frames at
+    least ``apart`` frames from each other (a GIF may show one picture several frames running: the
+    authors' hydra shows each one 4 times)."""
     good = table[table["ours_ok"]].dropna(subset=["mean_ours_to_theirs_px"]).copy()
     good["symmetric_px"] = 0.5 * (good["mean_ours_to_theirs_px"] + good["mean_theirs_to_ours_px"])
-    return good.sort_values("symmetric_px", ascending=False).head(count)
+    picked, frames = [], []
+    for i, f in good.sort_values("symmetric_px", ascending=False)["frame"].items():
+        if all(abs(f - g) >= apart for g in frames):
+            picked.append(i)
+            frames.append(f)
+            if len(picked) == count:
+                break
+    return good.loc[picked]
 
 
 def agreement_claims(case: str, table_csv) -> list[dict]:
@@ -609,9 +643,37 @@ def _ranges(table: pd.DataFrame, curve: str) -> str:
     return ", ".join(f"{r[0]}-{r[-1]}" if len(r) > 1 else f"{r[0]}" for r in runs)
 
 
-def agreement_markdown(table: pd.DataFrame, case: str, worst: int = 5) -> str:
+def diagnose(row, ours: np.ndarray, theirs: dict) -> str:
+    """What one compared row (a frame and arm of the agreement table) shows, from the two curves:
+    ``ours`` [N, 2] basal -> tip, ``theirs`` {name: polyline or None} of that frame (``row.curve``
+    is the matched one). One sentence; where the cause is plain from the geometry it says which
+    curve is right."""
+    if row.ends_swapped:
+        return (f"our basal end and tip are swapped (our basal end {row.basal_distance_px:.0f} px from theirs): "
+                "theirs is right.")
+    tip = ours[-1:]
+    on_other = {name: float(nearest_distances(tip, c)[0]) for name, c in theirs.items()
+                if c is not None and name != row.curve}
+    own = theirs.get(row.curve)
+    if on_other and own is not None:
+        name, d = min(on_other.items(), key=lambda kv: kv[1])
+        if d <= 2 * AGREE_PX and nearest_distances(tip, own)[0] > 5 * AGREE_PX:
+            return (f"our arm ends on their {name} curve ({d:.1f} px), not on {row.curve}: it follows another "
+                    "tentacle (identity lost, two arms on one, or arms swapped); theirs is right.")
+    if row.length_ratio < 0.9:
+        return f"ours stops {row.tip_distance_px:.0f} px before their tip (length x{row.length_ratio:.2f})."
+    if row.length_ratio > 1.1:
+        return f"ours runs on {row.tip_distance_px:.0f} px beyond their tip (length x{row.length_ratio:.2f})."
+    if row.basal_distance_px > 5 * AGREE_PX:
+        return f"the basal ends are {row.basal_distance_px:.0f} px apart."
+    return f"the curves run side by side, {row.symmetric_px:.1f} px apart on average."
+
+
+def agreement_markdown(table: pd.DataFrame, case: str, worst: int = 5, shows: list[str] | None = None,
+                       notes: list[str] | None = None) -> str:
     """results/<case>/agreement.md: the summary per curve, the worst frames and a reading of each
-    difference, all from ``table``'s numbers."""
+    difference, all from ``table``'s numbers; ``shows``: one sentence per worst frame
+    (:func:`diagnose`), ``notes``: the case's reading of the frames (config ``agreement.notes``)."""
     from .claims import markdown_table
 
     s = summary(table)
@@ -628,19 +690,32 @@ def agreement_markdown(table: pd.DataFrame, case: str, worst: int = 5) -> str:
         f"{_ranges(table, r.curve)})." if r.ok_ends_swapped else "") for r in s.itertuples()]
     cols = ["frame", "arm", "curve", "symmetric_px", "mean_ours_to_theirs_px", "mean_theirs_to_ours_px",
             "length_ratio", "basal_distance_px", "tip_distance_px"]
-    lines += ["", f"## The {worst} worst frames (ok frames, symmetric mean distance)", "",
-              markdown_table(worst_frames(table, worst)[cols], 2), ""]
+    bad = worst_frames(table, worst)
+    lines += ["", f"## The {worst} worst frames (ok frames, symmetric mean distance, at least 4 frames apart)", "",
+              markdown_table(bad[cols], 2), ""]
+    if shows:
+        lines += [f"- frame {r.frame}, arm {r.arm} / {r.curve}: {text}" for r, text in zip(bad.itertuples(), shows)]
+        lines.append("")
+    if notes:
+        lines += ["## Which curve is right (from the frames; docs/paper_cases.md)", ""]
+        lines += [f"- {n}" for n in notes] + [""]
     return "\n".join(lines)
 
 
-def write_agreement(skeleton_npz, drawn_npz, csv_path, md_path, case: str) -> str:
+def write_agreement(skeleton_npz, drawn_npz, csv_path, md_path, case: str, notes: list[str] | None = None,
+                    worst: int = 5) -> str:
     """agreement.csv and agreement.md of a case; returns the markdown."""
     from .workflow_config import load_skeleton
 
     frames, curves, names = load_drawn(drawn_npz)
-    table = compare(load_skeleton(skeleton_npz), frames, curves, names)
+    skeleton = load_skeleton(skeleton_npz)
+    table = compare(skeleton, frames, curves, names)
     table.to_csv(csv_path, index=False, float_format="%.4g")
-    text = agreement_markdown(table, case)
+    ours_row = {int(f): k for k, f in enumerate(skeleton["frame"])}
+    drawn_row = {int(f): k for k, f in enumerate(frames)}
+    shows = [diagnose(r, np.asarray(skeleton["points"], float)[ours_row[r.frame], r.arm - 1],
+                      curves[drawn_row[r.frame]]) for r in worst_frames(table, worst).itertuples()]
+    text = agreement_markdown(table, case, worst, shows, notes)
     with open(md_path, "w") as f:
         f.write(text)
     return text

@@ -88,12 +88,14 @@ def placement_claims(placement_csv) -> list[dict]:
     if not m["n_sensors"]:
         return []
     rho = surrogate_rank_correlation(t)["within_k_mean"]
+    k_max = int(t["k"].max())
+    count = lambda k: f"{k}" if k is not None else f"no k <= {k_max}"       # noqa: E731
     return [dict(claim=f"placement: greedy-placed skeleton sensors match the {m['n_sensors']} bend sensors' "
                        f"capacity with no more positions than evenly spaced ones (issue 13)",
                  paper="beyond the paper (it draws random subsets)",
-                 run=f"sensors C = {m['sensors']:.2f} bits; reached by {m['greedy']} greedy-placed and "
-                     f"{m['even']} evenly spaced positions (of k <= {int(t['k'].max())}); surrogate vs exact "
-                     f"rank correlation {rho:.2f}",
+                 run=f"sensors C = {m['sensors']:.2f} bits; reached by {count(m['greedy'])} greedy-placed and "
+                     f"{count(m['even'])} evenly spaced positions; surrogate vs exact rank correlation "
+                     f"{rho:.2f} (within k)",
                  holds=bool(m["greedy"] is not None and (m["even"] is None or m["greedy"] <= m["even"])))]
 
 

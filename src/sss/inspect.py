@@ -6,22 +6,24 @@ given) or one row per threshold value. Each cell is one frame skeletonized by a 
 :class:`sss.skeletonize.Tracker`, as the first frame of a run would be (the automatic start unless
 start points are given), drawn like ``preview.png``: the mask outline, the ends and the curve, with the
 method and the frame's quality flags. What a cell shows is what ``sss skeletonize`` with that row's
-settings does on that frame.
+settings does when that frame is the first of a run.
 
 The recommendation (the sheet's top line), a simple rule over the cells:
 
 1. the row with the most good cells: unflagged (every arm ok) and not ``short``, i.e. its curve is
-   at least SHORT (75 %) of the longest curve any row found on that frame (rows whose mask is
-   low_contrast or touches the frame's border left out of that longest). No flag of a single frame
-   can tell that a mask holds only part of the body, but the other rows can: a median background of a
-   fish that hardly moves keeps the fish in the background, and leaves only its moving tail;
+   at least SHORT (75 %) of the median curve length of the rows on that frame (rows whose mask is
+   low_contrast or touches the frame's border left out). No flag of a single frame can tell that a
+   mask holds only part of the body, but the other rows can: a median background of a fish that
+   hardly moves keeps the fish in the background and leaves only its moving tail. The median, not
+   the longest, so that one row's overlong curve (one that runs round a coiled worm twice) does not
+   make the right ones short;
 2. ties: a row with a cell flagged ``faint_extension`` (its curve misses a faint part of the body)
    or ``low_contrast`` (it found noise, not a body) goes behind;
 3. then the longer median curve length of the good cells, lengths within LENGTH_TIE (5 %) of
    the longest counting as equal;
 4. then the library's default (``hysteresis``) first, then the order of the rows.
 
-No row with an unflagged cell: no recommendation, the flags say what to change.
+No row with a good cell: no recommendation, the flags say what to change.
 """
 from __future__ import annotations
 
@@ -50,9 +52,9 @@ DEFAULT_CELL_SIZE = 320
 LENGTH_TIE = 0.05
 #: a row with any of these flags goes behind the rows tied with it (rule 2)
 PARTIAL_BODY = ("faint_extension", "low_contrast")
-#: a curve shorter than this fraction of the frame's longest is ``short`` (rule 1)
+#: a curve shorter than this fraction of the median of the frame's curves is ``short`` (rule 1)
 SHORT = 0.75
-#: cells with these flags do not set the frame's longest curve (their mask is not the body)
+#: cells with these flags do not count for the frame's median curve (their mask is not the body)
 NOT_A_BODY = ("low_contrast", "touches_border")
 
 FONT, FONT_SCALE, LINE_H = cv2.FONT_HERSHEY_SIMPLEX, 0.4, 14
@@ -82,7 +84,7 @@ class Cell:
     row: str
     frame: int
     result: FrameResult
-    short: bool = False  # shorter than SHORT of the frame's longest curve (see mark_short)
+    short: bool = False  # shorter than SHORT of the frame's median curve (see mark_short)
 
     @property
     def flags(self) -> list[str]:
@@ -173,13 +175,11 @@ def cell_shape(frame_shape, cell_size: int = DEFAULT_CELL_SIZE) -> tuple[int, in
     return h + LABEL_LINES * LINE_H + 4 + GAP, w + GAP
 
 
-def zoom_box(cells: list[Cell], frame_shape, cell_size: int = DEFAULT_CELL_SIZE, margin: float = 0.3):
+def zoom_box(cells: list[Cell], frame_shape, margin: float = 0.25):
     """(x0, y0, x1, y1), px: the part of a frame of ``frame_shape`` (H, W) that holds the bodies the
     ``cells`` of that frame found (masks flagged NOT_A_BODY or over a quarter of the frame left out),
-    grown by ``margin`` of its long side on each side, widened to the frame's aspect ratio and then
-    to ``cell_size`` / k px on the long side for an integer k, so the cell is the crop enlarged k
-    times (whole pixels: sharp, and the PNG stays small). None (the whole frame) when no cell found
-    a body or the box would not be smaller than the frame."""
+    grown by ``margin`` of its long side on each side and widened to the frame's aspect ratio; None
+    (the whole frame) when no cell found a body or the box would not be smaller than the frame."""
     H, W = frame_shape[:2]
     boxes = np.array([c.result.box for c in cells if c.result.box is not None and c.result.mask_area < H * W / 4
                       and not set(NOT_A_BODY) & set(c.flags)]).reshape(-1, 4)
@@ -188,12 +188,10 @@ def zoom_box(cells: list[Cell], frame_shape, cell_size: int = DEFAULT_CELL_SIZE,
     x0, y0 = boxes[:, :2].min(axis=0)
     x1, y1 = boxes[:, 2:].max(axis=0)
     grow = margin * max(x1 - x0, y1 - y0)
-    needed = max((x1 - x0 + 2 * grow) / W, (y1 - y0 + 2 * grow) / H) * max(H, W)  # long side, px
-    k = max(1, int(cell_size // needed))
-    scale = min(1.0, np.ceil(cell_size / k) / max(H, W))
-    if scale >= 1.0:
+    width = max(x1 - x0 + 2 * grow, (y1 - y0 + 2 * grow) * W / H)
+    if width >= W:
         return None
-    width, height = int(round(W * scale)), int(round(H * scale))
+    width, height = int(round(width)), int(round(width * H / W))
     left = int(np.clip(round((x0 + x1 - width) / 2), 0, W - width))
     top = int(np.clip(round((y0 + y1 - height) / 2), 0, H - height))
     return left, top, left + width, top + height
@@ -246,25 +244,32 @@ def title_lines(title: str, width: int) -> list[str]:
     return textwrap.wrap(title, max(8, (width - 6) // CHAR_W)) or [""]
 
 
+def title_height(title: str, width: int) -> int:
+    """Height, px, of the strip that holds ``title`` above a sheet ``width`` px wide."""
+    return len(title_lines(title, width)) * LINE_H + 6
+
+
 def assemble_sheet(tiles: list[list[np.ndarray]], title: str) -> np.ndarray:
-    """BGR uint8 sheet: the ``title`` (wrapped, :func:`title_lines`) above a grid of ``tiles``
+    """BGR uint8 sheet: the ``title`` (wrapped, :func:`title_height` px) above a grid of ``tiles``
     [rows][columns], each BGR [h, w, 3] of one size."""
     grid = np.vstack([np.hstack(row) for row in tiles])
-    lines = title_lines(title, grid.shape[1])
-    head = np.full((len(lines) * LINE_H + 6, grid.shape[1], 3), 0, np.uint8)
-    for k, line in enumerate(lines):
+    head = np.zeros((title_height(title, grid.shape[1]), grid.shape[1], 3), np.uint8)
+    for k, line in enumerate(title_lines(title, grid.shape[1])):
         cv2.putText(head, line, (3, (k + 1) * LINE_H), FONT, FONT_SCALE, TEXT_COLOUR, 1, cv2.LINE_AA)
     return np.vstack((head, grid))
 
 
 def mark_short(cells: dict[str, list[Cell]]) -> dict[str, list[Cell]]:
     """``cells`` (row label -> the row's cells, one per sampled frame, in the same frame order) with
-    ``short`` set on each cell whose curve is under SHORT of the longest curve on its frame (cells
-    flagged NOT_A_BODY do not set the longest; a frame with no such curve marks nothing)."""
-    rows = list(cells.values())
-    longest = [max((c.length for c in column if not set(NOT_A_BODY) & set(c.flags)), default=0.0)
-               for column in zip(*rows)]
-    return {label: [replace(c, short=bool(c.length < SHORT * top)) for c, top in zip(row, longest)]
+    ``short`` set on each cell whose curve is under SHORT of the median length of the curves found
+    on its frame (cells flagged NOT_A_BODY, and cells with no curve, left out of the median; a frame
+    with no such curve marks nothing)."""
+    def typical(column):
+        lengths = [c.length for c in column if c.length > 0 and not set(NOT_A_BODY) & set(c.flags)]
+        return float(np.median(lengths)) if lengths else 0.0
+
+    reference = [typical(column) for column in zip(*cells.values())]
+    return {label: [replace(c, short=bool(c.length < SHORT * ref)) for c, ref in zip(row, reference)]
             for label, row in cells.items()}
 
 
@@ -338,7 +343,7 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
                             for i, frame in sampled]
     cells = mark_short(cells)
     best, line = recommend(cells, rows)
-    crops = [zoom_box(column, frame.shape, cell_size) if zoom else None
+    crops = [zoom_box(column, frame.shape) if zoom else None
              for (_, frame), column in zip(sampled, zip(*cells.values()))]
     tiles = [[draw_cell(frame, cell, cell_size, crop) for (_, frame), cell, crop in
               zip(sampled, cells[row.label], crops)] for row in rows]
@@ -346,7 +351,7 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
     outdir.mkdir(parents=True, exist_ok=True)
     png, table = outdir / "inspect.png", outdir / "inspect.csv"
     if not cv2.imwrite(str(png), assemble_sheet(tiles, f"{Path(source).name}: {line}"),
-                       [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+                       [cv2.IMWRITE_PNG_COMPRESSION, 3]):
         raise InputError(f"could not write {png}")
     write_table(table, [c for row in rows for c in cells[row.label]])
     return png, table, best, line
@@ -355,7 +360,7 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
 def write_table(path, cells: list[Cell]) -> None:
     """inspect.csv: one row per cell and arm: method, frame, arm, flags (the tracker's reasons,
     ";"-joined, empty when ok), length_px, short (1: the cell's curve is under SHORT of the frame's
-    longest, see :func:`mark_short`)."""
+    median, see :func:`mark_short`)."""
     with open(path, "w", newline="") as f:
         out = csv.writer(f)
         out.writerow(["method", "frame", "arm", "flags", "length_px", "short"])

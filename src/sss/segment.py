@@ -86,12 +86,8 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
         _, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | method)
     else:
         _, bright = cv2.threshold(gray, float(threshold), 255, cv2.THRESH_BINARY)
-    if polarity == "auto" and threshold in ("hysteresis", "adaptive"):
-        # the side of the strong outliers; a seed point is checked against the body later (a point
-        # on the background would make the background the body here, and its core empty)
-        polarity = _auto_polarity(bright, None, gray)
-    elif polarity == "auto":
-        polarity = _auto_polarity(bright, seed_xy)
+    if polarity == "auto":
+        polarity = auto_polarity(gray, seed_xy, threshold, bright)
     if threshold == "hysteresis":
         return hysteresis_foreground(gray, polarity, noise_sigmas, bright), polarity
     if threshold == "adaptive":
@@ -113,10 +109,10 @@ def robust_stats(values: np.ndarray, where: np.ndarray | None = None) -> tuple[f
     return median, max(1.4826 * float(np.median(np.abs(values - median))), 0.5)
 
 
-def _body_bright(gray: np.ndarray, polarity: str) -> np.ndarray:
-    """float32 [H, W] in which the body is brighter than its background (smoothed by a pixel)."""
-    image = cv2.GaussianBlur(gray, (0, 0), 1.0).astype(np.float32)
-    return image if polarity == "bright" else 255.0 - image
+def _body_bright(gray: np.ndarray, polarity: str, sigma: float = 1.0) -> np.ndarray:
+    """float32 [H, W] in which the body is brighter than its background, smoothed by ``sigma`` px."""
+    image = cv2.GaussianBlur(gray if polarity == "bright" else cv2.bitwise_not(gray), (0, 0), sigma)
+    return image.astype(np.float32)
 
 
 def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, scale: float = 16.0) -> np.ndarray:
@@ -138,9 +134,11 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
                           otsu_bright: np.ndarray | None = None) -> np.ndarray:
     """A strict core and every faint part connected to it (uint8 0/255 [H, W]).
 
-    The core is the Otsu class of the body that also stands out from the frame's grey levels by
+    The core is the Otsu class of the body that also stands out from the image's grey levels by
     2 ``noise_sigmas`` robust standard deviations (on a frame with no body, or a body a few pixels
-    large, Otsu splits the background's own noise; this keeps that out). The lenient level is set from
+    large, Otsu splits the background's own noise; this keeps that out). A smooth gradient of light
+    across the image widens that spread, so a body at its dark end may lose its core: that is what
+    ``adaptive`` is for. The lenient level is set from
     the background's own noise: the frame minus its local background (which follows uneven light),
     noise measured by the median and MAD away from the core. A lenient pixel is kept when its
     connected region holds core pixels, so a faint tail stays and isolated specks do not.
@@ -174,9 +172,15 @@ def keep_connected(candidates: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     n, labels = cv2.connectedComponents(candidates.view(np.uint8), connectivity=4)
     if n <= 1 or not seeds.any():
         return np.zeros(candidates.shape, np.uint8)
+    kept = np.unique(labels[seeds & candidates])
+    kept = kept[kept > 0]
+    if len(kept) <= 4:  # the usual case: one body; comparisons are cheaper than a lookup table
+        out = np.zeros(candidates.shape, np.uint8)
+        for label in kept:
+            out[labels == label] = 255
+        return out
     keep = np.zeros(n, np.uint8)
-    keep[labels[seeds & candidates]] = 255
-    keep[0] = 0
+    keep[kept] = 255
     return keep[labels]
 
 
@@ -219,8 +223,7 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
     window = gray[Y0:Y1, X0:X1]
     # the lenient level of the smoother window: its own noise statistics (the window is small, so no
     # local background is needed), then only what connects to the body
-    smoother = _body_bright(window, polarity) if REFERENCE_SMOOTH <= 0 else \
-        _body_bright(cv2.GaussianBlur(window, (0, 0), REFERENCE_SMOOTH), polarity)
+    smoother = _body_bright(window, polarity, np.hypot(1.0, REFERENCE_SMOOTH))
     level, spread = robust_stats(smoother, ~body.view(bool))
     lenient = smoother > level + noise_sigmas * spread
     region = keep_connected(lenient | body.view(bool), body.view(bool)) > 0
@@ -300,6 +303,18 @@ def morphology(fg: np.ndarray, opening: int = 0, closing: int = 0) -> np.ndarray
         if size and size > 1:
             fg = cv2.morphologyEx(fg, op, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
     return fg
+
+
+def auto_polarity(gray: np.ndarray, seed_xy, threshold="otsu", bright: np.ndarray | None = None) -> str:
+    """The body's polarity for ``threshold``: hysteresis and adaptive take the side of the strong
+    outliers (a seed point is checked against the body later: a point on the background would make
+    the background the body, and its core empty); the others the class under the seed, else the
+    minority class (see :func:`_auto_polarity`). ``bright``: Otsu's split of ``gray``, if computed."""
+    if bright is None:
+        _, bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    if threshold in ("hysteresis", "adaptive"):
+        return _auto_polarity(bright, None, gray)
+    return _auto_polarity(bright, seed_xy)
 
 
 def _auto_polarity(bright: np.ndarray, seed_xy, gray: np.ndarray | None = None) -> str:

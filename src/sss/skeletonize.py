@@ -287,6 +287,7 @@ class Tracker:
         self.last_box = None
         self.last_curve = None  # mode "end": the previous frame's curve, when it was good
         self._allowed = {}      # frame shape -> bool mask of the include / exclude regions
+        self.pending = {}       # end -> where it jumped to on the last frame (see _update)
 
     def uses_image_threshold(self) -> bool:
         """The mask comes from a grey threshold of the frame itself (not a colour range, a background
@@ -336,6 +337,17 @@ class Tracker:
             self.polarity = self.raw_polarity = used  # decided once, on the first frame
         seg = body_mask(fg, seed, min_area=min_area, hole_fraction=p.max_hole_fraction)
         self.last_box = None if seg is None else seg.box
+        if seg is not None and window is None and p.threshold in ("hysteresis", "adaptive") and given is None:
+            # their levels come from the noise around the body: measure it in the window that the
+            # next frames will use, so that the same frame always gives the same mask
+            window = self._search_window(gray.shape)
+            if window is not None:
+                fg, _ = self._foreground(image, bgr, given, self.polarity, None, window)
+                again = body_mask(fg, seed, min_area=min_area, origin=window[:2], frame_shape=gray.shape,
+                                  hole_fraction=p.max_hole_fraction)
+                if again is not None and _inside(again.box, window, gray.shape):
+                    seg = again
+                    self.last_box = seg.box
         return None if seg is None else self._with_contrast(seg, image, used, given)
 
     def _foreground(self, image, bgr, given, polarity, seed, window):
@@ -365,7 +377,8 @@ class Tracker:
         """``seg`` with ``low_contrast`` set when the body's grey level does not stand out from the
         background around it by ``noise_sigmas`` robust standard deviations (a noise blob, a
         blank frame). Not judged for external masks and background models (their image is not grey)."""
-        if given is not None or (self.background is not None and not isinstance(self.background, MedianBackground)):
+        if given is not None or self.p.colour_range is not None or \
+                (self.background is not None and not isinstance(self.background, MedianBackground)):
             return seg
         x0, y0, x1, y1 = seg.box
         grow = 8
@@ -466,8 +479,11 @@ class Tracker:
         """Add ``faint_extension`` to each arm whose curve a faint part of the body continues beyond:
         the region a lenient, smoother hysteresis of the frame connects to the mask reaches farther than
         max_extension of the curve's length ahead of an end (``ends``: per arm, the indices of the
-        curve's points that are body ends)."""
+        curve's points that are body ends). Skipped when the mask is a hysteresis of the frame
+        itself: the check would repeat the segmentation at its own lenient level."""
         p = self.p
+        if p.threshold == "hysteresis" and self.uses_image_threshold():
+            return
         for arm, why in enumerate(result.reasons):
             if why or result.lengths[arm] <= 0:
                 continue
@@ -643,12 +659,21 @@ class Tracker:
         return why
 
     def _update(self, result: FrameResult):
-        """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect."""
-        if np.isfinite(result.basal).all() and "basal_jump" not in result.reasons[0]:
+        """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect.
+
+        An end flagged only for a jump is adopted once it is found again at the same place on the
+        next frame (the body did move there, e.g. the automatic start's end was a fork of a fin):
+        else a real move would stay flagged for ever."""
+        basal_ok = np.isfinite(result.basal).all()
+        if basal_ok and ("basal_jump" not in result.reasons[0] or self._confirmed("basal", result.basal)):
             self.basal = result.basal.copy()
         for arm, why in enumerate(result.reasons):
-            if not (LOST - {"tip_at_search_edge"}) & set(why):
+            suspect = (LOST - {"tip_at_search_edge"}) & set(why)
+            jumped_only = suspect and suspect <= {"tip_jump", "basal_jump"} and np.isfinite(result.tips[arm]).all()
+            if not suspect or (jumped_only and self._confirmed(("tip", arm), result.tips[arm])):
                 self.tips[arm] = result.tips[arm]
+            if not suspect:
+                self.pending.pop(("tip", arm), None)
             if not why:
                 self.recent_lengths[arm].append(result.lengths[arm])
         good = not any(result.reasons)
@@ -656,6 +681,12 @@ class Tracker:
             self.recent_areas.append(result.mask_area)
         if self.mode == "end":
             self.last_curve = result.points[0].copy() if good else None
+
+    def _confirmed(self, key, point) -> bool:
+        """``point`` lies within epsilon / 2 of where the same end jumped to on the frame before."""
+        previous = self.pending.get(key)
+        self.pending[key] = np.array(point, float)
+        return previous is not None and bool(np.hypot(*(point - previous)) < self.p.epsilon / 2)
 
     def _restart(self, mask, D, offset):
         """Mode "end", middle lost: find both ends afresh, keeping the last frame's orientation where

@@ -35,6 +35,8 @@ rule agreement:
     output:
         csv=f"{R}/{{case}}/agreement.csv",
         md=f"{R}/{{case}}/agreement.md",
+    params:
+        agreement=case_param("agreement"),
     wildcard_constraints:
         case=_alt(AGREEMENT),
     log:

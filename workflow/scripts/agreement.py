@@ -19,7 +19,8 @@ with log_to(snakemake.log[0]) as log:
         from sss.agreement import write_agreement
 
         text = write_agreement(snakemake.input.skeleton, snakemake.input.drawn, snakemake.output.csv,
-                               snakemake.output.md, snakemake.wildcards.case)
+                               snakemake.output.md, snakemake.wildcards.case,
+                               (snakemake.params.agreement or {}).get("notes"))
         log.info("\n%s", text)
     else:
         from sss.plots.figures import save

@@ -67,7 +67,7 @@ def tangent_index(positions, n_vectors, k):
     return np.clip(i, 0, n_vectors - 1)
 
 
-def position_features(states, positions, k, kind="tangent"):
+def position_features(states, positions, k, kind="tangent", span=0.1):
     """The sensor a position stands for, read off the tangent features.
 
     Parameters
@@ -80,8 +80,11 @@ def position_features(states, positions, k, kind="tangent"):
         Tangent offset the features were made with.
     kind : {"tangent", "curvature"}
         ``"tangent"``: the two components of the vector at the position; ``"curvature"``: the signed
-        curvature there (1/px), the turn between the vectors one tangent length before and after,
-        over the arc between them (what a bend sensor reads).
+        mean curvature there (1/px), the turn between the vectors ``span / 2`` before and after, over
+        the arc between them (what a bend sensor of length ``span`` reads).
+    span : float
+        Arc-length fraction a curvature sensor averages over (at least one tangent length each side;
+        the soft arm's 10 sensors each cover 0.1). A shorter span is dominated by pixel noise.
 
     Returns
     -------
@@ -96,7 +99,8 @@ def position_features(states, positions, k, kind="tangent"):
         return vectors[:, idx].astype(float)
     if kind != "curvature":
         raise InputError(f"kind must be 'tangent' or 'curvature', got {kind!r}")
-    lo, hi = np.clip(idx - k, 0, None), np.clip(idx + k, None, vectors.shape[1] - 1)
+    half = max(k, int(round(span / 2 * (vectors.shape[1] + k - 1))))     # points on each side
+    lo, hi = np.clip(idx - half, 0, None), np.clip(idx + half, None, vectors.shape[1] - 1)
     a, b = vectors[:, lo].astype(float), vectors[:, hi].astype(float)
     turn = np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], (a * b).sum(axis=-1))
     arc = np.maximum(hi - lo, 1) / k * np.linalg.norm(vectors[:, idx], axis=-1)   # |x_i| / k px per point
@@ -279,8 +283,8 @@ def placement_table(states, u, k, sensors=None, sensor_positions=None, k_max=20,
     delays, n_train, n_eval, washout, seed :
         The memory task (:func:`~sss.analysis.memory.memory_function`); ``seed`` also seeds the random
         placements.
-    n_jobs : int
-        Parallel exact evaluations (joblib processes).
+    n_jobs, verbose : int
+        Parallel exact evaluations (joblib processes) and joblib's progress verbosity.
     score, swap :
         Surrogate (:func:`memory_scorer`) and whether sizes are swap-refined.
 

@@ -37,18 +37,28 @@ def panel_length_ratio(ax, table: pd.DataFrame, fps: float):
     ax.legend(fontsize=6)
 
 
-def panel_frame_pair(ax, gray, ours: np.ndarray, theirs: dict, title: str, margin: int = 15):
+def panel_frame_pair(ax, gray, ours: np.ndarray, theirs: dict, title: str, margin: int = 15,
+                     arm: int | None = None, curve: str | None = None):
     """One frame with our curves [arms, N, 2] (solid) and the drawn ones {name: [n, 2]} (dashed),
-    cropped to both."""
+    cropped to both; with ``arm`` (0-based) and ``curve``, that pair is drawn bold, the rest thin."""
     ax.imshow(gray, cmap="gray", interpolation="nearest")
     xy = [c for c in ours if np.isfinite(c).all()] + [c for c in theirs.values() if c is not None]
+    first = True
     for a, c in enumerate(ours):
         if np.isfinite(c).all():
-            ax.plot(c[:, 0], c[:, 1], color="red", lw=1.2, label="ours" if a == 0 else None)
+            bold = arm is None or a == arm
+            ax.plot(c[:, 0], c[:, 1], color="red", lw=1.6 if bold else 0.6, alpha=1 if bold else 0.6,
+                    label="ours" if first else None)
             ax.plot(*c[0], "r+", ms=8)
-    for k, c in enumerate(v for v in theirs.values() if v is not None):
-        ax.plot(c[:, 0], c[:, 1], color="cyan", lw=1.0, ls="--", label="theirs (drawn)" if k == 0 else None)
-        ax.plot(*c[0], "cx", ms=6)
+            first = False
+    first = True
+    for name, c in theirs.items():
+        if c is not None:
+            bold = curve is None or name == curve
+            ax.plot(c[:, 0], c[:, 1], color="cyan", lw=1.4 if bold else 0.6, ls="--", alpha=1 if bold else 0.6,
+                    label="theirs (drawn)" if first else None)
+            ax.plot(*c[0], "cx", ms=6)
+            first = False
     if xy:
         allxy = np.vstack(xy)
         (x0, y0), (x1, y1) = allxy.min(0) - margin, allxy.max(0) + margin
@@ -77,8 +87,11 @@ def agreement_figure(inputs, params, case, worst: int = 3):
     panel_length_ratio(fig.add_subplot(grid[0, grid.ncols // 2:]), table, float(sk["fps"]))
     for j, f in enumerate(picks):
         r = bad[bad["frame"] == f].iloc[0]
+        several = sk["points"].shape[1] > 1
         panel_frame_pair(fig.add_subplot(grid[1, j]), grays[f], sk["points"][row_of[f]], curves[drawn_of[f]],
-                         f"frame {f}: {r.mean_ours_to_theirs_px:.1f} / {r.mean_theirs_to_ours_px:.1f} px, "
-                         f"length x{r.length_ratio:.2f}")
+                         f"frame {f}{f' arm {r.arm} / {r.curve}' if several else ''}: "
+                         f"{r.mean_ours_to_theirs_px:.1f} / {r.mean_theirs_to_ours_px:.1f} px, "
+                         f"length x{r.length_ratio:.2f}", arm=int(r.arm) - 1 if several else None,
+                         curve=r.curve if several else None)
     fig.suptitle(f"{case}: our skeleton (red) against the authors' drawn skeleton (cyan, dashed)")
     return fig

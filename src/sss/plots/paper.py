@@ -49,7 +49,9 @@ def kinematics(inputs, params, case):
     grid = fig.add_gridspec(3, 2)
     panel_map(fig.add_subplot(grid[0, 0]), pts[..., 0], t, tl, "x (px)", "x coordinate of each point")
     panel_map(fig.add_subplot(grid[0, 1]), pts[..., 1], t, tl, "y (px)", "y coordinate of each point")
-    panel_map(fig.add_subplot(grid[1, 0]), curvature(pts[:, ::stride]), t, tl, "curvature (1/px)",
+    # tangent angle smoothed over 4 of the ~100 samples (4 % of the body): a real centreline wiggles
+    # by a pixel, which at 1 px spacing would swamp the body's bends
+    panel_map(fig.add_subplot(grid[1, 0]), curvature(pts[:, ::stride], smooth=4), t, tl, "curvature (1/px)",
               "curvature kymograph", cmap="RdBu_r", ylabel=f"point index i / {stride}")
     panel_map(fig.add_subplot(grid[1, 1]), point_speed(pts[:, ::stride], fps), t, tl, f"speed ({speed_unit})",
               "speed kymograph |$\\Delta$r$_i$|", cmap="magma", ylabel=f"point index i / {stride}")
