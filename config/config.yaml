@@ -90,6 +90,10 @@ cases:
       colours:
         green: {lower: [45, 120, 100], upper: [75, 255, 255]}
       start: [240, 125]       # the head end of the drawn line in the first frame (ROI px)
+      notes:                  # what the worst frames show (drawn and looked at; docs/paper_cases.md)
+        - "The tail, in every frame: ours stops about 32 px before their tail end. Their opaque 3 px green line covers the thin caudal peduncle and fin in this GIF; inpainted, those pixels are white water, so our curve ends where the dark body still visible ends. Theirs is right about the fish (its grey fin shows beyond their line's end, e.g. frame 60); the information is gone from this file."
+        - "Frames 139-170: head and tail swapped. The fish folds into a C (frame 137, flagged folded); in frame 139 our tracker restarts with the tip where the head was and the basal end on the tail, and keeps that through frames 140 and 151-169, which it reports ok (ends_swapped here). Theirs is right."
+        - "Frames 114-126: the head in the cylinder's wake. The exclude region (x < 125) that keeps the wake out cuts up to 15 px off the head. Theirs is right."
     figures: [fig2a, kinematics, agreement, generic]
 
   paper_hydra:                # the paper's hydra (Supplementary Video S5), the authors' curves on the right half
@@ -121,4 +125,9 @@ cases:
         purple: {lower: [120, 40, 60],  upper: [155, 255, 255]}
         brown:  {lower: [170, 40, 60],  upper: [14, 140, 255], split: [brown, stem]}
       stem: stem              # the shared stretch from the basal point to the hypostome, drawn over in brown
+      notes:                  # what the worst frames show (drawn and looked at; docs/paper_cases.md)
+        - "The basal point is the same: the authors' curves all start at the body column's deepest point (eq. A1) and share the way up through the hypostome; their brown line, drawn last, covers that stem. Their 'curve into the body column' is this stem, not a seventh arm. Ours (max-distance) lies 2-3 px from its end."
+        - "Where one of our arms ends on another of their tentacles, theirs is right: our tip search (the maximum of T within epsilon of the last tip) takes a neighbour's tip when two tips come together, e.g. frames 196-271 (red and purple tips meet; our arms 4 and 5 on one), 236-379 (orange folds back beside green; arms 2 and 3 on green), 280-299 (arm 6 on purple while arm 5 is lost: reported ok, not caught) and 340-399 (arms 5 and 6 on purple). Two arms on one tip are flagged arms_share_tip here."
+        - "In 20 frames (40-43, 96-99, 260-263, 272-275, 336-339) their stem is read short: its faint brown end over the bright body is lost, so their curves start up to 60 px above ours; the drawn line does reach our basal point there (ours is right). In 12 frames (0-3, 16-19, 68-71) the stem is not found and those frames are not compared."
+        - "touches_border (108 frames, e.g. 160-179 and 300-399): the lowest tentacle reaches the left edge of the recording; it may go on beyond the picture, and theirs ends there too."
     figures: [arms, agreement, generic]

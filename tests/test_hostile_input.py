@@ -169,10 +169,7 @@ FOLDING = {
         "frame 10 is ok with its basal point at (94, 83), 48 px from the true basal end in the body's middle "
         "(a 111 px curve on the 121 px worm, 79 % of the midline covered): a half-undone fold passes the "
         "length and end-distance checks"))),
-    pytest.param("alpha 5", marks=pytest.mark.xfail(strict=True, reason=(
-        "frames 4-6, 11, 12 and 14-16 are ok with curves of 6-18 px on the 121 px worm, both ends at one end "
-        "of the body: frames 0-2 are backtrack_stalled, so the first ok curve is already short and _folded "
-        "compares the later ones with it"))),
+    "alpha 5",
     "hairpin",
 ])
 def test_item2_folded_curve_is_flagged(case, rng):
@@ -223,13 +220,8 @@ def midline_failures(skeleton, truths, min_coverage=0.85, max_jump=10.0):
 
 
 @pytest.mark.parametrize("case", [
-    pytest.param("wiggling in place", marks=pytest.mark.xfail(strict=True, reason=(
-        "22 frames ok, 19 of them (3-8, 12-14, 18-21, 25-27, 31-33, 37-39) covering 0-34 % of the midline, "
-        "with basal jumps of 12-66 px (frames 12, 13, 18, 25, 26, 31, 37): the signed difference leaves the "
-        "ghost out, but the part of the body that the median image holds is missing and nothing flags it"))),
-    pytest.param("crossing the frame", marks=pytest.mark.xfail(strict=True, reason=(
-        "all 14 ok frames (0, 1, 3-7, 11-14, 19, 25, 26) cover 35-68 % of the midline; basal jumps of 25 "
-        "and 118 px (frames 19, 25) are ok"))),
+    "wiggling in place",
+    "crossing the frame",
 ])
 def test_item5_median_background_partial_body_is_flagged(case, tmp_path, rng):
     make, shape = MEDIAN_CASES[case]
@@ -342,9 +334,9 @@ def test_item8_out_of_range_parameter_is_a_one_line_error(name, value, bound):
 # -- item 15: a MOG2 background ----------------------------------------------------------------
 
 @pytest.mark.xfail(strict=True, reason=(
-    "8 of 30 frames ok (1, 2, 5, 6, 13, 14, 16, 17), each a curve 3.4-5.0 px (mean) off the midline, "
-    "covering 0-3 % of it; the other 22 flagged (area_change, length_change, ...): MOG2, primed on the "
-    "video itself, takes much of the slowly moving body for background"))
+    "every frame is now flagged (partial_body, area_change, ...), none ok and wrong: MOG2, primed on the "
+    "video itself, takes much of the slowly moving body for background, so on a short video with a slow "
+    "body it gives no usable mask (the median background or a background image does)"))
 def test_item15_mog2_background_tracks_a_moving_tube(tmp_path, rng):
     shape = (160, 280)
     truths = [worm(k, x0=30.0 + 3 * k, amplitude=6.0, speed=0.4) for k in range(30)]
@@ -395,9 +387,6 @@ def test_item16_body_filling_the_frame_with_polarity_dark_is_processed(make, bas
     assert all(r.ok[0] or REASON_TOKENS.fullmatch(";".join(r.reasons[0])) for r in results)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "all 15 worm frames (5-19) are flagged empty_mask: the automatic polarity is decided once, on the first "
-    "(blank) frame, as bright (Tracker.segment), so the dark worm is never segmented"))
 def test_item16_automatic_start_waits_for_the_body_after_blank_frames(tmp_path, rng):
     skeleton, table = run_video(blanks_then_worm(rng), tmp_path, name="frames")
     assert all(REASON_TOKENS.fullmatch(r) for r in table.reason[table.status == "flagged"]), set(table.reason)

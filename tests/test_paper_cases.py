@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 import yaml
 
-from sss.agreement import (DrawnColour, DrawnSpec, compare, drawn_curves, drawn_video, nearest_distances,
-                           prefix_stem, shared_stretch, summary)
+from sss.agreement import (DrawnColour, DrawnSpec, agreement_table, arm_contacts, compare, drawn_curves,
+                           drawn_video, nearest_distances, prefix_stem, shared_paths, shared_stretch, shared_tips,
+                           summary)
 from sss.curve import arc_length
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -122,6 +123,29 @@ def test_stem_is_put_in_front_of_every_curve():
     assert abs(arc_length(out["arm"])[-1] - (arc_length(stem)[-1] + 100.0)) < 1e-6
     assert out["stem"] is stem and out["lost"] is None
     assert all(v is None for v in prefix_stem({"stem": None, "arm": arm}, "stem").values())
+
+
+def test_arms_ending_on_one_tip_are_not_ok():
+    # three arms; in frame 1 arm 3 has taken arm 1's tip (3 px off), arm 2 is lost (NaN)
+    tips = np.array([[[0, 0], [50, 0], [0, 50]], [[0, 0], [np.nan, np.nan], [3, 0]]], float)
+    assert shared_tips(tips).tolist() == [[False, False, False], [True, False, True]]
+    t = np.linspace(0, 1, 20)[:, None]
+    points = np.stack([np.stack([t * tip for tip in np.nan_to_num(f, nan=10.0)]) for f in tips])
+    curves = [{"a": points[k, 0], "b": points[k, 1], "c": points[k, 2]} for k in range(2)]
+    table = agreement_table(points, np.ones((2, 3), bool), np.arange(2), curves, {0: "a", 1: "b", 2: "c"},
+                            arm_contacts(tips, points))
+    assert table["ours_ok"].tolist() == [True, True, True, False, True, False]
+    assert table["reason"].tolist()[3:] == ["arms_share_tip", "", "arms_share_tip"]
+
+
+def test_an_arm_along_another_arms_path_is_not_ok():
+    # arm 2 runs along arm 1 for 90 % of its length, then 10 px aside; arm 3 shares only the first 30 %
+    s = np.linspace(0, 100, 101)[:, None]
+    one = np.hstack((s, np.zeros_like(s)))
+    two = one.copy()
+    two[91:, 1] = 10.0
+    three = np.hstack((s, np.where(s > 30, s - 30, 0)))
+    assert shared_paths(np.stack([one, two, three])[None], stride=1).tolist() == [[True, True, False]]
 
 
 def test_shared_stretch_is_the_common_trunk():

@@ -491,23 +491,65 @@ def match_arms(points: np.ndarray, ok: np.ndarray, curves: list[dict], names: li
     return {int(a): names[j] for a, j in zip(rows, cols) if np.isfinite(cost[a, j])}
 
 
+#: two of our arms whose tips lie closer than this (px) end on one tentacle (arms_share_tip)
+SHARED_TIP_PX = 5.0
+
+
+def shared_tips(tips: np.ndarray, distance: float = SHARED_TIP_PX) -> np.ndarray:
+    """bool [frames, arms]: the arm's tip lies within ``distance`` px of another arm's tip (two arms
+    on one tentacle: the tentacles touch there, or one arm lost its own). tips [frames, arms, 2]."""
+    tips = np.asarray(tips, float)
+    gaps = np.linalg.norm(tips[:, :, None] - tips[:, None], axis=-1)
+    gaps[:, np.arange(tips.shape[1]), np.arange(tips.shape[1])] = np.inf
+    return np.nan_to_num(gaps, nan=np.inf).min(axis=-1) < distance
+
+
+def shared_paths(points: np.ndarray, tol: float = 2.0, fraction: float = 0.6, stride: int = 10) -> np.ndarray:
+    """bool [frames, arms]: the arm's curve lies within ``tol`` px of one other arm's curve along
+    more than ``fraction`` of its points (it runs along another tentacle where two touch, not only
+    up the body column that all arms share: about 0.4 of a hydra tentacle's curve). points
+    [frames, arms, N, 2]; every ``stride``-th point is tested."""
+    pts = np.asarray(points, float)[:, :, ::stride]
+    out = np.zeros(pts.shape[:2], bool)
+    for k, frame in enumerate(pts):
+        good = [a for a in range(len(frame)) if np.isfinite(frame[a]).all()]
+        for a in good:
+            out[k, a] = any((nearest_distances(frame[a], frame[b], 0.5) < tol).mean() > fraction
+                            for b in good if b != a)
+    return out
+
+
+def arm_contacts(tips: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """str [frames, arms]: "arms_share_tip" (:func:`shared_tips`), else "arms_share_path"
+    (:func:`shared_paths`), else "" (one arm: all "")."""
+    tip, path = shared_tips(tips), shared_paths(points) if np.shape(points)[1] > 1 else None
+    out = np.full(tip.shape, "", dtype=object)
+    if path is not None:
+        out[path] = "arms_share_path"
+    out[tip] = "arms_share_tip"
+    return out
+
+
 def agreement_table(points: np.ndarray, ok: np.ndarray, frame: np.ndarray, curves: list[dict],
-                    matching: dict[int, str]) -> pd.DataFrame:
-    """One row per frame and matched arm: frame, arm (1-based), curve, ours_ok, theirs_found, and
-    :data:`METRICS` (NaN where either curve is missing; ours is compared also on flagged frames
-    when it has points, ``ours_ok`` says which)."""
+                    matching: dict[int, str], contact: np.ndarray | None = None) -> pd.DataFrame:
+    """One row per frame and matched arm: frame, arm (1-based), curve, ours_ok, reason,
+    theirs_found, and :data:`METRICS` (NaN where either curve is missing; ours is compared also on
+    flagged frames when it has points, ``ours_ok`` says which). ``contact`` [frames, arms]
+    (:func:`arm_contacts`): an arm on another arm's tip or path is not ok here even where the
+    tracker passed it, with that reason."""
     rows = []
     for k, f in enumerate(frame):
         for arm, name in matching.items():
             theirs = curves[k].get(name)
             ours = points[k, arm]
-            row = dict(frame=int(f), arm=arm + 1, curve=name, ours_ok=bool(ok[k, arm]),
-                       theirs_found=theirs is not None)
+            why = "" if contact is None else contact[k, arm]
+            row = dict(frame=int(f), arm=arm + 1, curve=name, ours_ok=bool(ok[k, arm]) and not why,
+                       reason=why, theirs_found=theirs is not None)
             have = theirs is not None and np.isfinite(ours).all()
             row.update(curve_agreement(ours, theirs) if have else {**{m: np.nan for m in METRICS},
                                                                     "ends_swapped": False})
             rows.append(row)
-    return pd.DataFrame(rows, columns=["frame", "arm", "curve", "ours_ok", "theirs_found"] + METRICS)
+    return pd.DataFrame(rows, columns=["frame", "arm", "curve", "ours_ok", "reason", "theirs_found"] + METRICS)
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -601,16 +643,18 @@ def load_drawn(path) -> tuple[np.ndarray, list[dict], list[str]]:
 
 def compare(skeleton: dict, frames: np.ndarray, curves: list[dict], names: list[str]) -> pd.DataFrame:
     """The agreement table (:func:`agreement_table`) of a skeleton.npz dict against drawn curves,
-    on the frames both have, with arms matched once (:func:`match_arms`, on about 60 frames)."""
+    on the frames both have, with arms matched once (:func:`match_arms`, on about 60 frames).
+    Arms on one tip or one path (:func:`arm_contacts`) count as flagged, with that reason."""
     rows = {int(f): k for k, f in enumerate(skeleton["frame"])}
     common = [k for k, f in enumerate(frames) if int(f) in rows]
     if not common:
         raise InputError("the skeleton and the drawn curves share no frame")
     take = np.array([rows[int(frames[k])] for k in common])
     points, ok = np.asarray(skeleton["points"], float)[take], np.asarray(skeleton["ok"])[take]
+    contact = arm_contacts(np.asarray(skeleton["tips"], float)[take], points)
     drawn = [curves[k] for k in common]
-    matching = match_arms(points, ok, drawn, names, every=max(1, len(drawn) // 60))
-    return agreement_table(points, ok, frames[common], drawn, matching)
+    matching = match_arms(points, ok & (contact == ""), drawn, names, every=max(1, len(drawn) // 60))
+    return agreement_table(points, ok, frames[common], drawn, matching, contact)
 
 
 def _reading(r) -> str:
@@ -638,7 +682,12 @@ def _reading(r) -> str:
 
 def _ranges(table: pd.DataFrame, curve: str) -> str:
     """The ok frames of ``curve`` with swapped ends, as runs 'a-b, c'."""
-    f = table[(table["curve"] == curve) & table["ours_ok"] & table["ends_swapped"].astype(bool)]["frame"].to_numpy()
+    return _runs(table[(table["curve"] == curve) & table["ours_ok"] &
+                       table["ends_swapped"].astype(bool)]["frame"].to_numpy())
+
+
+def _runs(f: np.ndarray) -> str:
+    """Sorted frame numbers as runs 'a-b, c'."""
     runs = np.split(f, np.flatnonzero(np.diff(f) != 1) + 1) if len(f) else []
     return ", ".join(f"{r[0]}-{r[-1]}" if len(r) > 1 else f"{r[0]}" for r in runs)
 
@@ -657,7 +706,7 @@ def diagnose(row, ours: np.ndarray, theirs: dict) -> str:
     own = theirs.get(row.curve)
     if on_other and own is not None:
         name, d = min(on_other.items(), key=lambda kv: kv[1])
-        if d <= 2 * AGREE_PX and nearest_distances(tip, own)[0] > 5 * AGREE_PX:
+        if d <= 3 * AGREE_PX and nearest_distances(tip, own)[0] > 5 * AGREE_PX:
             return (f"our arm ends on their {name} curve ({d:.1f} px), not on {row.curve}: it follows another "
                     "tentacle (identity lost, two arms on one, or arms swapped); theirs is right.")
     if row.length_ratio < 0.9:
@@ -690,6 +739,14 @@ def agreement_markdown(table: pd.DataFrame, case: str, worst: int = 5, shows: li
         f"{_ranges(table, r.curve)})." if r.ok_ends_swapped else "") for r in s.itertuples()]
     cols = ["frame", "arm", "curve", "symmetric_px", "mean_ours_to_theirs_px", "mean_theirs_to_ours_px",
             "length_ratio", "basal_distance_px", "tip_distance_px"]
+    reasons = table["reason"].fillna("") if "reason" in table else pd.Series("", index=table.index)
+    for why, what in (("arms_share_tip", "two of our arms end on one tip"),
+                      ("arms_share_path", "one of our arms runs along another's tentacle")):
+        touch = table[reasons == why]
+        if len(touch):
+            lines += [f"- {what} (tentacles touching or crossing, or an arm took another's), flagged `{why}` "
+                      "here: " + "; ".join(f"arm {a} in frames {_runs(g['frame'].to_numpy())}"
+                                          for a, g in touch.groupby("arm")) + "."]
     bad = worst_frames(table, worst)
     lines += ["", f"## The {worst} worst frames (ok frames, symmetric mean distance, at least 4 frames apart)", "",
               markdown_table(bad[cols], 2), ""]

@@ -33,6 +33,8 @@ class Segmentation:
     touches_border : the body reaches the edge of the frame.
     low_contrast : the body's grey level hardly differs from the background around it (set by the
         tracker; a noise blob or a blank frame, not a body).
+    partial : the frame itself shows a body much larger than the mask (set by the tracker for
+        background models, whose image may hold part of the body: :func:`part_of_a_larger_body`).
     """
 
     mask: np.ndarray
@@ -42,6 +44,7 @@ class Segmentation:
     touches_border: bool
     self_contact: bool = False
     low_contrast: bool = False
+    partial: bool = False
 
 
 #: hysteresis: a faint part stands out from the background by at least this fraction of the
@@ -245,6 +248,22 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
         if ((xs[piece] - ex) * direction[0] + (ys[piece] - ey) * direction[1]).max() > reach:
             return True
     return False
+
+
+def part_of_a_larger_body(gray: np.ndarray, seg: "Segmentation", polarity: str, noise_sigmas: float = 3.0,
+                          ratio: float = 1.5) -> bool:
+    """True when a hysteresis of the frame ``gray`` itself joins the mask ``seg`` to a body more than
+    ``ratio`` times its area: a background model (a median image of a body that often sits in the
+    same place, MOG2 learning a slow body) left part of the body out."""
+    H, W = gray.shape
+    x0, y0, x1, y1 = seg.box
+    grow = max(x1 - x0, y1 - y0)
+    X0, Y0, X1, Y1 = max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+    body = np.zeros((Y1 - Y0, X1 - X0), bool)
+    body[y0 - Y0:y1 - Y0, x0 - X0:x1 - X0] = seg.mask
+    frame_body = hysteresis_foreground(gray[Y0:Y1, X0:X1], polarity, noise_sigmas) > 0
+    joined = keep_connected(frame_body | body, body) > 0
+    return bool(np.count_nonzero(joined) > ratio * np.count_nonzero(body))
 
 
 # -- regions, colour and morphology ------------------------------------------------------------

@@ -19,7 +19,7 @@ from .curve import curve_length, moving_average, resample
 from .errors import InputError
 from .fields import distance_field, extend_outside, travel_time
 from .segment import (METHODS, MedianBackground, Mog2Background, body_mask, faint_extension, foreground,
-                      hsv_mask, morphology, region_mask, remove_colour, robust_stats)
+                      hsv_mask, part_of_a_larger_body, morphology, region_mask, remove_colour, robust_stats)
 from .tracks import read_track
 from .tracking import (argmax_in, basal_max_distance, basal_on_line, farthest_tips, snap_inside,
                        track_tips)
@@ -311,6 +311,14 @@ class Tracker:
         return gray, bgr
 
     def segment(self, gray, bgr=None, given=None):
+        """The body mask (see :meth:`_segment`); with a background model, ``partial`` is set when the
+        frame itself shows a much larger body around the mask."""
+        seg = self._segment(gray, bgr, given)
+        if seg is not None and self.background is not None and given is None:
+            seg.partial = part_of_a_larger_body(gray, seg, self._raw_polarity(gray), self.p.noise_sigmas)
+        return seg
+
+    def _segment(self, gray, bgr=None, given=None):
         """The body mask, searched first in a window around the previous body (fast), else everywhere.
 
         ``bgr`` is the colour frame (for a colour range), ``given`` an external mask [H, W] (any
@@ -333,10 +341,11 @@ class Tracker:
                 self.last_box = seg.box
                 return self._with_contrast(seg, image, polarity, given)
         fg, used = self._foreground(image, bgr, given, polarity, seed, None)
-        if self.polarity == "auto" and self.uses_image_threshold():
-            self.polarity = self.raw_polarity = used  # decided once, on the first frame
         seg = body_mask(fg, seed, min_area=min_area, hole_fraction=p.max_hole_fraction)
         self.last_box = None if seg is None else seg.box
+        deciding = self.polarity == "auto" and self.uses_image_threshold()
+        if deciding and seg is not None:
+            self.polarity = self.raw_polarity = used  # decided once, on the first frame with a body
         if seg is not None and window is None and p.threshold in ("hysteresis", "adaptive") and given is None:
             # their levels come from the noise around the body: measure it in the window that the
             # next frames will use, so that the same frame always gives the same mask
@@ -348,7 +357,10 @@ class Tracker:
                 if again is not None and _inside(again.box, window, gray.shape):
                     seg = again
                     self.last_box = seg.box
-        return None if seg is None else self._with_contrast(seg, image, used, given)
+        seg = None if seg is None else self._with_contrast(seg, image, used, given)
+        if deciding and seg is not None and seg.low_contrast:
+            self.polarity = self.raw_polarity = "auto"  # a blank or noise frame decides nothing
+        return seg
 
     def _foreground(self, image, bgr, given, polarity, seed, window):
         """(uint8 0/255 foreground of ``window`` (x0, y0, x1, y1; None: the frame), polarity used)."""
@@ -527,7 +539,7 @@ class Tracker:
 
     def _frame_flags(self, seg, D):
         why = [name for name, bad in (("touches_border", seg.touches_border), ("self_contact", seg.self_contact),
-                                      ("low_contrast", seg.low_contrast)) if bad]
+                                      ("low_contrast", seg.low_contrast), ("partial_body", seg.partial)) if bad]
         if self.recent_areas:
             reference = float(np.median(self.recent_areas))
             if abs(seg.area - reference) > self.p.max_area_change * reference:
@@ -607,7 +619,7 @@ class Tracker:
         why += self._length_and_jump_flags(0, length, tip)
         if np.hypot(*(basal - self.basal)) > (p.max_tip_jump or p.epsilon) or self._basal_hops(curve):
             why.append("basal_jump")
-        if self._folded(basal, tip, length):
+        if self._folded(basal, tip, length, seg, D):
             why.append("folded")
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = _midpoint(curve)
@@ -631,12 +643,14 @@ class Tracker:
         sideways = abs(relative[0] * axis[1] - relative[1] * axis[0])
         return bool(sideways > max(3.0, 0.06 * curve_length(curve)))
 
-    def _folded(self, basal, tip, length) -> bool:
+    def _folded(self, basal, tip, length, seg, D) -> bool:
         """Both ends found on the same end of the body: they lie within a few px (a tenth of the
-        recent length), or the curve is under half the recent length."""
+        recent length), or the curve is under half the recent length or half the body's length
+        estimated from its mask (area over its greatest width: a lower bound for a tapered body)."""
         recent = self.recent_lengths[0]
         reference = float(np.median(recent)) if recent else length
-        return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference)
+        return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference
+                    or length < 0.5 * body_length(seg.area, D))
 
     def _at_search_edge(self, end, previous) -> bool:
         """The refined end lies on the rim of the search disc: the body's end may lie beyond it.
@@ -664,8 +678,11 @@ class Tracker:
         An end flagged only for a jump is adopted once it is found again at the same place on the
         next frame (the body did move there, e.g. the automatic start's end was a fork of a fin):
         else a real move would stay flagged for ever."""
-        basal_ok = np.isfinite(result.basal).all()
-        if basal_ok and ("basal_jump" not in result.reasons[0] or self._confirmed("basal", result.basal)):
+        why = set(result.reasons[0])
+        # mode "end": the basal point is an end like the tip, held on the same failures (a fold)
+        lost = self.mode == "end" and bool((LOST - {"tip_at_search_edge", "basal_jump", "tip_jump"}) & why)
+        if np.isfinite(result.basal).all() and not lost and \
+                ("basal_jump" not in why or self._confirmed("basal", result.basal)):
             self.basal = result.basal.copy()
         for arm, why in enumerate(result.reasons):
             suspect = (LOST - {"tip_at_search_edge"}) & set(why)
@@ -720,7 +737,11 @@ class Tracker:
                                  f"first frame; pick a point on the body or leave it out for the automatic start")
         if self.tips is None or self.basal is None:
             given = None if self.basal is None else self.basal - offset
-            basal, anchor, tips = automatic_start(mask, D, self.p.arms, self.p.alpha, self.mode, given)
+            try:
+                basal, anchor, tips = automatic_start(mask, D, self.p.arms, self.p.alpha, self.mode, given)
+            except ValueError:  # the fast-marching front found no body at the given basal point
+                raise InputError(f"the basal point ({self.basal[0]:.1f}, {self.basal[1]:.1f}) is not on the body "
+                                 "in the first frame; pick a point on the body or leave it out") from None
             if self.tips is not None:  # tips given, basal chosen: keep the user's tips
                 tips = self.tips - offset
             self.basal, self.anchor, self.tips = basal + offset, anchor + offset, tips + offset
@@ -728,7 +749,16 @@ class Tracker:
             path = geodesic(mask, D, snap_inside(D, self.basal - offset, 3.0),
                             snap_inside(D, self.tips[0] - offset, 3.0), self.p.alpha)
             self.anchor = path[len(path) // 2] + offset
+        if self.mode == "end" and self.p.epsilon >= body_length(mask.sum(), D):
+            raise InputError(f"epsilon = {self.p.epsilon:g} px is longer than the body (about "
+                             f"{body_length(mask.sum(), D):.0f} px in the first frame): both ends would fall in one "
+                             f"search disc; give a smaller --epsilon")
         self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
+
+
+def body_length(area: float, D: np.ndarray) -> float:
+    """A lower bound of a long body's length, px: its area over its greatest width (2 max D)."""
+    return float(area) / max(2.0 * float(D.max()), 1.0)
 
 
 def _midpoint(curve):

@@ -63,7 +63,8 @@ def panel_frame_pair(ax, gray, ours: np.ndarray, theirs: dict, title: str, margi
         allxy = np.vstack(xy)
         (x0, y0), (x1, y1) = allxy.min(0) - margin, allxy.max(0) + margin
         ax.set(xlim=(max(x0, 0), min(x1, gray.shape[1] - 1)), ylim=(min(y1, gray.shape[0] - 1), max(y0, 0)))
-    ax.set(title=title, xticks=[], yticks=[])
+    ax.set_title(title, fontsize=9)
+    ax.set(xticks=[], yticks=[])
     ax.legend(fontsize=6, loc="lower right")
 
 
@@ -76,7 +77,7 @@ def agreement_figure(inputs, params, case, worst: int = 3):
     p = params_from_skeleton(inputs["skeleton"])
     table = pd.read_csv(inputs["agreement"])
     frames, curves, _ = load_drawn(inputs["drawn"])
-    bad = worst_frames(table, worst)
+    bad = worst_frames(table, worst, apart=20)   # distinct events, not one event's neighbouring frames
     picks = list(dict.fromkeys(int(f) for f in bad["frame"]))
     grays = read_frames(inputs["source"], picks, p.roi, p.channel) if picks else {}
     row_of = {int(f): k for k, f in enumerate(sk["frame"])}
@@ -89,7 +90,7 @@ def agreement_figure(inputs, params, case, worst: int = 3):
         r = bad[bad["frame"] == f].iloc[0]
         several = sk["points"].shape[1] > 1
         panel_frame_pair(fig.add_subplot(grid[1, j]), grays[f], sk["points"][row_of[f]], curves[drawn_of[f]],
-                         f"frame {f}{f' arm {r.arm} / {r.curve}' if several else ''}: "
+                         f"frame {f}{f', arm {r.arm} / {r.curve}' if several else ''}\n"
                          f"{r.mean_ours_to_theirs_px:.1f} / {r.mean_theirs_to_ours_px:.1f} px, "
                          f"length x{r.length_ratio:.2f}", arm=int(r.arm) - 1 if several else None,
                          curve=r.curve if several else None)
