@@ -709,12 +709,13 @@ def diagnose(row, ours: np.ndarray, theirs: dict) -> str:
         if d <= 3 * AGREE_PX and nearest_distances(tip, own)[0] > 5 * AGREE_PX:
             return (f"our arm ends on their {name} curve ({d:.1f} px), not on {row.curve}: it follows another "
                     "tentacle (identity lost, two arms on one, or arms swapped); theirs is right.")
+    if row.basal_distance_px > max(5 * AGREE_PX, row.tip_distance_px):
+        return (f"the curves start {row.basal_distance_px:.0f} px apart and end {row.tip_distance_px:.0f} px "
+                f"apart (length x{row.length_ratio:.2f}).")
     if row.length_ratio < 0.9:
         return f"ours stops {row.tip_distance_px:.0f} px before their tip (length x{row.length_ratio:.2f})."
     if row.length_ratio > 1.1:
         return f"ours runs on {row.tip_distance_px:.0f} px beyond their tip (length x{row.length_ratio:.2f})."
-    if row.basal_distance_px > 5 * AGREE_PX:
-        return f"the basal ends are {row.basal_distance_px:.0f} px apart."
     return f"the curves run side by side, {row.symmetric_px:.1f} px apart on average."
 
 

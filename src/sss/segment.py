@@ -207,15 +207,14 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
     at the end and reaches that far ahead (a larva's tail that a global threshold dropped).
 
     Regions beside the body (fins) do not count, nor regions as contrasted as the body itself
-    (debris that the lenient level merely joins to it). Computed on a square of side 2 (reach + 8)
-    around the end only.
+    (debris that the lenient level merely joins to it). Computed on a square around the end only.
     """
     end, direction = np.asarray(end, float), np.asarray(direction, float)
     if not (np.isfinite(end).all() and np.isfinite(direction).all()):
         return False
     H, W = gray.shape
     x0, y0, x1, y1 = seg.box
-    grow = int(reach) + 8
+    grow = int(max(reach, 24)) + 8  # room for the noise statistics around a small body
     X0, Y0 = max(int(end[0]) - grow, 0), max(int(end[1]) - grow, 0)
     X1, Y1 = min(int(end[0]) + grow + 1, W), min(int(end[1]) + grow + 1, H)
     body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)

@@ -492,7 +492,7 @@ class Tracker:
         the region a lenient, smoother hysteresis of the frame connects to the mask reaches farther than
         max_extension of the curve's length ahead of an end (``ends``: per arm, the indices of the
         curve's points that are body ends). Skipped when the mask is a hysteresis of the frame
-        itself: the check would repeat the segmentation at its own lenient level."""
+        itself, which already holds what that lenient level connects."""
         p = self.p
         if p.threshold == "hysteresis" and self.uses_image_threshold():
             return
