@@ -247,7 +247,7 @@ def test_roi_coordinates_are_relative_to_the_roi_and_documented(tmp_path):
     assert result["ok"].all()
     np.testing.assert_allclose(result["points"][:, 0, -1, 0], 131.5 + 2 * np.arange(4) - x0, atol=1.0)  # tips
     np.testing.assert_allclose(result["points"][:, 0, :, 1], 80 - y0, atol=0.6)
-    helptext = " ".join(run_cli("skeletonize", "--help").stdout.split())
+    helptext = " ".join(run_cli("skeletonize", "--help").stdout.split()).replace("- ", "-")  # unwrap hyphens
     assert "relative to its top-left corner" in helptext
     docs = open(os.path.join(os.path.dirname(__file__), "..", "docs", "formats.md")).read()
     assert "--roi X Y W H" in docs and "relative to the region's top-left" in " ".join(docs.split())

@@ -1,10 +1,11 @@
 """The paper's own recordings (data/inoue) against the authors' drawn skeletons, and the extraction of
 drawn curves by colour (sss.agreement).
 
-Tolerances of the real excerpt come from the whole-video run (docs/paper_cases.md, 140 ok frames of
-178): ours -> theirs median 1.00 px, 95th percentile 1.35 px (our curve lies on their line);
-theirs -> ours median 4.25 px, 95th percentile 7.16 px and length ratio 0.79 (their line runs on
-along the tail, which their green line hides from us); basal ends 2.7 px apart (median).
+Tolerances of the real excerpts come from the whole-video runs (docs/paper_cases.md). Trout (135 ok
+frames of 178): ours -> theirs median 1.02 px, 95th percentile 1.38 px (our curve lies on their line);
+theirs -> ours median 4.14 px, 95th percentile 6.82 px and length ratio 0.79 (their line runs on along
+the tail, which their green line hides from us); basal ends 2.75 px apart (median). Hydra: see
+test_hydra_excerpt_agrees_with_authors_tentacles.
 """
 from pathlib import Path
 
@@ -126,8 +127,8 @@ def test_stem_is_put_in_front_of_every_curve():
 
 
 def test_arms_ending_on_one_tip_are_not_ok():
-    # three arms; in frame 1 arm 3 has taken arm 1's tip (3 px off), arm 2 is lost (NaN)
-    tips = np.array([[[0, 0], [50, 0], [0, 50]], [[0, 0], [np.nan, np.nan], [3, 0]]], float)
+    # three arms from the origin; in frame 1 arm 3 has taken arm 1's tip (3 px off), arm 2 is lost (NaN)
+    tips = np.array([[[30, 0], [0, 30], [-30, 0]], [[30, 0], [np.nan, np.nan], [27, 0]]], float)
     assert shared_tips(tips).tolist() == [[False, False, False], [True, False, True]]
     t = np.linspace(0, 1, 20)[:, None]
     points = np.stack([np.stack([t * tip for tip in np.nan_to_num(f, nan=10.0)]) for f in tips])

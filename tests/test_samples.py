@@ -29,7 +29,7 @@ def videos(folder, n_frames=20):
     for name, shape in (("worm_a", shapes.s_shape), ("worm_b", lambda p: shapes.s_shape(p + 1.0)),
                         ("star", lambda p: shapes.star(p, arms=3))):
         frames = [shapes.render(shape(0.05 * i), rng) for i in range(n_frames)]
-        for i in BLANK if name == "worm_a" else ():
+        for i in [i for i in BLANK if i < n_frames] if name == "worm_a" else ():
             frames[i] = np.full_like(frames[i], np.median(frames[i]))
         out[name] = write_video(folder / f"{name}.mp4", frames)
     return out

@@ -214,7 +214,7 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
         return False
     H, W = gray.shape
     x0, y0, x1, y1 = seg.box
-    grow = int(max(reach, 24)) + 8  # room for the noise statistics around a small body
+    grow = int(reach) + 8
     X0, Y0 = max(int(end[0]) - grow, 0), max(int(end[1]) - grow, 0)
     X1, Y1 = min(int(end[0]) + grow + 1, W), min(int(end[1]) + grow + 1, H)
     body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)

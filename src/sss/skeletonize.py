@@ -27,7 +27,7 @@ from .video import IMAGE_SUFFIXES, open_frames
 
 #: reasons that mean an end was lost, not just that the frame looks unusual
 LOST = {"tip_lost", "tip_jump", "basal_jump", "tip_at_search_edge", "backtrack_stalled", "backtrack_step_cap",
-        "folded"}
+        "folded", "end_unrefined"}
 
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
@@ -556,7 +556,14 @@ class Tracker:
         if status != bt.REACHED and np.hypot(*(path[-1] - source)) > 3 * p.stop_distance:
             return None, "backtrack_stalled" if status == bt.STALLED else "backtrack_step_cap"
         path = np.vstack((path, source))
-        return (bt.refine_end(path, D, p.delta) if p.refine_ends else path), None
+        if not p.refine_ends:
+            return path, None
+        refined = bt.refine_end(path, D, p.delta)
+        if refined is path and len(path) > 2 * bt._bilinear(D, path[0, 0], path[0, 1]) / p.delta + 4:
+            # a long path whose end cap could not be walked: the end is the raw maximum of T, which
+            # can sit anywhere on a round cap's rim
+            return None, "end_unrefined"
+        return refined, None
 
     def _curve(self, path_from_basal, offset):
         """Eq. 5 smoothing, then the cubic curve through about one smoothed point per pixel."""
@@ -588,6 +595,11 @@ class Tracker:
             if self._at_search_edge(out_tips[arm], self.tips[arm]):
                 why.append("tip_at_search_edge")
             reasons.append(why + self._length_and_jump_flags(arm, lengths[arm], out_tips[arm]))
+        for a, b in zip(*np.triu_indices(p.arms, 1)):  # two arms refined onto one tip: contact
+            if np.hypot(*(out_tips[a] - out_tips[b])) < max(2.0, p.stop_distance):
+                for arm in (a, b):
+                    if "arms_share_tip" not in reasons[arm]:
+                        reasons[arm].append("arms_share_tip")
         return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area,
                            mask=seg.mask, box=seg.box)
 

@@ -13,8 +13,8 @@ rule drawn_curves:
         video=lambda w: source_input(w.case)["video"],
     output:
         f"{R}/{{case}}/agreement/drawn.npz",
-    params:
-        agreement=case_param("agreement"),
+    params:  # the notes are only written into agreement.md: editing them does not redraw
+        agreement=lambda w: _sorted({k: v for k, v in CASES[w.case]["agreement"].items() if k != "notes"}),
         roi=lambda w: CASES[w.case]["skeletonize"].get("roi"),
     wildcard_constraints:
         case=_alt(AGREEMENT),
