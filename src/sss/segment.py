@@ -100,8 +100,13 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
 
 def robust_stats(values: np.ndarray, where: np.ndarray | None = None) -> tuple[float, float]:
     """(median, standard deviation estimated as 1.4826 MAD) of ``values`` (at the pixels of bool
-    ``where``), at least 0.5 grey levels. Images are subsampled 4 x 4: as good, and far cheaper."""
-    values = np.asarray(values, np.float32)
+    ``where``), at least 0.5 grey levels. uint8 images go through a histogram (exact and cheap);
+    other images are subsampled 4 x 4: as good, and far cheaper."""
+    values = np.asarray(values)
+    if values.dtype == np.uint8 and values.ndim == 2:
+        mask = None if where is None else where.view(np.uint8)
+        return _histogram_stats(cv2.calcHist([values], [0], mask, [256], [0, 256]).ravel())
+    values = values.astype(np.float32, copy=False)
     if values.ndim == 2 and values.size > 4096:
         values = values[::4, ::4]
         where = None if where is None else where[::4, ::4]
@@ -112,10 +117,20 @@ def robust_stats(values: np.ndarray, where: np.ndarray | None = None) -> tuple[f
     return median, max(1.4826 * float(np.median(np.abs(values - median))), 0.5)
 
 
+def _histogram_stats(histogram: np.ndarray) -> tuple[float, float]:
+    """(median, 1.4826 MAD) of grey levels 0..255 counted in ``histogram``."""
+    total = histogram.sum()
+    if total == 0:
+        return 0.0, 0.5
+    median = int(np.searchsorted(np.cumsum(histogram), total / 2))
+    deviations = np.bincount(np.abs(np.arange(256) - median), weights=histogram, minlength=256)
+    mad = int(np.searchsorted(np.cumsum(deviations), total / 2))
+    return float(median), max(1.4826 * mad, 0.5)
+
+
 def _body_bright(gray: np.ndarray, polarity: str, sigma: float = 1.0) -> np.ndarray:
-    """float32 [H, W] in which the body is brighter than its background, smoothed by ``sigma`` px."""
-    image = cv2.GaussianBlur(gray if polarity == "bright" else cv2.bitwise_not(gray), (0, 0), sigma)
-    return image.astype(np.float32)
+    """uint8 [H, W] in which the body is brighter than its background, smoothed by ``sigma`` px."""
+    return cv2.GaussianBlur(gray if polarity == "bright" else cv2.bitwise_not(gray), (0, 0), sigma)
 
 
 def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, scale: float = 16.0) -> np.ndarray:
@@ -153,6 +168,7 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
     level, spread = robust_stats(body)
     core = otsu_body & (body > level + 2 * noise_sigmas * spread)
     near_core = cv2.dilate(core.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    body = body.astype(np.float32)
     residual = body - local_background(body, near_core, level)
     r_level, r_spread = robust_stats(residual, ~near_core) if (~near_core).any() else (0.0, spread)
     contrast = float(np.median(residual[core])) - r_level if core.any() else 0.0
@@ -191,11 +207,11 @@ def adaptive_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3
     """Local threshold (uint8 0/255): a pixel is body when it stands out from the Gaussian mean of its
     ``block`` x ``block`` neighbourhood by ``noise_sigmas`` robust standard deviations of the frame's
     local contrast (so the offset follows the noise, not a hand-set grey level)."""
-    body = _body_bright(gray, polarity)
+    body = _body_bright(gray, polarity).astype(np.float32)
     block = max(3, block | 1)
-    local = cv2.GaussianBlur(body, (block, block), 0)
-    level, spread = robust_stats(body - local)
-    return ((body - local) > level + noise_sigmas * spread).astype(np.uint8) * 255
+    contrast = body - cv2.GaussianBlur(body, (block, block), 0)
+    level, spread = robust_stats(contrast)
+    return (contrast > level + noise_sigmas * spread).astype(np.uint8) * 255
 
 
 def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, direction: np.ndarray,
@@ -410,6 +426,8 @@ def _four_connected(component: np.ndarray, seed_xy=None) -> np.ndarray:
     thin enough to be split by its own diagonal steps (a body one pixel wide), and the whole
     component is bridged at every diagonal-only link instead.
     """
+    if bridge_diagonals(component) is component:  # no diagonal-only link: 4-connected already
+        return component
     n, labels, stats, _ = cv2.connectedComponentsWithStats(component.view(np.uint8), connectivity=4)
     if n <= 2:
         return component

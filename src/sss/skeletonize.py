@@ -6,6 +6,7 @@ from frame to frame) and writes ``skeleton.npz``, ``frames.csv`` and ``preview.p
 """
 from __future__ import annotations
 
+import statistics
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, fields
@@ -332,7 +333,7 @@ class Tracker:
             image, polarity = self.background(gray, self.polarity), "bright"
         seed = self._seed_point()
         window = self._search_window(gray.shape)
-        min_area = max(p.min_area, int(0.25 * np.median(self.recent_areas))) if self.recent_areas else p.min_area
+        min_area = max(p.min_area, int(0.25 * statistics.median(self.recent_areas))) if self.recent_areas else p.min_area
         if window is not None:
             fg, _ = self._foreground(image, bgr, given, polarity, None, window)
             seg = body_mask(fg, seed, min_area=min_area, origin=window[:2], frame_shape=gray.shape,
@@ -404,8 +405,9 @@ class Tracker:
         region = image[Y0:Y1, X0:X1]
         level, spread = robust_stats(region, around)
         # the strongest fifth of the mask: hole filling may have added background (a coiled body)
-        values = region[body.view(bool)]
-        contrast = level - np.percentile(values, 20) if polarity == "dark" else np.percentile(values, 80) - level
+        counts = np.cumsum(cv2.calcHist([region], [0], body, [256], [0, 256]).ravel())
+        quantile = lambda q: float(np.searchsorted(counts, q * counts[-1]))  # noqa: E731
+        contrast = level - quantile(0.2) if polarity == "dark" else quantile(0.8) - level
         seg.low_contrast = bool(contrast < self.p.noise_sigmas * spread)
         return seg
 
@@ -541,7 +543,7 @@ class Tracker:
         why = [name for name, bad in (("touches_border", seg.touches_border), ("self_contact", seg.self_contact),
                                       ("low_contrast", seg.low_contrast), ("partial_body", seg.partial)) if bad]
         if self.recent_areas:
-            reference = float(np.median(self.recent_areas))
+            reference = float(statistics.median(self.recent_areas))
             if abs(seg.area - reference) > self.p.max_area_change * reference:
                 why.append("area_change")
         return why
@@ -660,7 +662,7 @@ class Tracker:
         recent length), or the curve is under half the recent length or half the body's length
         estimated from its mask (area over its greatest width: a lower bound for a tapered body)."""
         recent = self.recent_lengths[0]
-        reference = float(np.median(recent)) if recent else length
+        reference = float(statistics.median(recent)) if recent else length
         return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference
                     or length < 0.5 * body_length(seg.area, D))
 
@@ -676,7 +678,7 @@ class Tracker:
         why = []
         recent = self.recent_lengths[arm]
         if len(recent) >= 3:
-            reference = float(np.median(recent))
+            reference = float(statistics.median(recent))
             if abs(length - reference) > self.p.max_length_change * reference:
                 why.append("length_change")
         jump = self.p.max_tip_jump or self.p.epsilon
