@@ -695,7 +695,10 @@ class Tracker:
         why = set(result.reasons[0])
         # mode "end": the basal point is an end like the tip, held on the same failures (a fold)
         lost = self.mode == "end" and bool((LOST - {"tip_at_search_edge", "basal_jump", "tip_jump"}) & why)
-        if np.isfinite(result.basal).all() and not lost and \
+        # an end that jumped onto where the other end was is a swap, never adopted
+        swapped = self.mode == "end" and "basal_jump" in why and \
+            np.hypot(*(result.basal - self.tips[0])) < np.hypot(*(result.basal - self.basal))
+        if np.isfinite(result.basal).all() and not lost and not swapped and \
                 ("basal_jump" not in why or self._confirmed("basal", result.basal)):
             self.basal = result.basal.copy()
         for arm, why in enumerate(result.reasons):
@@ -721,7 +724,7 @@ class Tracker:
 
     def _restart(self, mask, D, offset):
         """Mode "end", middle lost: find both ends afresh, keeping the last frame's orientation where
-        it tells (one assignment of the new ends to the last ones clearly nearer), else the
+        it tells (one assignment of the new ends to the last ones nearer by 10 %), else the
         automatic start's own (the thicker end basal, as on the first frame)."""
         try:
             basal, anchor, tips = automatic_start(mask, D, 1, self.p.alpha, "end")
@@ -730,7 +733,9 @@ class Tracker:
         basal, tip = basal + offset, tips[0] + offset
         straight = np.hypot(*(basal - self.basal)) + np.hypot(*(tip - self.tips[0]))
         swapped = np.hypot(*(tip - self.basal)) + np.hypot(*(basal - self.tips[0]))
-        if swapped < 0.5 * straight:
+        if abs(swapped - straight) < 0.1 * max(straight, swapped, 1.0):
+            pass  # no telling by position: the thicker end is basal, as on the first frame
+        elif swapped < straight:
             basal, tip = tip, basal
         self.basal, self.tips, self.anchor = basal, tip[None], anchor + offset
         return anchor
