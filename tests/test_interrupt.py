@@ -17,8 +17,9 @@ from sss.synth import shapes
 
 from conftest import write_video
 
-FRAMES = 200
-CHUNK = 100  # MIN_CHUNK in the child: two chunks of 100 frames
+# long enough that a signal sent after the first rows always arrives while the chunks still run
+FRAMES = 600
+CHUNK = 300  # MIN_CHUNK in the child: two chunks of 300 frames
 #: ``sss skeletonize VIDEO -o OUT --workers W`` in a child process, with short chunks
 RUN = f"""
 import sys
@@ -32,7 +33,7 @@ sys.exit(main(["skeletonize", sys.argv[1], "-o", sys.argv[2], "--workers", sys.a
 
 @pytest.fixture(scope="module")
 def video(tmp_path_factory):
-    """A 200-frame video of the moving S-shaped tube on a 320x240 frame."""
+    """A 600-frame video of the moving S-shaped tube on a 320x240 frame."""
     rng = np.random.default_rng(2)
     frames = []
     for i in range(FRAMES):
