@@ -22,7 +22,11 @@ FRAMES = 600
 CHUNK = 300  # MIN_CHUNK in the child: two chunks of 300 frames
 #: ``sss skeletonize VIDEO -o OUT --workers W`` in a child process, with short chunks
 RUN = f"""
+import signal
 import sys
+# as in a terminal: a test runner started in the background (bash without job control) hands its
+# children SIGINT ignored, and Python then installs no KeyboardInterrupt handler
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import sss.parallel
 sss.parallel.MIN_CHUNK = {CHUNK // 2}
 from sss.cli import main
