@@ -19,8 +19,9 @@ from . import backtrack as bt
 from .curve import curve_length, moving_average, resample
 from .errors import InputError
 from .fields import distance_field, extend_outside, travel_time
-from .segment import (METHODS, MedianBackground, Mog2Background, body_mask, faint_extension, foreground,
-                      hsv_mask, part_of_a_larger_body, morphology, region_mask, remove_colour, robust_stats)
+from .segment import (METHODS, MedianBackground, Mog2Background, auto_polarity, body_mask, faint_extension,
+                      foreground, hsv_mask, morphology, part_of_a_larger_body, region_mask, remove_colour,
+                      robust_stats)
 from .tracks import read_track
 from .tracking import (argmax_in, basal_max_distance, basal_on_line, farthest_tips, snap_inside,
                        track_tips)
@@ -513,7 +514,7 @@ class Tracker:
 
     def _raw_polarity(self, gray) -> str:
         if self.raw_polarity in (None, "auto"):
-            self.raw_polarity = foreground(gray, "hysteresis", "auto", self._seed_point(), self.p.noise_sigmas)[1]
+            self.raw_polarity = auto_polarity(gray, self._seed_point(), "hysteresis")
         return self.raw_polarity
 
     def _flagged(self, reasons: list[str], seg=None):
@@ -749,6 +750,10 @@ class Tracker:
             raise InputError("the body fills the first frame from edge to edge: the automatic polarity may have "
                              "taken the background for the body (is the basal point on the body?); set --polarity "
                              "dark or bright if the body really fills the frame, else a --threshold")
+        length = body_length(mask.sum(), D)
+        if self.mode == "end" and self.p.epsilon >= length:
+            raise InputError(f"epsilon = {self.p.epsilon:g} px is longer than the body (about {length:.0f} px in "
+                             "the first frame): both ends would fall in one search disc; give a smaller --epsilon")
         for name, point in [("basal", self.basal)] + [(f"tip {i + 1}", t) for i, t in enumerate(
                 [] if self.tips is None else self.tips)]:
             if point is not None and self.mode != "track" and snap_inside(D, point - offset, 3.0) is None:
@@ -768,10 +773,6 @@ class Tracker:
             path = geodesic(mask, D, snap_inside(D, self.basal - offset, 3.0),
                             snap_inside(D, self.tips[0] - offset, 3.0), self.p.alpha)
             self.anchor = path[len(path) // 2] + offset
-        if self.mode == "end" and self.p.epsilon >= body_length(mask.sum(), D):
-            raise InputError(f"epsilon = {self.p.epsilon:g} px is longer than the body (about "
-                             f"{body_length(mask.sum(), D):.0f} px in the first frame): both ends would fall in one "
-                             f"search disc; give a smaller --epsilon")
         self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
 
 
