@@ -13,8 +13,9 @@ import argparse
 
 import numpy as np
 
-from sss.skeletonize import SkeletonParams, Tracker
+from sss.params import SkeletonParams
 from sss.synth import shapes
+from sss.track import Tracker
 
 
 def evaluate_frame(result, arms, exclude_start):

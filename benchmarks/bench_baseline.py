@@ -29,9 +29,10 @@ from scipy.optimize import linear_sum_assignment
 
 from sss.baseline import skimage_arms, smoothed
 from sss.curve import curve_length
+from sss.params import SkeletonParams
 from sss.segment import body_mask, foreground
-from sss.skeletonize import SkeletonParams, Tracker
 from sss.synth import shapes
+from sss.track import Tracker
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 METHODS = ("sss", "skimage", "skimage+smooth")
@@ -86,7 +87,7 @@ def baseline_frame(gray, n_arms, truth_arms, polarity):
 
 def run_frames(frames, truth, n_arms, params, exclude, tallies, polarity="dark"):
     """Feed (gray, arms) pairs to both methods, accumulating into ``tallies`` {method: Tally}."""
-    from sss.skeletonize import read_track
+    from sss.io.tracks import read_track
 
     track = read_track(params.basal_track) if params.resolved_mode() == "track" else None
     tracker = Tracker(params, track)
@@ -123,8 +124,9 @@ def trout_cases(workdir):
     head track (the paper's way) and with the automatic start."""
     import json
 
+    from sss.io.video import open_frames
+
     from sss.synth import generate
-    from sss.video import open_frames
 
     generate("dead_trout", workdir, seed=0)
     meta = json.loads((Path(workdir) / "meta.json").read_text())

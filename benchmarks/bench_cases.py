@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sss.skeletonize import SkeletonParams, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 from sss.synth import generate
 
 VIEWS = {"stereo_arm": ["front", "side"]}

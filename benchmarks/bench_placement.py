@@ -25,8 +25,15 @@ import numpy as np
 from joblib.externals.loky import get_reusable_executor
 
 from sss.analysis._blocked_cv import split_parts
-from sss.analysis.placement import (candidate_positions, greedy_placement, memory_scorer, placement_table,
-                                    position_features, sensors_matched, surrogate_rank_correlation)
+from sss.analysis.placement import (
+    candidate_positions,
+    greedy_placement,
+    memory_scorer,
+    placement_table,
+    position_features,
+    sensors_matched,
+    surrogate_rank_correlation,
+)
 
 WASHOUT, N_TRAIN, N_EVAL, K_TANGENT = 100, 1250, 1250, 10
 N_CANDIDATES, K_MAX, TRIALS, DELAYS = 100, 20, 10, range(31)

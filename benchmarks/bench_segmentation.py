@@ -34,15 +34,25 @@ import numpy as np
 import pandas as pd
 
 from sss.errors import InputError
-from sss.skeletonize import SkeletonParams, _background_model, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
+from sss.run.sequential import background_model
 from sss.synth import generate
 
 HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE), str(HERE.parent / "tests")]
 from bench_baseline import update_docs  # noqa: E402
 from bench_cases import params_from_meta, score  # noqa: E402
-from test_real_references import (END_TOLERANCE, HEAD_KNOWN, REAL, SETTINGS,  # noqa: E402
-                                  curve_length, end_errors, reference_rows, skeletonize_reference_frame)
+from test_real_references import (  # noqa: E402
+    END_TOLERANCE,
+    HEAD_KNOWN,
+    REAL,
+    SETTINGS,
+    curve_length,
+    end_errors,
+    reference_rows,
+    skeletonize_reference_frame,
+)
 
 METHODS = ["otsu", "triangle", "hysteresis", "adaptive", "median background"]
 SYNTH_CASES = ["dead_trout", "brittle_star", "hydra", "soft_arm"]
@@ -59,7 +69,7 @@ def median_background_png(source, settings: dict, path: Path) -> Path:
     """Write sss's median background of the whole video (50 frames spread over it) as a PNG."""
     params = SkeletonParams(**{**settings, "background": "median"})
     path.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(path), np.clip(_background_model(params, source).image, 0, 255).astype(np.uint8))
+    cv2.imwrite(str(path), np.clip(background_model(params, source).image, 0, 255).astype(np.uint8))
     return path
 
 

@@ -8,7 +8,7 @@ and where the time goes per frame.
    to one (``taskset -c 0``): frames/s = frames / wall time. Also the child's CPU time (user + sys),
    and the load average, because other processes on the machine lower the wall-clock figure.
 3. The decode floor: a subprocess that only reads the file with ``cv2.VideoCapture`` and converts to
-   grey (as ``sss.video`` does), same two CPU settings.
+   grey (as ``sss.io.video`` does), same two CPU settings.
 4. The per-frame breakdown: in-process, frames decoded one by one (no prefetch thread), every stage
    wrapped with ``time.perf_counter`` (decode, segmentation, distance field, basal point, travel
    time with scikit-fmm's solver inside it, outside extension, tips, backtracking, tip refinement,
@@ -119,10 +119,11 @@ def run_speed(workdir: Path, repeat: int):
 
 def stage_breakdown(video: Path, arms: int, frames: int):
     """Mean ms per frame of each stage (frame 0 left out) and a cProfile summary."""
+    import sss.skeletonize as sk
+
     import sss.backtrack as bt
     import sss.fields as fields
-    import sss.skeletonize as sk
-    from sss.video import open_frames
+    from sss.io.video import open_frames
 
     totals: dict[str, float] = {}
     originals, order = [], []
@@ -157,7 +158,7 @@ def stage_breakdown(video: Path, arms: int, frames: int):
         tracker = sk.Tracker(params)
         with tempfile.TemporaryDirectory() as tmp:
             try:
-                from sss.output import SkeletonWriter
+                from sss.io.output import SkeletonWriter
             except ImportError:  # older layout
                 SkeletonWriter = sk.SkeletonWriter
             writer = SkeletonWriter(tmp, arms, 1000)
@@ -209,7 +210,8 @@ def stage_breakdown(video: Path, arms: int, frames: int):
 
 def cprofile_top(video, arms, frames, top=15):
     import sss.skeletonize as sk
-    from sss.video import open_frames
+
+    from sss.io.video import open_frames
 
     tracker = sk.Tracker(sk.SkeletonParams(arms=arms, n_points=1000))
     decoded = list(open_frames(video, frames=(0, frames)))

@@ -47,7 +47,8 @@ def umeyama(src, dst):
 
 
 def ensure_skeletons(synth_dir, skel_dirs):
-    from sss.skeletonize import SkeletonParams, skeletonize_video
+    from sss.params import SkeletonParams
+    from sss.run import skeletonize_video
     meta = json.loads((synth_dir / "meta.json").read_text())
     for view, d in skel_dirs.items():
         if not (d / "skeleton.npz").is_file():

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from sss.synth import shapes
-from sss.synth.render import VideoWriter, save_truth
+from sss.synth.files import VideoWriter, save_truth
 
 
 def moving_arms(name: str, frame: int, period: float, scale: float = 1.0):

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from sss.synth import shapes
-from sss.synth.render import VideoWriter
+from sss.synth.files import VideoWriter
 
 
 @pytest.fixture

@@ -7,10 +7,24 @@ import pytest
 from scipy.ndimage import gaussian_filter1d
 from sklearn.linear_model import LogisticRegression
 
-from sss.analysis import (arm_speed_correlation, effective_rank, leading_arm, logistic_path,
-                          memory_capacity, memory_function, mutual_information, nmse,
-                          point_correlation_blocks, random_subsets, reconstruction_nmse,
-                          relative_coordinates, sample_every, speed, sweep, tangent_features)
+from sss.analysis import (
+    arm_speed_correlation,
+    effective_rank,
+    leading_arm,
+    logistic_path,
+    memory_capacity,
+    memory_function,
+    mutual_information,
+    nmse,
+    point_correlation_blocks,
+    random_subsets,
+    reconstruction_nmse,
+    relative_coordinates,
+    sample_every,
+    speed,
+    sweep,
+    tangent_features,
+)
 
 SPLIT = dict(n_train=1250, n_eval=1250, washout=100)
 T = 100 + 1250 + 1250

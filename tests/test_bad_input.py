@@ -5,12 +5,13 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import write_video
 
 from sss.errors import InputError
-from sss.skeletonize import SkeletonParams, Tracker, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 from sss.synth import shapes
-
-from conftest import write_video
+from sss.track import Tracker
 
 
 def run_cli(*args):

@@ -1,5 +1,5 @@
-"""Exports (sss.export) read back with each format's documented layout, and basal tracks in
-(sss.tracks) from DeepLabCut and SLEAP files: the values are the skeleton's own points, flagged
+"""Exports (sss.io.export) read back with each format's documented layout, and basal tracks in
+(sss.io.tracks) from DeepLabCut and SLEAP files: the values are the skeleton's own points, flagged
 frames NaN with confidence 0, and a DeepLabCut head track drives the dead trout."""
 import json
 import subprocess
@@ -9,14 +9,16 @@ import h5py
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import write_video
+
 from sss.errors import InputError
-from sss.export import export
-from sss.skeletonize import SkeletonParams, skeletonize_video
+from sss.io.export import export
+from sss.io.skeleton_file import load_skeleton, save_skeleton
+from sss.io.tracks import read_track
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 from sss.synth import shapes
-from sss.tracks import read_track
-from sss.workflow_config import load_skeleton, save_skeleton, skeleton_params
+from sss.workflow.config import skeleton_params
 
 K = 7  # keypoints per curve in the exports
 FLAGGED = (3, 1)  # (row, arm) planted as flagged in the multi-arm skeleton

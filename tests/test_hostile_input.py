@@ -16,18 +16,20 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import write_video
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from conftest import write_video
 from sss.cli import main
 from sss.curve import resample
 from sss.errors import InputError
-from sss.skeletonize import SkeletonParams, Tracker, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 from sss.synth import shapes
 from sss.synth.render import Style, body_coverage, compose_frame
-from sss.workflow_config import schema_errors
+from sss.track import Tracker
+from sss.workflow.config import schema_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZE = (160, 240)  # (H, W) of most frames here

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from sss.cli import main
-from sss.skeletonize import SkeletonParams, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 from sss.synth import shapes
 
 SIZE = (160, 240)  # (H, W)

@@ -6,14 +6,14 @@ import dataclasses
 import cv2
 import numpy as np
 import pytest
-
 from conftest import write_video
+
 from sss import inspect
 from sss.cli import main
 from sss.segment import METHODS
-from sss.skeletonize import FrameResult
 from sss.synth.render import body_coverage, compose_frame
 from sss.synth.shapes import STYLE
+from sss.track import FrameResult
 
 SHAPE = (240, 400)  # (H, W)
 PHASES = (0.0, 0.15, 0.3)  # the folder's three frames

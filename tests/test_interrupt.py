@@ -11,11 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from sss.parallel import OVERLAP, UNMATCHED
-from sss.synth import shapes
-
 from conftest import write_video
+
+from sss.run.parallel import OVERLAP, UNMATCHED
+from sss.synth import shapes
 
 # long enough that a signal sent after the first rows always arrives while the chunks still run
 FRAMES = 600
@@ -27,8 +26,8 @@ import sys
 # as in a terminal: a test runner started in the background (bash without job control) hands its
 # children SIGINT ignored, and Python then installs no KeyboardInterrupt handler
 signal.signal(signal.SIGINT, signal.default_int_handler)
-import sss.parallel
-sss.parallel.MIN_CHUNK = {CHUNK // 2}
+import sss.run.parallel
+sss.run.parallel.MIN_CHUNK = {CHUNK // 2}
 from sss.cli import main
 sys.exit(main(["skeletonize", sys.argv[1], "-o", sys.argv[2], "--workers", sys.argv[3], "--no-progress",
                "--n-points", "50"]))

@@ -1,5 +1,5 @@
 """The paper's own recordings (data/inoue) against the authors' drawn skeletons, and the extraction of
-drawn curves by colour (sss.agreement).
+drawn curves by colour (sss.workflow.drawn).
 
 Tolerances of the real excerpts come from the whole-video runs (docs/paper_cases.md). Trout (135 ok
 frames of 178): ours -> theirs median 1.02 px, 95th percentile 1.38 px (our curve lies on their line);
@@ -14,10 +14,24 @@ import numpy as np
 import pytest
 import yaml
 
-from sss.agreement import (DrawnColour, DrawnSpec, agreement_table, arm_contacts, compare, drawn_curves,
-                           drawn_video, nearest_distances, prefix_stem, shared_paths, shared_stretch, shared_tips,
-                           summary)
 from sss.curve import arc_length
+from sss.workflow.agreement import (
+    agreement_table,
+    arm_contacts,
+    compare,
+    shared_paths,
+    shared_stretch,
+    shared_tips,
+    summary,
+)
+from sss.workflow.drawn import (
+    DrawnColour,
+    DrawnSpec,
+    drawn_curves,
+    drawn_video,
+    nearest_distances,
+    prefix_stem,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 TROUT = ROOT / "data/inoue/dead_trout.gif"
@@ -72,8 +86,9 @@ def _case(name):
 
 @pytest.mark.skipif(not TROUT.exists(), reason="data/inoue/dead_trout.gif missing")
 def test_trout_excerpt_agrees_with_authors_centreline(tmp_path):
-    from sss.skeletonize import skeletonize_video
-    from sss.workflow_config import load_skeleton, skeleton_params
+    from sss.io.skeleton_file import load_skeleton
+    from sss.run import skeletonize_video
+    from sss.workflow.config import skeleton_params
 
     case = _case("paper_dead_trout")
     params = skeleton_params(None, {**case["skeletonize"], "frames": [0, 20]}, search_dirs=[ROOT])
@@ -168,8 +183,9 @@ def test_hydra_excerpt_agrees_with_authors_tentacles(tmp_path):
     0.66-1.20 px and the length ratio 0.99-1.02 over the ok frames; on these 40 frames every arm
     is ok and the 95th percentile is at most 1.56 px. The basal points (ours: eq. A1; theirs: the end
     of their drawn stem) lie 1.9 px apart (median), the tips 2.6-3.9 px."""
-    from sss.skeletonize import skeletonize_video
-    from sss.workflow_config import load_skeleton, skeleton_params
+    from sss.io.skeleton_file import load_skeleton
+    from sss.run import skeletonize_video
+    from sss.workflow.config import skeleton_params
 
     case = _case("paper_hydra")
     params = skeleton_params(None, {**case["skeletonize"], "frames": [0, 40]}, search_dirs=[ROOT])

@@ -6,12 +6,13 @@ import json
 
 import numpy as np
 import pytest
-
-import sss.parallel as par
-from sss.skeletonize import SkeletonParams, Tracker, skeletonize_video
-from sss.synth import shapes
-
 from conftest import write_video
+
+import sss.run.parallel as par
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
+from sss.synth import shapes
+from sss.track import Tracker
 
 
 def chunks_of(monkeypatch, frames):
@@ -104,14 +105,14 @@ def test_a_chunk_that_starts_on_blank_frames_is_tracked_on(tmp_path, monkeypatch
 def fail_in_workers(monkeypatch, chunk_starts):
     """Make the worker of each chunk that starts at a frame in ``chunk_starts`` raise before its first
     frame (the forked workers inherit the patch; the main process's tracking is left alone)."""
-    original = par._track_range
+    original = par.track_range
 
     def failing(source, params, start, *args, **kwargs):
         if kwargs.get("should_stop") is not None and start in chunk_starts:
             raise RuntimeError("simulated crash")
         return original(source, params, start, *args, **kwargs)
 
-    monkeypatch.setattr(par, "_track_range", failing)
+    monkeypatch.setattr(par, "track_range", failing)
 
 
 def test_a_chunk_whose_worker_fails_is_tracked_on(tmp_path, monkeypatch):

@@ -5,11 +5,21 @@ from scipy.special import ndtr
 
 from sss.analysis import memory_function
 from sss.analysis._blocked_cv import split_parts
-from sss.claims import placement_claims
-from sss.analysis.placement import (candidate_positions, gaussian_channel_bits, greedy_placement,
-                                    memory_scorer, parse_positions, placement_table, position_features,
-                                    sensors_matched, surrogate_rank_correlation, swap_refine, tangent_index)
+from sss.analysis.placement import (
+    candidate_positions,
+    gaussian_channel_bits,
+    greedy_placement,
+    memory_scorer,
+    parse_positions,
+    placement_table,
+    position_features,
+    sensors_matched,
+    surrogate_rank_correlation,
+    swap_refine,
+    tangent_index,
+)
 from sss.errors import InputError
+from sss.workflow.claims import placement_claims
 
 N_POS, SIGMA = 30, 0.5
 PLANTED = {4: (0, 1), 17: (2, 3), 25: (4, 5)}        # position -> the delays its two components carry

@@ -7,7 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sss.skeletonize import SkeletonParams, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "realdata"
 pytestmark = pytest.mark.skipif(not REAL.exists(), reason="../shared/realdata is not beside the checkout")

@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
 from conftest import write_video
+
 from sss.synth import shapes
-from sss.workflow_config import merge_sheet_cases, sheet_cases
+from sss.workflow.samples import merge_sheet_cases, sheet_cases
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMAS = ROOT / "workflow" / "schemas"

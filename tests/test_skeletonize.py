@@ -6,8 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sss.skeletonize import SkeletonParams, Tracker, skeletonize_video
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
 from sss.synth import shapes
+from sss.track import Tracker
 
 SINGLE = ["straight", "arc", "s_shape", "spiral"]
 

@@ -6,8 +6,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sss.stereo import (align_views, monotone_align, reconstruct_3d, reconstruct_frame, run,
-                        write_outputs)
+from sss.stereo import (
+    align_views,
+    monotone_align,
+    reconstruct_3d,
+    reconstruct_frame,
+    run,
+    write_outputs,
+)
 
 K_SIDE = 0.8                      # side camera magnification relative to the front one
 OFF_F = np.array([200.0, 50.0])   # front image offset of (X, Z)

@@ -8,7 +8,8 @@ import pytest
 
 from sss import synth
 from sss.synth.brittle_star import min_arm_gap
-from sss.synth.render import body_coverage, curve_from_angles, read_video, tube_area
+from sss.synth.files import read_video
+from sss.synth.render import body_coverage, curve_from_angles, tube_area
 
 ANIMALS = ("dead_trout", "brittle_star", "hydra")
 

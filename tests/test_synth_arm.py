@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sss.skeletonize import SkeletonParams
+from sss.params import SkeletonParams
 from sss.synth import soft_arm, stereo_arm
 from sss.synth.arm_physics import ArmParams, axis_rotation, planar_curvature, simulate
-from sss.synth.render import read_video
+from sss.synth.files import read_video
 
 N_STEPS = 60  # input steps of the quick soft-arm run (660 frames)
 

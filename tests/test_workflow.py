@@ -92,7 +92,12 @@ def test_second_run_does_nothing_and_one_case_reruns_alone(run, tmp_path):
 
 def test_open_points_and_downsample_round_trip(tmp_path):
     """The memory-mapped reader sees the same array; downsampling keeps both ends and even spacing."""
-    from sss.workflow_config import downsample_skeleton, load_skeleton, open_points, save_skeleton
+    from sss.io.skeleton_file import (
+        downsample_skeleton,
+        load_skeleton,
+        open_points,
+        save_skeleton,
+    )
 
     t = np.linspace(0, 1, 101)
     points = np.stack([np.stack([t * 100 + f, np.sin(t) * 10], axis=-1)[None] for f in range(7)]).astype(np.float32)

@@ -170,7 +170,7 @@ def skimage_skeletonize_video(source, arms: int = 1, threshold="otsu", polarity=
 
     With ``polarity="auto"`` the polarity is decided once, on the first frame, as the skeletonizer does.
     """
-    from .video import open_frames
+    from .io.video import open_frames
 
     used = polarity
     for index, gray in open_frames(source, roi, frames, channel):

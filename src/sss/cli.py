@@ -102,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def add_skeleton_options(parser) -> None:
-    """The SkeletonParams options (unset ones keep the library's defaults: sss.skeletonize)."""
+    """The SkeletonParams options (unset ones keep the library's defaults: sss.params)."""
     sk = parser
     sk.add_argument("--arms", type=int, help="number of arms (curves) N (default 1)")
     sk.add_argument("--basal", type=float, nargs=2, metavar=("X", "Y"), help="first-frame basal point")
@@ -152,7 +152,7 @@ def add_skeleton_options(parser) -> None:
 
 def skeleton_params(args):
     """SkeletonParams from the options of :func:`add_skeleton_options` that were given."""
-    from .skeletonize import SkeletonParams
+    from .params import SkeletonParams
 
     given = {
         "arms": args.arms, "basal": tuple(args.basal) if args.basal else None,
@@ -171,7 +171,7 @@ def skeleton_params(args):
 
 
 def _skeletonize(args) -> None:
-    from .skeletonize import skeletonize_video
+    from .run import skeletonize_video
 
     params = skeleton_params(args)
     if args.workers is not None and args.workers < 1:
@@ -264,7 +264,7 @@ def main(argv=None) -> int:
             generate(args.case, args.outdir, n_frames=args.frames, seed=args.seed, quick=args.quick)
             print(f"wrote {args.case} to {args.outdir}")
         elif args.command == "export":
-            from .export import export
+            from .io.export import export
             print("wrote " + ", ".join(map(str, export(args.skeleton, args.format, args.output, args.points))))
         elif args.command == "inspect":
             from .inspect import inspect_video

@@ -3,7 +3,7 @@
 About six frames spread over the video, one row per segmentation method (otsu, triangle, hysteresis,
 adaptive, and a background row: ``median`` when the input has enough frames, or the ``--background``
 given) or one row per threshold value. Each cell is one frame skeletonized by a fresh
-:class:`sss.skeletonize.Tracker`, as the first frame of a run would be (the automatic start unless
+:class:`sss.track.Tracker`, as the first frame of a run would be (the automatic start unless
 start points are given), drawn like ``preview.png``: the mask outline, the ends and the curve, with the
 method and the frame's quality flags. What a cell shows is what ``sss skeletonize`` with that row's
 settings does when that frame is the first of a run.
@@ -36,11 +36,13 @@ import cv2
 import numpy as np
 
 from .errors import InputError
+from .io.tracks import read_track
+from .io.video import open_frames
+from .params import SkeletonParams
 from .plots.preview import draw_skeleton
+from .run.sequential import background_model, frame_channel
 from .segment import METHODS
-from .skeletonize import FrameResult, SkeletonParams, Tracker, _background_model, frame_channel
-from .tracks import read_track
-from .video import open_frames
+from .track import FrameResult, Tracker
 
 #: frames spread over the video (columns of the sheet)
 DEFAULT_COLUMNS = 6
@@ -152,12 +154,11 @@ def run_cell(frame: np.ndarray, index: int, params: SkeletonParams, background=N
     Tracker, as the first frame of a run (so the flags include what the start does on that frame).
     A start the tracker refuses (no body, points off the body) gives a flagged result with reason
     ``start_failed``."""
-    tracker = Tracker(params, track)
-    tracker.background = background
+    tracker = Tracker(params, track, background)
     try:
         return tracker(frame, index, given)
     except InputError:
-        return tracker._flagged(["start_failed"])
+        return tracker.flagged(["start_failed"])
 
 
 def cell_scale(frame_shape, cell_size: int = DEFAULT_CELL_SIZE) -> tuple[int, float]:
@@ -307,7 +308,7 @@ def recommend(cells: dict[str, list[Cell]], rows: list[Row], default=None) -> tu
 
 def read_frame(source, index: int, params: SkeletonParams, channel: str | None = None) -> np.ndarray | None:
     """Frame ``index`` of ``source`` after the ROI, in ``channel`` (default: the one the tracker
-    needs, :func:`sss.skeletonize.frame_channel`); None when it does not decode."""
+    needs, :func:`sss.run.sequential.frame_channel`); None when it does not decode."""
     try:
         frames = open_frames(source, params.roi, (index, index + 1), channel or frame_channel(params))
     except InputError:
@@ -338,7 +339,7 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
     cells: dict[str, list[Cell]] = {}
     for row in rows:
         used = row_params(params, row)
-        background = _background_model(used, source)
+        background = background_model(used, source)
         cells[row.label] = [Cell(row.label, i, run_cell(frame, i, used, background, track, masks.get(i)))
                             for i, frame in sampled]
     cells = mark_short(cells)

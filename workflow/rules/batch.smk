@@ -1,24 +1,6 @@
 # Many videos: results/summary.csv (one row per case and camera view: frames, fraction ok, flag reasons
 # counted, median length, ms/frame) with its figure, and each case's exports (config `export:`) into
-# results/<case>/export/<case>.<suffix> (sss.export; docs/formats.md, Exports).
-
-from sss.export import SUFFIXES
-
-
-def summary_outputs():
-    return [f"{R}/summary.csv"] + list(multiext(f"{R}/figures/summary", *[f".{f}" for f in FORMATS]))
-
-
-def case_exports(case):
-    """Files of the exports a case asks for (config `export:`, e.g. [dlc, nwb])."""
-    return [f"{R}/{case}/export/{case}{s}" for fmt in CASES[case]["export"] for s in SUFFIXES[fmt]]
-
-
-def summary_videos():
-    """{row name: the video it was read from} for every case and view (a generator's name for synth)."""
-    return {f"{c}{v}": CASES[c]["source"].get("video") or f"synth:{CASES[c]['source']['synth']}"
-            for c in CASES for v in views(c)}
-
+# results/<case>/export/<case>.<suffix> (sss.io.export; docs/formats.md, Exports).
 
 rule summary:
     input:

@@ -4,7 +4,9 @@ from pathlib import Path
 
 from snakemake.utils import validate
 
-from sss.workflow_config import check_config, merge_sheet_cases, schema_errors, yaml_duplicate_keys
+from sss.io.export import SUFFIXES
+from sss.workflow.config import check_config, schema_errors, yaml_duplicate_keys
+from sss.workflow.samples import merge_sheet_cases
 
 
 def _stop(problems):
@@ -189,3 +191,48 @@ def figure_inputs(w):
             "truth": f"{R}/{case}/data/truth3d.npz",
         }
     return base  # fig1, fig2a
+
+
+# -- many videos (batch.smk) ----------------------------------------------------------------------
+
+def summary_outputs():
+    return [f"{R}/summary.csv"] + list(multiext(f"{R}/figures/summary", *[f".{f}" for f in FORMATS]))
+
+
+def case_exports(case):
+    """Files of the exports a case asks for (config `export:`, e.g. [dlc, nwb])."""
+    return [f"{R}/{case}/export/{case}{s}" for fmt in CASES[case]["export"] for s in SUFFIXES[fmt]]
+
+
+def summary_videos():
+    """{row name: the video it was read from} for every case and view (a generator's name for synth)."""
+    return {f"{c}{v}": CASES[c]["source"].get("video") or f"synth:{CASES[c]['source']['synth']}"
+            for c in CASES for v in views(c)}
+
+
+# -- sensor placement (placement.smk) ------------------------------------------------------------
+
+#: candidate arc positions, sizes k = 1..k_max, what a sensor reads (tangent: the two components of
+#: the tangent vector; curvature), surrogate (gaussian_mi or linear). Random placements per k: the
+#: memory block's trials.
+PLACEMENT = dict(n_candidates=100, k_max=20, kind="tangent", score="gaussian_mi")
+
+
+def generator_meta(case):
+    """A synthetic case's meta.json (its sensor_positions.json, if the generator writes one, lies next to
+    it), else nothing."""
+    return source_input(case).get("meta", [])
+
+
+# -- the paper's own recordings (paper.smk) ------------------------------------------------------
+
+AGREEMENT = [c for c, e in CASES.items() if e.get("agreement")]
+
+
+def paper_figure_inputs(w):
+    """Inputs of a figure in PAPER_FIGURES (each function in sss.plots.paper takes these)."""
+    base = {"skeleton": skeleton_of(w.case), "source": source_input(w.case)["video"],
+            "frames": f"{R}/{w.case}/skeleton/frames.csv"}
+    if w.case in AGREEMENT:
+        base.update(drawn=f"{R}/{w.case}/agreement/drawn.npz", agreement=f"{R}/{w.case}/agreement.csv")
+    return base

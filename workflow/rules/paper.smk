@@ -1,12 +1,9 @@
 # The paper's own recordings (data/inoue, the authors' GIFs): our skeleton against the skeletons the
 # authors drew over the frames. A case with an `agreement:` block (config/schema.yaml) gets
-#   drawn.npz      the drawn curves of every frame, by colour (sss.agreement.drawn_video)
+#   drawn.npz      the drawn curves of every frame, by colour (sss.workflow.drawn.drawn_video)
 #   agreement.csv  per frame and arm: distances both ways, length ratio, end distances
 #   agreement.md   summary, worst frames and a reading of each difference, from those numbers
 # and its figures in PAPER_FIGURES (agreement, kinematics, arms; sss.plots.agreement / sss.plots.paper).
-
-AGREEMENT = [c for c, e in CASES.items() if e.get("agreement")]
-
 
 rule drawn_curves:
     input:
@@ -47,15 +44,6 @@ rule agreement:
         mem_mb=1000,
     script:
         "../scripts/agreement.py"
-
-
-def paper_figure_inputs(w):
-    """Inputs of a figure in PAPER_FIGURES (each function in sss.plots.paper takes these)."""
-    base = {"skeleton": skeleton_of(w.case), "source": source_input(w.case)["video"],
-            "frames": f"{R}/{w.case}/skeleton/frames.csv"}
-    if w.case in AGREEMENT:
-        base.update(drawn=f"{R}/{w.case}/agreement/drawn.npz", agreement=f"{R}/{w.case}/agreement.csv")
-    return base
 
 
 rule paper_figure:

@@ -1,18 +1,6 @@
 # Sensor placement (issue 13, beyond the paper): where along the arm k sensors capture the most memory,
 # for every case with a memory block. sss.analysis.placement; method and results: docs/placement.md.
 
-#: candidate arc positions, sizes k = 1..k_max, what a sensor reads (tangent: the two components of
-#: the tangent vector; curvature), surrogate (gaussian_mi or linear). Random placements per k: the
-#: memory block's trials.
-PLACEMENT = dict(n_candidates=100, k_max=20, kind="tangent", score="gaussian_mi")
-
-
-def generator_meta(case):
-    """A synthetic case's meta.json (its sensor_positions.json, if the generator writes one, lies next to
-    it), else nothing."""
-    return source_input(case).get("meta", [])
-
-
 rule placement:
     input:
         features=f"{R}/{{case}}/analysis/features.npz",

@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 
 from sss.analysis import arm_speed_correlation, leading_arm, point_correlation_blocks
-from sss.workflow_config import load_skeleton, log_to
+from sss.io.skeleton_file import load_skeleton
+from sss.workflow.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     sk = load_skeleton(snakemake.input.skeleton)

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sss.workflow_config import log_to
+from sss.workflow.config import log_to
 
 
 def sensor_positions(meta):
@@ -25,7 +25,11 @@ def bent_frame(points, ok, n_first=2000):
 
 
 def table(log):
-    from sss.analysis.placement import placement_table, sensors_matched, surrogate_rank_correlation
+    from sss.analysis.placement import (
+        placement_table,
+        sensors_matched,
+        surrogate_rank_correlation,
+    )
 
     m, p = snakemake.params.memory, snakemake.params.placement
     with np.load(snakemake.input.features) as d:
@@ -46,9 +50,9 @@ def table(log):
 
 
 def figure(log):
+    from sss.io.skeleton_file import load_skeleton, source_video
     from sss.plots.figures import read_frames, save
     from sss.plots.placement import placement_figure
-    from sss.workflow_config import load_skeleton, source_video
 
     sk = load_skeleton(snakemake.input.skeleton)
     row = bent_frame(sk["points"], sk["ok"])

@@ -1,9 +1,10 @@
-"""Skeletonize a case's video (sss.skeletonize.skeletonize_video) with its resolved parameters."""
+"""Skeletonize a case's video (sss.run.skeletonize_video) with its resolved parameters."""
 import json
 from pathlib import Path
 
-from sss.skeletonize import skeletonize_video
-from sss.workflow_config import log_to, skeleton_params, source_video
+from sss.io.skeleton_file import source_video
+from sss.run import skeletonize_video
+from sss.workflow.config import log_to, skeleton_params
 
 with log_to(snakemake.log[0]) as log:
     meta = snakemake.input.get("meta")

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from sss.plots.figures import plt, save
-from sss.workflow_config import log_to
+from sss.workflow.config import log_to
 
 
 def reason_counts(frames: pd.DataFrame) -> pd.Series:

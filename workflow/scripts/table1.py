@@ -9,9 +9,10 @@ import numpy as np
 import pandas as pd
 
 from sss.baseline import skimage_frame
+from sss.io.skeleton_file import load_skeleton, params_from_skeleton, source_video
+from sss.io.video import open_frames
 from sss.synth.shapes import curve_errors
-from sss.video import open_frames
-from sss.workflow_config import load_skeleton, log_to, params_from_skeleton, source_video
+from sss.workflow.config import log_to
 
 
 def length(c):

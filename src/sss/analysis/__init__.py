@@ -12,9 +12,20 @@ Column meanings and estimator choices: ``docs/analysis.md``.
 
 from .features import effective_rank, random_subsets, sample_every, tangent_features
 from .memory import logistic_path, memory_capacity, memory_function, mutual_information
-from .movement import (arm_speed, arm_speed_correlation, leading_arm, point_correlation_blocks,
-                       relative_coordinates, speed)
-from .placement import greedy_placement, memory_scorer, placement_table, position_features
+from .movement import (
+                       arm_speed,
+                       arm_speed_correlation,
+                       leading_arm,
+                       point_correlation_blocks,
+                       relative_coordinates,
+                       speed,
+)
+from .placement import (
+                       greedy_placement,
+                       memory_scorer,
+                       placement_table,
+                       position_features,
+)
 from .reconstruct import nmse, reconstruction_nmse, ridge_path
 from .sweep import PAPER_SIZES, SENSORS, sweep
 

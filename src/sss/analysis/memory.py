@@ -13,7 +13,13 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize
 
-from ._blocked_cv import as_matrix, cv_predictions, eigen_basis, split_parts, standardise
+from ._blocked_cv import (
+    as_matrix,
+    cv_predictions,
+    eigen_basis,
+    split_parts,
+    standardise,
+)
 
 #: Default grid of the inverse regularisation strength C (scikit-learn convention: the loss is
 #: C * sum of log-losses + ||w||^2 / 2, on standardised features).

@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ._blocked_cv import as_matrix, cv_predictions, eigen_basis, split_parts, standardise
+from ._blocked_cv import (
+    as_matrix,
+    cv_predictions,
+    eigen_basis,
+    split_parts,
+    standardise,
+)
 
 #: Default grid of the ridge strength lambda, per sample: the loss is
 #: mean squared error + lambda * ||w||^2 on standardised features.

@@ -56,7 +56,7 @@ def snapshot_rows(n_rows, count):
 
 def read_frames(video, indices, roi=None, channel="gray"):
     """{index: gray frame} for the wanted frame indices (one pass over the video)."""
-    from ..video import open_frames
+    from ..io.video import open_frames
 
     wanted, out = set(int(i) for i in indices), {}
     stop = max(wanted) + 1
@@ -67,13 +67,13 @@ def read_frames(video, indices, roi=None, channel="gray"):
 
 
 def _load(inputs, key="skeleton"):
-    from ..workflow_config import load_skeleton
+    from ..io.skeleton_file import load_skeleton
 
     return load_skeleton(inputs[key])
 
 
 def _video(inputs):
-    from ..workflow_config import source_video
+    from ..io.skeleton_file import source_video
 
     return source_video(inputs["source"])
 
@@ -301,8 +301,8 @@ def _results_at(sk, rows):
 def fig1(inputs, params, case):
     """Fig. 1: the algorithm on the first frame (raw, mask, D with s, F, T with tips, curves)."""
     from ..fields import distance_field, travel_time
-    from ..skeletonize import Tracker
-    from ..workflow_config import params_from_skeleton
+    from ..io.skeleton_file import params_from_skeleton
+    from ..track import Tracker
 
     p = params_from_skeleton(inputs["skeleton"])
     first = int(_load(inputs)["frame"][0])

@@ -6,8 +6,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..skeletonize import FrameResult
-from ..video import open_frames
+from ..io.video import open_frames
+from ..track import FrameResult
 from .preview import draw_skeleton
 
 
@@ -54,7 +54,7 @@ def write_overlay(videos, skeletons, out, max_frames: int | None = None, scale: 
     -------
     Number of frames written.
     """
-    from ..workflow_config import load_skeleton
+    from ..io.skeleton_file import load_skeleton
 
     data = [load_skeleton(s) for s in skeletons]
     fps = float(data[0]["fps"]) or 15.0

@@ -15,8 +15,17 @@ import numpy as np
 import pandas as pd
 
 from .agreement import agreement_figure
-from .figures import (ARM_COLOURS, _results_at, curvature, panel_map, panel_snapshots, plt, read_frames,
-                      snapshot_rows, time_axis)
+from .figures import (
+    ARM_COLOURS,
+    _results_at,
+    curvature,
+    panel_map,
+    panel_snapshots,
+    plt,
+    read_frames,
+    snapshot_rows,
+    time_axis,
+)
 
 
 def point_speed(points: np.ndarray, fps: float) -> np.ndarray:
@@ -27,7 +36,7 @@ def point_speed(points: np.ndarray, fps: float) -> np.ndarray:
 
 
 def _snapshots(fig, cell, inputs, sk, rows, title):
-    from ..workflow_config import params_from_skeleton
+    from ..io.skeleton_file import params_from_skeleton
 
     p = params_from_skeleton(inputs["skeleton"])
     frames = read_frames(inputs["source"], sk["frame"][rows], p.roi, p.channel)
@@ -37,7 +46,7 @@ def _snapshots(fig, cell, inputs, sk, rows, title):
 
 def kinematics(inputs, params, case):
     """Fig. 2A from a real video: coordinates, curvature and speed of every point over time."""
-    from ..workflow_config import load_skeleton
+    from ..io.skeleton_file import load_skeleton
 
     sk = load_skeleton(inputs["skeleton"])
     pts = np.where(sk["ok"][:, :1, None, None], sk["points"][:, :1], np.nan)[:, 0]
@@ -64,11 +73,11 @@ def kinematics(inputs, params, case):
 
 def stem_and_arm_lengths(points: np.ndarray, ok: np.ndarray, stride: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """(stem [frames], arms [frames, arms]) px: the stretch the ok curves share from the basal point
-    (:func:`sss.agreement.shared_stretch`, the body column up to where the arms part) and each ok
+    (:func:`sss.workflow.agreement.shared_stretch`, the body column up to where the arms part) and each ok
     arm's length beyond it (NaN where an arm is flagged). points [frames, arms, N, 2]; every
     ``stride``-th point is used for the shared stretch (1000 points on a ~300 px arm: ~1 px)."""
-    from ..agreement import shared_stretch
     from ..curve import arc_length
+    from ..workflow.agreement import shared_stretch
 
     stem = np.array([shared_stretch([c[::stride] for c, good in zip(frame, keep) if good])
                      for frame, keep in zip(points, ok)])
@@ -79,7 +88,7 @@ def stem_and_arm_lengths(points: np.ndarray, ok: np.ndarray, stride: int = 3) ->
 
 def drawn_stem_and_arm_lengths(curves: list[dict], stem: str, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """The same from the drawn curves (each run from the basal point through the hub, the stem
-    ``stem`` put in front, sss.agreement.prefix_stem): (stem length [frames], length beyond it
+    ``stem`` put in front, sss.workflow.drawn.prefix_stem): (stem length [frames], length beyond it
     [frames, len(names)]) px, NaN where a curve was not found."""
     from ..curve import arc_length
 
@@ -94,8 +103,8 @@ def arms(inputs, params, case):
     """Several arms from one basal point: snapshots with skeletons, every arm's length beyond the
     body column, and the body column's length (basal point to where the arms part) over time; with
     drawn curves (an ``agreement:`` case) theirs dashed beside ours."""
-    from ..agreement import load_drawn
-    from ..workflow_config import load_skeleton
+    from ..io.skeleton_file import load_skeleton
+    from ..workflow.drawn import load_drawn
 
     sk = load_skeleton(inputs["skeleton"])
     n_arms = sk["points"].shape[1]

@@ -8,7 +8,6 @@ parameter values and the convergence check.
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 from typing import Callable
 

@@ -20,7 +20,14 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from .render import Style, case_setup, curve_from_angles, smooth_noise, smoothstep, write_case
+from .render import (
+    Style,
+    case_setup,
+    curve_from_angles,
+    smooth_noise,
+    smoothstep,
+    write_case,
+)
 
 N_FRAMES = 843
 QUICK_FRAMES = 200

@@ -14,7 +14,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from .render import Style, case_setup, curve_from_angles, smooth_noise, smoothstep, write_case
+from .render import (
+    Style,
+    case_setup,
+    curve_from_angles,
+    smooth_noise,
+    smoothstep,
+    write_case,
+)
 
 N_FRAMES = 600
 QUICK_FRAMES = 150

@@ -18,8 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .arm_physics import (ArmParams, axis_rotation, dense_centerline, planar_curvature,
-                          radius_profile, servo_trajectory, simulate)
+from .arm_physics import (
+    ArmParams,
+    axis_rotation,
+    dense_centerline,
+    planar_curvature,
+    radius_profile,
+    servo_trajectory,
+    simulate,
+)
 from .render import Style, write_case
 
 FPS = 30.0

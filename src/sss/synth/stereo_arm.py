@@ -20,9 +20,25 @@ from pathlib import Path
 
 import numpy as np
 
-from .arm_physics import ArmParams, axis_rotation, dense_centerline, radius_profile, servo_trajectory, simulate
-from .render import save_npz, write_case, write_meta
-from .soft_arm import FPS, M, STYLE, TAU_STATE, binary_input, check_in_frame, suggested_epsilon
+from .arm_physics import (
+    ArmParams,
+    axis_rotation,
+    dense_centerline,
+    radius_profile,
+    servo_trajectory,
+    simulate,
+)
+from .files import save_npz, write_meta
+from .render import write_case
+from .soft_arm import (
+    FPS,
+    STYLE,
+    TAU_STATE,
+    M,
+    binary_input,
+    check_in_frame,
+    suggested_epsilon,
+)
 
 N_FRAMES = 600
 QUICK_FRAMES = 150

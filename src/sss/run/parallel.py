@@ -27,8 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import SkeletonWriter, open_raw
-from .skeletonize import FrameResult, SkeletonParams, _track_range
+from ..io.output import SkeletonWriter, open_raw
+from ..params import SkeletonParams
+from ..track import FrameResult
+from .sequential import track_range
 
 try:
     import fcntl
@@ -78,8 +80,8 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
             if good is None:
                 return None
             record = records[good]
-            return _track_range(source, SkeletonParams.from_dict({**asdict(params), **_points_of(record)}),
-                                record[0], stop, work / f"retry{k}", background, progress=False, preview=False)
+            return track_range(source, SkeletonParams.from_dict({**asdict(params), **_points_of(record)}),
+                               record[0], stop, work / f"retry{k}", background, progress=False, preview=False)
 
         used.update(frames=[ranges[0][0], ranges[-1][1]], workers=len(ranges), complete=False)
         writer = SkeletonWriter(outdir, params.arms, params.n_points)
@@ -88,8 +90,8 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
                                                  stopping=interrupt is not None)
         except _Sequential:
             writer.close_files()
-            return _track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
-                                progress=progress, preview=preview, final=True)["path"]
+            return track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
+                               progress=progress, preview=preview, final=True)["path"]
         except BaseException:  # e.g. a second Ctrl-C: keep what is stitched
             writer.close(fps, used)
             raise
@@ -136,7 +138,7 @@ def _probe_start(source, params, start, folder, background):
     """Track the first frame alone: it fixes the start points, basal mode and polarity every chunk
     must agree with (and bad start points fail here, before any worker starts).
     Returns (the params with those fixed, the params used as written to the npz)."""
-    probe = _track_range(source, params, start, start + 1, folder, background, progress=False, preview=False)
+    probe = track_range(source, params, start, start + 1, folder, background, progress=False, preview=False)
     if probe["error"] is not None:
         raise probe["error"]
     used = probe["params"]
@@ -155,7 +157,7 @@ _PARENT = None  # pid of the main process
 def _run_chunks(source, params, jobs, work, background, progress, total):
     """Track every job (start, stop) in its own process.
 
-    Returns (summaries, interrupt): one summary per job as :func:`sss.skeletonize._track_range`
+    Returns (summaries, interrupt): one summary per job as :func:`sss.run.sequential.track_range`
     returns it (with what was computed when it stopped or failed; no records when its process was
     lost), and the KeyboardInterrupt that stopped the run, or None.
     """
@@ -231,8 +233,8 @@ def _chunk_worker(source, params, start, stop, outdir, background, first):
         keep_basal = params.resolved_mode() in ("fixed-row", "fixed-column")
         params = SkeletonParams.from_dict({**asdict(params), "tips": None,
                                            "basal": params.basal if keep_basal else None})
-    return _track_range(source, params, start, stop, outdir, background, progress=False,
-                        preview=first, counter=_COUNTER, should_stop=_should_stop)
+    return track_range(source, params, start, stop, outdir, background, progress=False,
+                       preview=first, counter=_COUNTER, should_stop=_should_stop)
 
 
 # -- stitching ------------------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 #: no video has this many frames; a larger frame number is a typo (and must not size an array)
 MAX_FRAME = 10**9

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 FORMATS = ("dlc", "sleap", "nwb", "movement")
 SCORER = "sss"
@@ -52,7 +52,7 @@ def load_poses(npz, points: int | None = None, chunk: int = 512) -> Poses:
     The curves are equally spaced by arc length, so evenly spaced indices (both ends kept) are a
     resampling; the points are streamed ``chunk`` frames at a time, so a multi-GB skeleton fits.
     """
-    from .workflow_config import open_points
+    from .skeleton_file import open_points
 
     if not Path(npz).is_file():
         raise InputError(f"skeleton not found: {npz} (the skeleton.npz of sss skeletonize)")

@@ -90,7 +90,7 @@ class SkeletonWriter:
         self._adding = None  # (frames kept, frames.csv position) while ``add`` runs
 
     def add(self, index: int, r) -> None:
-        """Append one frame (a :class:`sss.skeletonize.FrameResult`).
+        """Append one frame (a :class:`sss.track.FrameResult`).
 
         The frame counts once it is in ``records``; a run stopped (Ctrl-C) before that leaves at most
         a part of its rows in frames.csv, which :meth:`close_files` cuts off, and a raw frame more.

@@ -13,18 +13,9 @@ import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
 
+from .markdown import markdown_table
+
 SENSORS = "sensors"
-
-
-def markdown_table(df: pd.DataFrame, digits: int = 3) -> str:
-    """A pipe table of ``df`` (floats rounded to ``digits``), without extra dependencies."""
-    def fmt(v):
-        if isinstance(v, (float, np.floating)):
-            return "" if np.isnan(v) else f"{v:.{digits}g}" if abs(v) < 1e-3 or abs(v) >= 1e4 else f"{v:.{digits}f}"
-        return str(v)
-    lines = ["| " + " | ".join(map(str, df.columns)) + " |", "|" + "---|" * len(df.columns)]
-    lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in df.itertuples(index=False)]
-    return "\n".join(lines)
 
 
 def _by_size(df: pd.DataFrame, column: str):
@@ -81,7 +72,7 @@ def memory_claims(capacity_csv, nmse_csv) -> list[dict]:
 def placement_claims(placement_csv) -> list[dict]:
     """Sensor placement (issue 13, beyond the paper): how many greedy-placed and how many evenly spaced
     skeleton sensors reach the capacity of the actual bend sensors (sss.analysis.placement)."""
-    from .analysis.placement import sensors_matched, surrogate_rank_correlation
+    from ..analysis.placement import sensors_matched, surrogate_rank_correlation
 
     t = pd.read_csv(placement_csv)
     m = sensors_matched(t)
@@ -189,7 +180,7 @@ def write_claims(tables: dict, out) -> str:
     """Write results/claims.md from the tables; returns the text."""
     df = collect(tables)
     text = ("# Claims of the paper against this run\n\n"
-            "Written by the workflow (rule `claims`, `sss.claims`) from the tables in results/; "
+            "Written by the workflow (rule `claims`, `sss.workflow.claims`) from the tables in results/; "
             "regenerate with `snakemake --cores 2`. 'holds' applies the test stated in sss/claims.py "
             "(e.g. saturation: C(100) >= 90% of the largest capacity).\n\n"
             + (markdown_table(df) if len(df) else "No claim tables in this configuration.") + "\n")

@@ -1,0 +1,38 @@
+"""Skeletonize a video: the one entry point, which runs the sequential driver or, for a long video
+and several workers, the parallel one."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..io.tracks import read_track
+from ..io.video import open_frames
+from ..params import SkeletonParams
+from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
+from .sequential import background_model, track_range
+
+
+def skeletonize_video(source, outdir, params: SkeletonParams | None = None, progress: bool = True,
+                      preview: bool = True, workers: int = 1) -> Path:
+    """Skeletonize every frame of ``source`` (video, image folder, TIFF, image) into ``outdir``.
+
+    Writes skeleton.npz, frames.csv and preview.png (docs/formats.md) and returns the npz path.
+    If a frame raises an unexpected error, what was computed so far is still written.
+
+    A KeyboardInterrupt (Ctrl-C; ``sss`` turns SIGTERM into one) also ends with skeleton.npz holding
+    every frame computed, marked ``complete: false``, and is then raised again.
+
+    With ``workers`` > 1 a long video is cut into that many consecutive chunks tracked in parallel
+    processes (the fast-marching solver holds the GIL) and stitched with arm identity and
+    orientation kept across every seam (see :mod:`sss.run.parallel`).
+    """
+    params = params or SkeletonParams()
+    frames = open_frames(source, params.roi, params.frames, params.channel)
+    if params.resolved_mode() == "track":
+        read_track(params.basal_track, params.track_point, params.track_min_confidence)  # fail early
+    background = background_model(params, source)
+    remove_stale_chunks(outdir)
+    ranges = chunk_ranges(frames, workers)
+    if len(ranges) == 1:
+        return track_range(source, params, frames.start, frames.stop, outdir, background,
+                           progress=progress, preview=preview, final=True)["path"]
+    return track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps)

@@ -1,0 +1,159 @@
+"""The sequential video driver: frames streamed from the source (decoded in a background thread)
+through one :class:`sss.track.Tracker`, each frame's record written as it comes, and what was
+computed kept when a run stops part-way."""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.output import SkeletonWriter
+from ..io.tracks import read_track
+from ..io.video import open_frames
+from ..params import SkeletonParams
+from ..segment import MedianBackground, Mog2Background
+from ..track import Tracker
+
+
+def track_range(source, params, start, stop, outdir, background, progress=True, preview=True,
+                final=False, counter=None, should_stop=None):
+    """Track frames [start, stop) into ``outdir``; returns a summary dict (params, records, raw, dir,
+    complete, error).
+
+    ``final``: write skeleton.npz, also when an error or a KeyboardInterrupt stops the run (raised
+    after writing). Otherwise (a chunk of a parallel run) keep the raw curves and the records, and
+    return what was computed with the exception that stopped it in ``error``. ``should_stop()`` is
+    asked before every frame: True ends the range early (``complete`` false).
+    """
+    from tqdm import tqdm
+
+    params = SkeletonParams.from_dict({**asdict(params), "frames": (start, stop)})
+    frames = open_frames(source, params.roi, params.frames, frame_channel(params))
+    masks = MaskReader(params.masks, frames, params) if params.masks else None
+    track = read_track(params.basal_track, params.track_point, params.track_min_confidence) \
+        if params.resolved_mode() == "track" else None
+    tracker = Tracker(params, track, background)
+    writer = SkeletonWriter(outdir, params.arms, params.n_points)
+    first, complete, error = None, False, None
+    try:
+        bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
+                   disable=not progress or len(frames) < 200)
+        for index, gray in prefetch(bar):
+            if should_stop is not None and should_stop():
+                break
+            tick = time.perf_counter()
+            # a frame in the source that does not decode keeps its row (and the numbering)
+            given = None if masks is None or gray is None else masks.get(index)
+            if gray is None:
+                result = tracker.flagged(["decode_failed"])
+            elif masks is not None and given is None:
+                result = tracker.flagged(["mask_missing"])
+            else:
+                result = tracker(gray, index, given)
+            result.ms = 1e3 * (time.perf_counter() - tick)
+            writer.add(index, result)
+            if first is None and gray is not None:
+                first = (gray, result)
+                if preview:
+                    from ..plots.preview import save_preview
+                    save_preview(Path(outdir) / "preview.png", *first)
+            if counter is not None and len(writer.records) % 25 == 0:
+                with counter.get_lock():
+                    counter.value += 25
+        else:
+            complete = True
+    except BaseException as exc:
+        if final:
+            raise
+        error = exc
+    finally:
+        used = asdict(params)
+        used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
+                    source=str(source), complete=complete and not frames.cut_short(), **frames.report())
+        summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir),
+                   "complete": complete, "error": error}
+        if final:
+            summary["path"] = writer.close(frames.fps, used)
+        else:
+            writer.close_files()
+    if first is None and complete:
+        summary.update(complete=False, error=InputError(f"no frame of {source} could be read in the "
+                                                        f"range {start}:{stop}"))
+        if final:
+            raise summary["error"]
+    return summary
+
+
+def frame_channel(params: SkeletonParams) -> str:
+    """The channel to read frames in: colour ("bgr") when a colour option needs it."""
+    return "bgr" if params.colour_range or params.remove_colour else params.channel
+
+
+class MaskReader:
+    """External masks (a video, image folder or TIFF of binary masks, one per frame) read in step
+    with the frames: ``get(index)`` is the mask of frame ``index`` (None when the masks end first)."""
+
+    def __init__(self, path, frames, params: SkeletonParams):
+        self.source = open_frames(path, params.roi, (frames.start, frames.stop))
+        if self.source.shape != tuple(frames.shape[:2]):
+            raise InputError(f"the masks in {path} are {self.source.shape[1]}x{self.source.shape[0]} px but the "
+                             f"frames are {frames.shape[1]}x{frames.shape[0]}; give one mask per frame, same size")
+        self.stream = iter(self.source)
+        self.current = (-1, None)
+
+    def get(self, index: int):
+        while self.current[0] < index:
+            self.current = next(self.stream, (np.inf, None))
+        return self.current[1] if self.current[0] == index else None
+
+
+def background_model(params: SkeletonParams, source):
+    """The background model of ``params.background`` (None for "none"): a median image or MOG2 primed
+    on 50 frames spread over the video, or the user's background image."""
+    if params.background == "none":
+        return None
+    frames = open_frames(source, params.roi, params.frames, params.channel)
+    if params.background not in ("median", "mog2"):
+        return MedianBackground.from_file(params.background, frames.shape)
+    count = min(len(frames), 10**6)
+    picks = np.unique(np.linspace(frames.start, frames.start + count - 1, 50).astype(int))
+    sample = [gray for pick in picks
+              for _, gray in open_frames(source, params.roi, (pick, pick + 1), params.channel)]
+    return MedianBackground(sample) if params.background == "median" else Mog2Background(sample)
+
+
+def prefetch(iterable, depth: int = 8):
+    """Iterate in a background thread, so decoding (OpenCV releases the GIL) overlaps the solve."""
+    import queue
+    import threading
+
+    q: queue.Queue = queue.Queue(maxsize=depth)
+    done, stop = object(), threading.Event()
+
+    def worker():
+        try:
+            for item in iterable:
+                if stop.is_set():
+                    return
+                q.put(item)
+        except BaseException as exc:  # handed to the consumer
+            q.put(exc)
+        q.put(done)
+
+    thread = threading.Thread(target=worker, daemon=True)
+    thread.start()
+    try:
+        while (item := q.get()) is not done:
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        stop.set()
+        while thread.is_alive():  # let the reader see the stop and release the video
+            try:
+                q.get(timeout=0.1)
+            except queue.Empty:
+                pass

@@ -1,0 +1,128 @@
+"""Hysteresis: a strict core plus every faint part connected to it (a larva's transparent tail), and
+the more sensitive references that tell when a mask misses part of a body (faint_extension,
+part_of_a_larger_body)."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .body import Segmentation
+from .levels import body_bright, keep_connected, local_background, robust_stats
+
+#: hysteresis: a faint part stands out from the background by at least this fraction of the
+#: core's median contrast (else a clean background's low noise would admit the halo that blur and
+#: compression leave around a high-contrast body)
+FAINT_CONTRAST = 0.25
+
+
+#: faint_extension: extra Gaussian smoothing, px, of the reference it checks the mask against
+REFERENCE_SMOOTH = 1.5
+
+
+#: hysteresis: px around the core within which the lenient level adds nothing (see hysteresis_foreground)
+CORE_BAND = 2
+
+
+def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3.0,
+                          otsu_bright: np.ndarray | None = None) -> np.ndarray:
+    """A strict core and every faint part connected to it (uint8 0/255 [H, W]).
+
+    The core is the Otsu class of the body that also stands out from the image's grey levels by
+    2 ``noise_sigmas`` robust standard deviations (on a frame with no body, or a body a few pixels
+    large, Otsu splits the background's own noise; this keeps that out). A smooth gradient of light
+    across the image widens that spread, so a body at its dark end may lose its core: that is what
+    ``adaptive`` is for. The lenient level is set from
+    the background's own noise: the frame minus its local background (which follows uneven light),
+    noise measured by the median and MAD away from the core. A lenient pixel is kept when its
+    connected region holds core pixels, so a faint tail stays and isolated specks do not.
+    """
+    body = body_bright(gray, polarity)
+    if otsu_bright is None:
+        _, otsu_bright = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    otsu_body = (otsu_bright > 0) if polarity == "bright" else (otsu_bright == 0)
+    level, spread = robust_stats(body)
+    core = otsu_body & (body > level + 2 * noise_sigmas * spread)
+    near_core = cv2.dilate(core.view(np.uint8), np.ones((7, 7), np.uint8)).view(bool)
+    body = body.astype(np.float32)
+    residual = body - local_background(body, near_core, level)
+    r_level, r_spread = robust_stats(residual, ~near_core) if (~near_core).any() else (0.0, spread)
+    contrast = float(np.median(residual[core])) - r_level if core.any() else 0.0
+    lenient = (residual > r_level + max(noise_sigmas * r_spread, FAINT_CONTRAST * contrast)) | core
+    connected = keep_connected(lenient, core) > 0
+    # the core keeps its own outline: the lenient level adds only what reaches beyond a band of
+    # CORE_BAND px around it (a faint tail, a fin), with the lenient pixels that join it to the
+    # core, so a blurred or noisy edge does not fatten the body
+    band = 2 * CORE_BAND + 1
+    near = cv2.dilate(core.view(np.uint8), np.ones((band, band), np.uint8)).view(bool)
+    beyond = connected & ~near
+    if not beyond.any():
+        return core.astype(np.uint8) * 255
+    joins = connected & near & cv2.dilate(beyond.view(np.uint8), np.ones((band + 2, band + 2), np.uint8)).view(bool)
+    return (core | beyond | joins).astype(np.uint8) * 255
+
+
+def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, direction: np.ndarray,
+                    reach: float, polarity: str, noise_sigmas: float = 3.0) -> bool:
+    """True when a faint part of the body continues beyond ``end`` (x, y, frame px) by more than
+    ``reach`` px along its outward unit ``direction``: a lenient hysteresis of the frame ``gray``,
+    smoothed by REFERENCE_SMOOTH px more than the mask's (so a thin, faint, grainy tail joins up
+    even where the mask's own threshold lost it), connects a region to the mask ``seg`` that starts
+    at the end and reaches that far ahead (a larva's tail that a global threshold dropped).
+
+    Regions beside the body (fins) do not count, nor regions as contrasted as the body itself
+    (debris that the lenient level merely joins to it). Computed on a square around the end only.
+    """
+    end, direction = np.asarray(end, float), np.asarray(direction, float)
+    if not (np.isfinite(end).all() and np.isfinite(direction).all()):
+        return False
+    H, W = gray.shape
+    x0, y0, x1, y1 = seg.box
+    grow = int(reach) + 8
+    X0, Y0 = max(int(end[0]) - grow, 0), max(int(end[1]) - grow, 0)
+    X1, Y1 = min(int(end[0]) + grow + 1, W), min(int(end[1]) + grow + 1, H)
+    body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)
+    bx0, by0, bx1, by1 = max(x0, X0), max(y0, Y0), min(x1, X1), min(y1, Y1)
+    if bx1 <= bx0 or by1 <= by0:
+        return False
+    body[by0 - Y0:by1 - Y0, bx0 - X0:bx1 - X0] = seg.mask[by0 - y0:by1 - y0, bx0 - x0:bx1 - x0]
+    window = gray[Y0:Y1, X0:X1]
+    # the lenient level of the smoother window: its own noise statistics (the window is small, so no
+    # local background is needed), then only what connects to the body
+    smoother = body_bright(window, polarity, np.hypot(1.0, REFERENCE_SMOOTH))
+    level, spread = robust_stats(smoother, ~body.view(bool))
+    lenient = smoother > level + noise_sigmas * spread
+    region = keep_connected(lenient | body.view(bool), body.view(bool)) > 0
+    extra = region & ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
+    if not extra.any():
+        return False
+    values = window.astype(np.float32)
+    contrast = values - float(np.median(values[~region])) if (~region).any() else values
+    contrast = contrast if polarity == "bright" else -contrast
+    faint_limit = 0.5 * float(np.median(contrast[body.view(bool)]))
+    _, labels = cv2.connectedComponents(extra.view(np.uint8), connectivity=8)
+    ys, xs = np.nonzero(extra)
+    pieces = labels[ys, xs]
+    ex, ey = end[0] - X0, end[1] - Y0
+    for label in np.unique(pieces[np.hypot(xs - ex, ys - ey) < 6.0]):
+        piece = pieces == label
+        if np.percentile(contrast[ys[piece], xs[piece]], 90) >= faint_limit:
+            continue
+        if ((xs[piece] - ex) * direction[0] + (ys[piece] - ey) * direction[1]).max() > reach:
+            return True
+    return False
+
+
+def part_of_a_larger_body(gray: np.ndarray, seg: "Segmentation", polarity: str, noise_sigmas: float = 3.0,
+                          ratio: float = 1.5) -> bool:
+    """True when a hysteresis of the frame ``gray`` itself joins the mask ``seg`` to a body more than
+    ``ratio`` times its area: a background model (a median image of a body that often sits in the
+    same place, MOG2 learning a slow body) left part of the body out."""
+    H, W = gray.shape
+    x0, y0, x1, y1 = seg.box
+    grow = max(x1 - x0, y1 - y0)
+    X0, Y0, X1, Y1 = max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+    body = np.zeros((Y1 - Y0, X1 - X0), bool)
+    body[y0 - Y0:y1 - Y0, x0 - X0:x1 - X0] = seg.mask
+    frame_body = hysteresis_foreground(gray[Y0:Y1, X0:X1], polarity, noise_sigmas) > 0
+    joined = keep_connected(frame_body | body, body) > 0
+    return bool(np.count_nonzero(joined) > ratio * np.count_nonzero(body))

@@ -1,0 +1,73 @@
+"""Grey-level statistics the segmentation methods share: robust noise levels, the body made bright,
+the local background under a body, and the regions connected to a seed."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def robust_stats(values: np.ndarray, where: np.ndarray | None = None) -> tuple[float, float]:
+    """(median, standard deviation estimated as 1.4826 MAD) of ``values`` (at the pixels of bool
+    ``where``), at least 0.5 grey levels. uint8 images go through a histogram (exact and cheap);
+    other images are subsampled 4 x 4: as good, and far cheaper."""
+    values = np.asarray(values)
+    if values.dtype == np.uint8 and values.ndim == 2:
+        mask = None if where is None else where.view(np.uint8)
+        return _histogram_stats(cv2.calcHist([values], [0], mask, [256], [0, 256]).ravel())
+    values = values.astype(np.float32, copy=False)
+    if values.ndim == 2 and values.size > 4096:
+        values = values[::4, ::4]
+        where = None if where is None else where[::4, ::4]
+    values = values[where] if where is not None else values.ravel()
+    if values.size == 0:
+        return 0.0, 0.5
+    median = float(np.median(values))
+    return median, max(1.4826 * float(np.median(np.abs(values - median))), 0.5)
+
+
+def _histogram_stats(histogram: np.ndarray) -> tuple[float, float]:
+    """(median, 1.4826 MAD) of grey levels 0..255 counted in ``histogram``."""
+    total = histogram.sum()
+    if total == 0:
+        return 0.0, 0.5
+    median = int(np.searchsorted(np.cumsum(histogram), total / 2))
+    deviations = np.bincount(np.abs(np.arange(256) - median), weights=histogram, minlength=256)
+    mad = int(np.searchsorted(np.cumsum(deviations), total / 2))
+    return float(median), max(1.4826 * mad, 0.5)
+
+
+def body_bright(gray: np.ndarray, polarity: str, sigma: float = 1.0) -> np.ndarray:
+    """uint8 [H, W] in which the body is brighter than its background, smoothed by ``sigma`` px."""
+    return cv2.GaussianBlur(gray if polarity == "bright" else cv2.bitwise_not(gray), (0, 0), sigma)
+
+
+def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, scale: float = 16.0) -> np.ndarray:
+    """The background under and around the body: a Gaussian of width ``scale`` px of ``image``
+    [H, W] float32 averaging only the pixels outside bool ``exclude`` (normalised convolution),
+    computed at a quarter of the resolution (the background varies slowly); ``fallback`` where no
+    background pixel is near."""
+    h, w = image.shape
+    f = 4 if min(h, w) >= 32 else 1
+    small = (max(w // f, 1), max(h // f, 1))
+    keep = (~exclude).astype(np.float32)
+    weight = cv2.GaussianBlur(cv2.resize(keep, small, interpolation=cv2.INTER_AREA), (0, 0), scale / f)
+    values = cv2.GaussianBlur(cv2.resize(image * keep, small, interpolation=cv2.INTER_AREA), (0, 0), scale / f)
+    background = np.where(weight > 1e-3, values / np.maximum(weight, 1e-3), fallback).astype(np.float32)
+    return cv2.resize(background, (w, h), interpolation=cv2.INTER_LINEAR)
+
+
+def keep_connected(candidates: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """uint8 0/255: the 4-connected regions of bool ``candidates`` that hold a pixel of bool ``seeds``."""
+    n, labels = cv2.connectedComponents(candidates.view(np.uint8), connectivity=4)
+    if n <= 1 or not seeds.any():
+        return np.zeros(candidates.shape, np.uint8)
+    kept = np.unique(labels[seeds & candidates])
+    kept = kept[kept > 0]
+    if len(kept) <= 4:  # the usual case: one body; comparisons are cheaper than a lookup table
+        out = np.zeros(candidates.shape, np.uint8)
+        for label in kept:
+            out[labels == label] = 255
+        return out
+    keep = np.zeros(n, np.uint8)
+    keep[kept] = 255
+    return keep[labels]

@@ -1,0 +1,175 @@
+"""The Segmenter: what segmentation carries from frame to frame, so the tracker asks for a mask and
+gets one.
+
+It owns the body's polarity (decided on the first frame with a body), the search window around the
+last body (a frame is segmented there first, fast, and everywhere only when the body left it), the
+background model, the include / exclude regions and the contrast check of a found body.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from .background import MedianBackground
+from .body import body_mask
+from .hysteresis import part_of_a_larger_body
+from .levels import robust_stats
+from .regions import hsv_mask, morphology, region_mask, remove_colour
+from .threshold import auto_polarity, foreground
+
+
+class Segmenter:
+    """Body masks of consecutive frames for the parameters ``params`` (a :class:`sss.params.SkeletonParams`).
+
+    ``background``: a background model (:mod:`sss.segment.background`) or None.
+    """
+
+    def __init__(self, params, background=None):
+        self.p = params
+        self.background = background
+        self.polarity = params.polarity
+        self.raw_polarity = None if self.uses_image_threshold() else params.polarity
+        self.last_box = None
+        self._allowed = {}  # frame shape -> bool mask of the include / exclude regions
+
+    def uses_image_threshold(self) -> bool:
+        """The mask comes from a grey threshold of the frame itself (not a colour range, a background
+        model or an external mask), so the frame's polarity is the one the threshold used."""
+        p = self.p
+        return p.colour_range is None and p.masks is None and p.background == "none"
+
+    def grey(self, frame: np.ndarray):
+        """(grey uint8 [H, W], the BGR frame or None): overlay colours removed, the channel picked,
+        smoothed by ``presmooth``."""
+        p = self.p
+        gray, bgr = frame, None
+        if frame.ndim == 3:
+            bgr = frame if not p.remove_colour else remove_colour(frame, p.remove_colour["lower"],
+                                                                  p.remove_colour["upper"])
+            index = {"blue": 0, "green": 1, "red": 2}.get(p.channel)
+            gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY) if index is None else np.ascontiguousarray(bgr[:, :, index])
+        if p.presmooth:
+            gray = cv2.GaussianBlur(gray, (0, 0), p.presmooth)
+        return gray, bgr
+
+    def segment(self, gray, bgr=None, given=None, seed=None, min_area=None):
+        """The body mask (a :class:`sss.segment.body.Segmentation`, or None when there is no body).
+
+        ``bgr`` is the colour frame (for a colour range), ``given`` an external mask [H, W] (any
+        non-zero pixel is body) that replaces the segmentation, ``seed`` a point (x, y) on the body
+        (the previous frame's), ``min_area`` the smallest body (default ``params.min_area``). With a
+        background model, ``partial`` is set when the frame itself shows a much larger body around
+        the mask.
+        """
+        seg = self._segment(gray, bgr, given, seed, min_area or self.p.min_area)
+        if seg is not None and self.background is not None and given is None:
+            seg.partial = part_of_a_larger_body(gray, seg, self.frame_polarity(gray, seed), self.p.noise_sigmas)
+        return seg
+
+    def frame_polarity(self, gray, seed=None) -> str:
+        """The body's polarity in the grey frame itself (what a hysteresis of the raw frame uses)."""
+        if self.raw_polarity in (None, "auto"):
+            self.raw_polarity = auto_polarity(gray, seed, "hysteresis")
+        return self.raw_polarity
+
+    def _segment(self, gray, bgr, given, seed, min_area):
+        """Searched first in a window around the previous body (fast), else everywhere."""
+        p = self.p
+        image, polarity = gray, self.polarity
+        if self.background is not None:
+            if self.polarity == "auto":
+                self.polarity = self.background.polarity(gray)
+            image, polarity = self.background(gray, self.polarity), "bright"
+        window = self._search_window(gray.shape)
+        if window is not None:
+            fg, _ = self._foreground(image, bgr, given, polarity, None, window)
+            seg = body_mask(fg, seed, min_area=min_area, origin=window[:2], frame_shape=gray.shape,
+                            hole_fraction=p.max_hole_fraction)
+            if seg is not None and _inside(seg.box, window, gray.shape):
+                self.last_box = seg.box
+                return self._with_contrast(seg, image, polarity, given)
+        fg, used = self._foreground(image, bgr, given, polarity, seed, None)
+        seg = body_mask(fg, seed, min_area=min_area, hole_fraction=p.max_hole_fraction)
+        self.last_box = None if seg is None else seg.box
+        deciding = self.polarity == "auto" and self.uses_image_threshold()
+        if deciding and seg is not None:
+            self.polarity = self.raw_polarity = used  # decided once, on the first frame with a body
+        if seg is not None and window is None and p.threshold in ("hysteresis", "adaptive") and given is None:
+            # their levels come from the noise around the body: measure it in the window that the
+            # next frames will use, so that the same frame always gives the same mask
+            window = self._search_window(gray.shape)
+            if window is not None:
+                fg, _ = self._foreground(image, bgr, given, self.polarity, None, window)
+                again = body_mask(fg, seed, min_area=min_area, origin=window[:2], frame_shape=gray.shape,
+                                  hole_fraction=p.max_hole_fraction)
+                if again is not None and _inside(again.box, window, gray.shape):
+                    seg = again
+                    self.last_box = seg.box
+        seg = None if seg is None else self._with_contrast(seg, image, used, given)
+        if deciding and seg is not None and seg.low_contrast:
+            self.polarity = self.raw_polarity = "auto"  # a blank or noise frame decides nothing
+        return seg
+
+    def _foreground(self, image, bgr, given, polarity, seed, window):
+        """(uint8 0/255 foreground of ``window`` (x0, y0, x1, y1; None: the frame), polarity used)."""
+        p = self.p
+        x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
+        if given is not None:
+            fg, used = (given[y0:y1, x0:x1] > 0).astype(np.uint8) * 255, polarity
+        elif p.colour_range is not None:
+            if bgr is None:
+                raise InputError("colour_range needs colour frames; the input is greyscale (use a threshold)")
+            fg, used = hsv_mask(bgr[y0:y1, x0:x1], p.colour_range["lower"], p.colour_range["upper"]), polarity
+        else:
+            fg, used = foreground(image[y0:y1, x0:x1], p.threshold, polarity, seed, p.noise_sigmas,
+                                  p.adaptive_block)
+        allowed = self._regions(image.shape)
+        if allowed is not None:
+            fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
+        return morphology(fg, p.opening, p.closing), used
+
+    def _regions(self, shape):
+        if shape not in self._allowed:
+            self._allowed[shape] = region_mask(shape, self.p.include, self.p.exclude)
+        return self._allowed[shape]
+
+    def _with_contrast(self, seg, image, polarity, given):
+        """``seg`` with ``low_contrast`` set when the body's grey level does not stand out from the
+        background around it by ``noise_sigmas`` robust standard deviations (a noise blob, a
+        blank frame). Not judged for external masks and background models (their image is not grey)."""
+        if given is not None or self.p.colour_range is not None or \
+                (self.background is not None and not isinstance(self.background, MedianBackground)):
+            return seg
+        x0, y0, x1, y1 = seg.box
+        grow = 8
+        H, W = image.shape
+        X0, Y0, X1, Y1 = max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+        body = np.zeros((Y1 - Y0, X1 - X0), np.uint8)
+        body[y0 - Y0:y1 - Y0, x0 - X0:x1 - X0] = seg.mask
+        around = ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
+        if around.sum() < 16:
+            return seg
+        region = image[Y0:Y1, X0:X1]
+        level, spread = robust_stats(region, around)
+        # the strongest fifth of the mask: hole filling may have added background (a coiled body)
+        counts = np.cumsum(cv2.calcHist([region], [0], body, [256], [0, 256]).ravel())
+        quantile = lambda q: float(np.searchsorted(counts, q * counts[-1]))  # noqa: E731
+        contrast = level - quantile(0.2) if polarity == "dark" else quantile(0.8) - level
+        seg.low_contrast = bool(contrast < self.p.noise_sigmas * spread)
+        return seg
+
+    def _search_window(self, shape):
+        if self.last_box is None or self.polarity == "auto":
+            return None
+        grow = int(self.p.epsilon) + 10
+        x0, y0, x1, y1 = self.last_box
+        H, W = shape
+        return max(x0 - grow, 0), max(y0 - grow, 0), min(x1 + grow, W), min(y1 + grow, H)
+
+
+def _inside(box, window, shape) -> bool:
+    """The body's box lies inside the search window (or the window reaches the frame edge there)."""
+    H, W = shape
+    return all((b > w or w == 0) for b, w in ((box[0], window[0]), (box[1], window[1]))) and \
+        all((b < w or w == e) for b, w, e in ((box[2], window[2], W), (box[3], window[3], H)))

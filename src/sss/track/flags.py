@@ -1,0 +1,166 @@
+"""Every quality check of a frame: one small function per check, each with the reason it raises.
+
+A frame reported ok is a promise, so each check that can tell a wrong curve from a right one lives
+here. :data:`REASONS` is the table of every reason a frame or arm can be flagged with and what it
+means (the README prints it); the tracker calls the checks, the checks keep no state.
+"""
+from __future__ import annotations
+
+import statistics
+
+import numpy as np
+
+from ..curve import curve_length
+from ..segment import faint_extension
+
+#: reason -> what it means (the README's table of quality flags)
+REASONS = {
+    "empty_mask": "no body in the frame",
+    "low_contrast": "the \"body\" hardly stands out from the background around it (`noise_sigmas` robust "
+                    "standard deviations): a noise blob or a blank frame. The automatic start waits for a "
+                    "frame without it",
+    "decode_failed": "the frame is in the file but cannot be decoded (the row keeps the frame's true index)",
+    "mask_missing": "the external masks have no mask for this frame",
+    "basal_lost": "the basal point rule found no body pixel (or the annotated track has no entry)",
+    "tip_lost": "no tip within epsilon of the previous one",
+    "tip_at_search_edge": "the tip sits on the search disc's rim (the end moved farther than epsilon)",
+    "tip_jump": "a tip moved farther than `max_tip_jump` (default epsilon) since the last good frame (also "
+                "across a restart after lost ends)",
+    "basal_jump": "the basal end moved farther than `max_tip_jump`; or, in mode `end`, it hopped sideways "
+                  "by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
+    "folded": "both ends found on the same end of the body: they lie within a tenth of the recent length, "
+              "or the curve is under half of it",
+    "length_change": "the curve is more than `max_length_change` (25 %) longer or shorter than the median "
+                     "of recent good frames",
+    "area_change": "the mask's area differs from the recent median by more than `max_area_change` (35 %): "
+                   "two bodies merged, a body half lost",
+    "faint_extension": "a faint part of the body, connected to the mask under a lenient hysteresis, "
+                       "continues beyond an end by more than `max_extension` (10 %) of the curve's length "
+                       "(a tail a global threshold dropped); checked for every segmentation but "
+                       "hysteresis, whose mask already holds it",
+    "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
+                    "itself (a coiled worm)",
+    "touches_border": "the body reaches the frame's edge, so an end may be cut off",
+    "partial_body": "with a background model: the frame itself shows a body over 1.5 times the mask "
+                    "around it (the median image holds part of the body)",
+    "backtrack_stalled": "the descent along grad T stopped making progress",
+    "backtrack_step_cap": "the descent along grad T took too many steps",
+    "end_unrefined": "the walk along the ridge to the end's extreme point failed, so the end would be the "
+                     "raw maximum of T, anywhere on a round cap's rim",
+    "arms_share_tip": "two arms ended on one tip (tentacles touching)",
+    "travel_time_failed": "no fast-marching front could start at the source (it fell off the body)",
+    "start_failed": "`sss inspect` only: the tracker refused to start on this frame (no body, a point off it)",
+    "chunk_unmatched": "a parallel run was stopped before this chunk's arms could be matched to the "
+                       "previous chunk's",
+}
+
+#: reasons that mean an end was lost, not just that the frame looks unusual
+LOST = {"tip_lost", "tip_jump", "basal_jump", "tip_at_search_edge", "backtrack_stalled", "backtrack_step_cap",
+        "folded", "end_unrefined"}
+
+
+def body_length(area: float, D: np.ndarray) -> float:
+    """A lower bound of a long body's length, px: its area over its greatest width (2 max D)."""
+    return float(area) / max(2.0 * float(D.max()), 1.0)
+
+
+def mask_flags(seg, recent_areas, max_area_change: float) -> list[str]:
+    """touches_border, self_contact, low_contrast, partial_body (from the mask ``seg``) and
+    area_change (its area against the median of ``recent_areas``, the good frames' areas)."""
+    why = [name for name, bad in (("touches_border", seg.touches_border), ("self_contact", seg.self_contact),
+                                  ("low_contrast", seg.low_contrast), ("partial_body", seg.partial)) if bad]
+    if recent_areas:
+        reference = float(statistics.median(recent_areas))
+        if abs(seg.area - reference) > max_area_change * reference:
+            why.append("area_change")
+    return why
+
+
+def moved_farther(point, previous, limit: float) -> bool:
+    """tip_jump / basal_jump: an end moved farther than ``limit`` px (max_tip_jump, else epsilon)."""
+    return bool(np.hypot(*(np.asarray(point) - previous)) > limit)
+
+
+def jumps(basal, tip, last_basal, last_tip, limit: float) -> list[str]:
+    """basal_jump / tip_jump of both ends of a curve against the last good ends."""
+    return [name for name, now, last in (("basal_jump", basal, last_basal), ("tip_jump", tip, last_tip[0]))
+            if moved_farther(now, last, limit)]
+
+
+def length_changed(length: float, recent, max_change: float) -> bool:
+    """length_change: ``length`` differs from the median of ``recent`` good lengths (3 or more) by
+    more than the fraction ``max_change`` (a sudden change: an end lost or a coil)."""
+    if len(recent) < 3:
+        return False
+    reference = float(statistics.median(recent))
+    return abs(length - reference) > max_change * reference
+
+
+def at_search_edge(end, previous, epsilon: float) -> bool:
+    """tip_at_search_edge: the refined end lies on the rim of the search disc, so the body's end may
+    lie beyond it. Tested on the refined end, not on the raw maximum of T, which on a thick round end
+    slides along the cap's rim to the disc's edge even when the end has hardly moved."""
+    return bool(np.hypot(*(end - previous)) > epsilon - 1.5)
+
+
+def basal_hops(curve, last_curve) -> bool:
+    """basal_jump: the basal end hops sideways between candidate ends (e.g. between a larva's two
+    eyes) while the body stays put: since the last good frame's curve ``last_curve``, relative to
+    the body next to it (the point a tenth of the way along), it moved across the body's axis by
+    more than 6 % of the body's length (and 3 px), while the curve as a whole moved less than 1.5 px
+    (median). Where the body itself moves between frames, a head swinging sideways is ordinary
+    motion and only the epsilon jump test applies."""
+    if last_curve is None or np.median(np.hypot(*(curve - last_curve).T)) >= 1.5:
+        return False
+    k = len(curve) // 10
+    axis = curve[k] - curve[0]
+    axis = axis / max(float(np.hypot(*axis)), 1e-9)
+    relative = (curve[0] - last_curve[0]) - (curve[k] - last_curve[k])
+    sideways = abs(relative[0] * axis[1] - relative[1] * axis[0])
+    return bool(sideways > max(3.0, 0.06 * curve_length(curve)))
+
+
+def folded(basal, tip, length: float, recent_lengths, area: float, D) -> bool:
+    """folded: both ends found on the same end of the body: they lie within a few px (a tenth of the
+    recent length), or the curve is under half the recent length or half the body's length estimated
+    from its mask (area over its greatest width: a lower bound for a tapered body)."""
+    reference = float(statistics.median(recent_lengths)) if recent_lengths else length
+    return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference
+                or length < 0.5 * body_length(area, D))
+
+
+def share_tips(tips, reasons, distance: float) -> None:
+    """arms_share_tip: add it to both arms of every pair whose tips lie within ``distance`` px
+    (two arms refined onto one tip: tentacles touching)."""
+    for a, b in zip(*np.triu_indices(len(tips), 1)):
+        if np.hypot(*(tips[a] - tips[b])) < distance:
+            for arm in (a, b):
+                if "arms_share_tip" not in reasons[arm]:
+                    reasons[arm].append("arms_share_tip")
+
+
+def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise_sigmas: float) -> None:
+    """faint_extension: add it to each ok arm of ``result`` whose curve a faint part of the body
+    continues beyond: the region a lenient, smoother hysteresis of the frame ``gray`` connects to
+    the mask reaches farther than ``reach`` (a fraction of the curve's length) ahead of an end
+    (``ends``: per arm, the indices of the curve's points that are body ends)."""
+    for arm, why in enumerate(result.reasons):
+        if why or result.lengths[arm] <= 0:
+            continue
+        curve = result.points[arm]
+        k = max(1, len(curve) // 20)
+        for i in ends[arm]:
+            outward = curve[i] - curve[k if i == 0 else -1 - k]
+            outward = outward / max(float(np.hypot(*outward)), 1e-9)
+            if faint_extension(gray, seg, curve[i], outward, result.lengths[arm] * reach, polarity, noise_sigmas):
+                why.append("faint_extension")
+                break
+
+
+def reasons_table() -> str:
+    """:data:`REASONS` as the README's markdown table (``python -m sss.track.flags`` prints it)."""
+    return "\n".join(["| reason | meaning |", "|---|---|"] + [f"| `{k}` | {v} |" for k, v in REASONS.items()])
+
+
+if __name__ == "__main__":
+    print(reasons_table())

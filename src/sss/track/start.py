@@ -1,0 +1,121 @@
+"""The first frame's points with no clicks (automatic start), the user's points checked, and the
+restart that finds both ends of a body afresh when tracking slipped."""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import backtrack as bt
+from ..errors import InputError
+from ..fields import extend_outside, travel_time
+from ..tracking import argmax_in, farthest_tips, snap_inside
+from .flags import body_length
+
+
+def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
+    """First-frame basal point, basal anchor and tips with no clicks.
+
+    One arm: the two ends of the longest geodesic path through the body (the farthest point, in
+    travel time, from the farthest point from the deepest point); the thicker end is the basal
+    end (a fish's head). Several arms: the basal point at the maximum of D, the tips at the ``arms``
+    highest well-separated maxima of the travel time from it, numbered clockwise from the top.
+
+    Returns (basal [2], anchor [2], tips [arms, 2]) in the coordinates of ``mask``.
+    """
+    deepest = argmax_in(D, mask)
+    if arms > 1 or given_basal is not None:
+        basal = deepest if given_basal is None else given_basal
+        T = travel_time(mask, D, basal, alpha)
+        tips = farthest_tips(T, mask, arms, min_separation=max(2.0 * float(D.max()), 5.0), source_xy=basal)
+        if tips is None:
+            raise InputError(f"automatic start found fewer than {arms} separate arm ends in the first frame; "
+                             "give --basal and --tip points, or fewer --arms")
+        return basal, basal, tips
+    # the ends by unit speed (alpha 0: geodesic length inside the body), so that a thin side branch
+    # such as a fin, slow at speed exp(alpha D), is not taken for an end of the body
+    end_a = argmax_in(travel_time(mask, D, deepest, 0.0), mask)
+    end_b = argmax_in(travel_time(mask, D, end_a, 0.0), mask)
+    path = geodesic(mask, D, end_a, end_b, alpha)  # from end_b to end_a
+    # the raw maxima of T can sit anywhere on a round end's rim: move both to the extreme points
+    path = bt.refine_end(bt.refine_end(path, D, 0.5)[::-1], D, 0.5)[::-1]
+    end_a, end_b = path[-1], path[0]
+    depth = D[np.clip(path[:, 1].round().astype(int), 0, D.shape[0] - 1),
+              np.clip(path[:, 0].round().astype(int), 0, D.shape[1] - 1)]
+    fifth = max(1, len(path) // 5)
+    b_is_thicker = depth[:fifth].mean() > depth[-fifth:].mean()
+    basal_end, tip_end = (end_b, end_a) if b_is_thicker else (end_a, end_b)
+    if mode == "end":
+        return basal_end, path[len(path) // 2], tip_end[None]
+    anchor = anchor_point(D, np.ascontiguousarray(path if b_is_thicker else path[::-1]))
+    return anchor, anchor, tip_end[None]
+
+
+def geodesic(mask, D, source, start, alpha):
+    """The minimal path [n, 2] (x, y) from ``start`` to ``source`` through the body (eq. 3)."""
+    T = extend_outside(travel_time(mask, D, source, alpha), mask)
+    path, _ = bt.descend(T, start[0], start[1], source[0], source[1], 0.5, 1.0, int(8 * sum(mask.shape)), 40)
+    return np.vstack((path, source))
+
+
+def anchor_point(D, curve):
+    """A point on ``curve`` [n, 2] a little way in from its first end, where the ridge is well defined."""
+    j, _ = bt._ridge_join(D, np.ascontiguousarray(curve))
+    return curve[max(j, 1)] if j >= 0 else curve[len(curve) // 10]
+
+
+def first_points(mask, D, offset, frame_shape, params, mode, basal, tips, guessed_polarity: bool):
+    """(basal [2], anchor [2] or None, tips [arms, 2]) in frame pixels for the first frame with a
+    body: the user's points checked against the body, the missing ones chosen
+    (:func:`automatic_start`). The anchor (the seed of the next frames' masks and, in mode "end",
+    the source of T) is None when both points were given in another mode: the tracker keeps its own.
+
+    ``mask`` and ``D`` cover the box at ``offset`` (x0, y0) of a frame of ``frame_shape``; ``basal``
+    and ``tips`` are the user's points in frame pixels or None; ``guessed_polarity``: the polarity
+    was chosen automatically (a body filling the frame then means it chose the background).
+    """
+    x0, y0 = offset.astype(int)
+    if guessed_polarity and x0 == 0 and y0 == 0 and mask.shape == tuple(frame_shape):
+        raise InputError("the body fills the first frame from edge to edge: the automatic polarity may have "
+                         "taken the background for the body (is the basal point on the body?); set --polarity "
+                         "dark or bright if the body really fills the frame, else a --threshold")
+    length = body_length(mask.sum(), D)
+    if mode == "end" and params.epsilon >= length:
+        raise InputError(f"epsilon = {params.epsilon:g} px is longer than the body (about {length:.0f} px in "
+                         "the first frame): both ends would fall in one search disc; give a smaller --epsilon")
+    for name, point in [("basal", basal)] + [(f"tip {i + 1}", t) for i, t in enumerate([] if tips is None else tips)]:
+        if point is not None and mode != "track" and snap_inside(D, point - offset, 3.0) is None:
+            raise InputError(f"the {name} point ({point[0]:.1f}, {point[1]:.1f}) is outside the body in the "
+                             f"first frame; pick a point on the body or leave it out for the automatic start")
+    if tips is None or basal is None:
+        given = None if basal is None else basal - offset
+        try:
+            chosen_basal, anchor, chosen_tips = automatic_start(mask, D, params.arms, params.alpha, mode, given)
+        except ValueError:  # the fast-marching front found no body at the given basal point
+            raise InputError(f"the basal point ({basal[0]:.1f}, {basal[1]:.1f}) is not on the body "
+                             "in the first frame; pick a point on the body or leave it out") from None
+        if tips is not None:  # tips given, basal chosen: keep the user's tips
+            chosen_tips = tips - offset
+        return chosen_basal + offset, anchor + offset, chosen_tips + offset
+    if mode != "end":
+        return basal, None, tips
+    path = geodesic(mask, D, snap_inside(D, basal - offset, 3.0), snap_inside(D, tips[0] - offset, 3.0),
+                    params.alpha)
+    return basal, path[len(path) // 2] + offset, tips
+
+
+def restart_ends(mask, D, offset, alpha, last_basal, last_tip):
+    """Mode "end", middle lost: both ends found afresh, (basal [2], tip [2]) in frame pixels and the
+    anchor [2] in the coordinates of ``mask``, or None. The last frame's orientation is kept where
+    it tells (one assignment of the new ends to the last ones nearer by 10 %), else the automatic
+    start's own (the thicker end basal, as on the first frame)."""
+    try:
+        basal, anchor, tips = automatic_start(mask, D, 1, alpha, "end")
+    except (InputError, ValueError):
+        return None
+    basal, tip = basal + offset, tips[0] + offset
+    straight = np.hypot(*(basal - last_basal)) + np.hypot(*(tip - last_tip))
+    swapped = np.hypot(*(tip - last_basal)) + np.hypot(*(basal - last_tip))
+    if abs(swapped - straight) < 0.1 * max(straight, swapped, 1.0):
+        pass  # no telling by position: the thicker end is basal, as on the first frame
+    elif swapped < straight:
+        basal, tip = tip, basal
+    return basal, tip, anchor

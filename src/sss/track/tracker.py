@@ -1,0 +1,244 @@
+"""The Tracker: one frame after another, carrying s(t-1), d^n(t-1) and the recent good lengths and
+areas between them; the only place in the library that keeps state from frame to frame."""
+from __future__ import annotations
+
+import statistics
+from collections import deque
+
+import numpy as np
+
+from .. import backtrack as bt
+from ..errors import InputError
+from ..fields import distance_field, extend_outside, travel_time
+from ..segment import Segmenter
+from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
+from . import flags
+from .curves import backtracked_path, smooth_curve
+from .result import FrameResult, flagged_result
+from .start import first_points, restart_ends
+
+
+class Tracker:
+    """Skeletonizes frames one after another, carrying s(t-1) and d^n(t-1) between them.
+
+    ``track``: the annotated basal point per frame (mode "track"); ``background``: a background
+    model for the segmentation (:mod:`sss.segment.background`).
+    """
+
+    def __init__(self, params, track: dict | None = None, background=None):
+        self.p = params
+        self.mode = params.resolved_mode()
+        self.track = track
+        self.segmenter = Segmenter(params, background)
+        self.basal = None if params.basal is None else np.asarray(params.basal, float)
+        self.tips = None if params.tips is None else np.asarray(params.tips, float)
+        self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
+        self.recent_lengths = [deque(maxlen=9) for _ in range(params.arms)]
+        self.recent_areas = deque(maxlen=9)
+        self.start_points = None
+        self.last_curve = None  # mode "end": the previous frame's curve, when it was good
+        self.pending = {}       # end -> where it jumped to on the last frame (see _update)
+
+    @property
+    def polarity(self) -> str:
+        return self.segmenter.polarity
+
+    def flagged(self, reasons: list[str], seg=None) -> FrameResult:
+        """A frame with no curves: every arm flagged with ``reasons``."""
+        return flagged_result(self.p.arms, self.p.n_points, reasons, seg)
+
+    def __call__(self, frame: np.ndarray, index: int, given: np.ndarray | None = None) -> FrameResult:
+        """Skeletonize one frame (grey uint8 [H, W], or BGR [H, W, 3] for the colour options);
+        ``given``: an external mask of the frame that replaces the segmentation."""
+        p = self.p
+        gray, bgr = self.segmenter.grey(frame)
+        min_area = max(p.min_area, int(0.25 * statistics.median(self.recent_areas))) if self.recent_areas else None
+        seed = self.anchor if self.anchor is not None else self.basal
+        seg = self.segmenter.segment(gray, bgr, given, seed, min_area)
+        if seg is None:
+            return self.flagged(["empty_mask"])
+        if seg.low_contrast and self.start_points is None:
+            return self.flagged(["low_contrast"], seg)  # no automatic start on a blank or noise frame
+        offset = np.array(seg.box[:2], float)
+        mask, D = seg.mask, distance_field(seg.mask)
+        if self.start_points is None:
+            self._start(mask, D, offset, gray.shape, index)
+        before = self.basal.copy(), self.tips.copy()
+        source = self._basal_source(mask, D, offset, index)
+        restarted = source is None and self.mode == "end"
+        if restarted:
+            source = self._restart(mask, D, offset)
+        if source is None:
+            return self.flagged(["basal_lost"], seg)
+        T_raw = self._travel_time(mask, D, source)
+        if T_raw is None:
+            return self.flagged(["travel_time_failed"], seg)
+        if self.mode == "end":
+            result = self._end_to_end(D, T_raw, mask, source, seg, offset)
+            if not restarted and flags.LOST & set(result.reasons[0]):
+                # tracking slipped (after a coil, a fast turn): find both ends afresh, once
+                source = self._restart(mask, D, offset)
+                T_raw = None if source is None else self._travel_time(mask, D, source)
+                if T_raw is not None:
+                    result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset), True
+            if restarted:  # judge the jump against the last good ends, not the restarted ones
+                result.reasons[0] += [r for r in flags.jumps(result.basal, result.tips[0], *before, self._jump)
+                                      if r not in result.reasons[0]]
+            ends = [(0, -1)]  # both ends of the one curve
+        else:
+            tips = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
+            result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset)
+            ends = [(-1,)] * p.arms
+        if not (p.threshold == "hysteresis" and self.segmenter.uses_image_threshold()):
+            # a hysteresis of the frame itself already holds what the lenient reference connects
+            flags.faint_extensions(result, gray, seg, ends, p.max_extension,
+                                   self.segmenter.frame_polarity(gray, seed), p.noise_sigmas)
+        self._update(result)
+        return result
+
+    @property
+    def _jump(self) -> float:
+        return self.p.max_tip_jump or self.p.epsilon
+
+    def _start(self, mask, D, offset, frame_shape, index):
+        """Check the user's first-frame points, or choose them (see :func:`sss.track.start.first_points`)."""
+        if self.mode == "track" and self.basal is None:
+            if index not in self.track:
+                raise InputError(f"the basal track has no entry for the first frame ({index})")
+            self.basal = np.asarray(self.track[index], float)
+        guessed = self.p.polarity == "auto" and self.segmenter.uses_image_threshold()
+        self.basal, anchor, self.tips = first_points(mask, D, offset, frame_shape, self.p, self.mode, self.basal,
+                                                     self.tips, guessed)
+        if anchor is not None:
+            self.anchor = anchor
+        self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
+
+    def _restart(self, mask, D, offset):
+        """Mode "end": both ends found afresh (:func:`sss.track.start.restart_ends`); the source in box
+        coordinates, or None."""
+        found = restart_ends(mask, D, offset, self.p.alpha, self.basal, self.tips[0])
+        if found is None:
+            return None
+        self.basal, tip, anchor = found
+        self.tips, self.anchor = tip[None], anchor + offset
+        return anchor
+
+    def _travel_time(self, mask, D, source):
+        """T from ``source`` (box coordinates), or None when no front can start there."""
+        try:
+            T = travel_time(mask, D, source, self.p.alpha, self.p.fmm_order)
+        except ValueError:  # the source is not on the body, or scikit-fmm found no front inside it
+            return None
+        return T if np.isfinite(T).any() else None
+
+    def _basal_source(self, mask, D, offset, index):
+        """s(t) in box coordinates, from the mode's rule (mode "end": the body's middle); None when lost."""
+        p, mode = self.p, self.mode
+        if mode == "track":
+            if index not in self.track:
+                return None
+            return snap_inside(D, np.asarray(self.track[index]) - offset, radius=3.0)
+        if mode == "end":
+            return snap_inside(D, self.anchor - offset, radius=max(3.0, p.epsilon / 4))
+        if mode == "max-distance":
+            return basal_max_distance(D, mask, self.basal - offset, p.epsilon)
+        return basal_on_line(D, mask, self.basal - offset, p.epsilon, "row" if mode == "fixed-row" else "column")
+
+    def _arm_flags(self, arm, length, tip) -> list[str]:
+        why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change) \
+            else []
+        return why + (["tip_jump"] if flags.moved_farther(tip, self.tips[arm], self._jump) else [])
+
+    def _arm_curves(self, D, T, source, tips, seg, offset):
+        """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
+        p = self.p
+        points = np.full((p.arms, p.n_points, 2), np.nan)
+        out_tips = np.full((p.arms, 2), np.nan)
+        lengths = np.zeros(p.arms)
+        reasons = []
+        for arm in range(p.arms):
+            why = flags.mask_flags(seg, self.recent_areas, p.max_area_change)
+            if np.isnan(tips[arm, 0]):
+                reasons.append(why + ["tip_lost"])
+                continue
+            path, failure = backtracked_path(D, T, tips[arm], source, p)
+            if failure:
+                reasons.append(why + [failure])
+                continue
+            points[arm], lengths[arm] = smooth_curve(path[::-1], offset, p)
+            out_tips[arm] = path[0] + offset
+            if flags.at_search_edge(out_tips[arm], self.tips[arm], p.epsilon):
+                why.append("tip_at_search_edge")
+            reasons.append(why + self._arm_flags(arm, lengths[arm], out_tips[arm]))
+        flags.share_tips(out_tips, reasons, max(2.0, p.stop_distance))
+        return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area, mask=seg.mask, box=seg.box)
+
+    def _end_to_end(self, D, T_raw, mask, source, seg, offset):
+        """Mode "end": the travel time starts in the body's middle, both ends are found like tips
+        (identity kept by assignment) and the two backtracked halves are joined through the middle.
+
+        Near the source the two halves converge onto one point that may sit off the ridge, so the
+        stretch within the source's depth plus the stop distance is left to the cubic curve.
+        """
+        p = self.p
+        T = extend_outside(T_raw, mask)
+        ends = track_tips(T_raw, mask, np.vstack((self.basal, self.tips[0])) - offset, p.epsilon)
+        why = flags.mask_flags(seg, self.recent_areas, p.max_area_change)
+        if np.isnan(ends).any():
+            return self.flagged(why + ["tip_lost"], seg)
+        halves = []
+        for end in ends:
+            path, failure = backtracked_path(D, T, end, source, p)
+            if failure:
+                return self.flagged(why + [failure], seg)
+            gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
+            halves.append(path[gap] if gap.sum() >= 2 else path)
+        curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
+        basal, tip = halves[0][0] + offset, halves[1][0] + offset
+        if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
+            why.append("tip_at_search_edge")
+        why += self._arm_flags(0, length, tip)
+        if flags.moved_farther(basal, self.basal, self._jump) or flags.basal_hops(curve, self.last_curve):
+            why.append("basal_jump")
+        if flags.folded(basal, tip, length, self.recent_lengths[0], seg.area, D):
+            why.append("folded")
+        if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
+            self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
+        return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area,
+                           mask=seg.mask, box=seg.box)
+
+    def _update(self, result: FrameResult):
+        """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect.
+
+        An end flagged only for a jump is adopted once it is found again at the same place on the
+        next frame (the body did move there, e.g. the automatic start's end was a fork of a fin):
+        else a real move would stay flagged for ever."""
+        why = set(result.reasons[0])
+        # mode "end": the basal point is an end like the tip, held on the same failures (a fold)
+        lost = self.mode == "end" and bool((flags.LOST - {"tip_at_search_edge", "basal_jump", "tip_jump"}) & why)
+        # an end that jumped onto where the other end was is a swap, never adopted
+        swapped = self.mode == "end" and "basal_jump" in why and \
+            np.hypot(*(result.basal - self.tips[0])) < np.hypot(*(result.basal - self.basal))
+        if np.isfinite(result.basal).all() and not lost and not swapped and \
+                ("basal_jump" not in why or self._confirmed("basal", result.basal)):
+            self.basal = result.basal.copy()
+        for arm, why in enumerate(result.reasons):
+            suspect = (flags.LOST - {"tip_at_search_edge"}) & set(why)
+            jumped_only = suspect and suspect <= {"tip_jump", "basal_jump"} and np.isfinite(result.tips[arm]).all()
+            if not suspect or (jumped_only and self._confirmed(("tip", arm), result.tips[arm])):
+                self.tips[arm] = result.tips[arm]
+            if not suspect:
+                self.pending.pop(("tip", arm), None)
+            if not why:
+                self.recent_lengths[arm].append(result.lengths[arm])
+        good = not any(result.reasons)
+        if good:
+            self.recent_areas.append(result.mask_area)
+        if self.mode == "end":
+            self.last_curve = result.points[0].copy() if good else None
+
+    def _confirmed(self, key, point) -> bool:
+        """``point`` lies within epsilon / 2 of where the same end jumped to on the frame before."""
+        previous = self.pending.get(key)
+        self.pending[key] = np.array(point, float)
+        return previous is not None and bool(np.hypot(*(point - previous)) < self.p.epsilon / 2)
