@@ -19,8 +19,13 @@ BOUNDARY_D = 0.5
 
 
 def distance_field(mask: np.ndarray) -> np.ndarray:
-    """Euclidean distance D [h, w] float32 from each body pixel to the background (0 outside)."""
-    return cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    """Euclidean distance D [h, w] float32 from each body pixel to the background (0 outside).
+
+    OpenCV's exact transform returns values that differ by up to 1e-6 px from one call to the next
+    on the same mask (OpenCV 5.1), which can flip a tie downstream; the squared distance between pixel
+    centres is an integer, so rounding it makes D the same on every run."""
+    D = cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return np.sqrt(np.rint(D * D, out=D), out=D)
 
 
 def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order: int = 2) -> np.ndarray:
