@@ -9,12 +9,18 @@ root is resolved from that package's ``__file__``. Run as a script for a report 
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.util
 import sys
 from pathlib import Path
 
 MAX_MODULE_LINES = 400
 MAX_TRACKER_LINES = 250  # the class spans fewer lines than this
+
+
+@functools.lru_cache(maxsize=None)
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
 
 
 def package_dir() -> Path:
@@ -50,7 +56,7 @@ def _resolve(name: str, known) -> str | None:
 def imports(module: str, path: Path, known, root: str = "sss") -> list[tuple[str, int]]:
     """(imported module, line) of every import of an ``sss`` module in ``path``, at any depth
     (inside functions, classes, ``if`` and ``try`` blocks too); relative imports resolved."""
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    tree = _tree(path)
     is_package = path.name == "__init__.py"
     out = []
     for node in ast.walk(tree):
@@ -172,7 +178,7 @@ def tracker_classes(pkg: Path | None = None) -> list[tuple[str, int, int]]:
     """(module, first line, lines spanned) of every ``class Tracker`` (decorators included)."""
     out = []
     for name, path in modules(pkg).items():
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(_tree(path)):
             if isinstance(node, ast.ClassDef) and node.name == "Tracker":
                 first = min([node.lineno] + [d.lineno for d in node.decorator_list])
                 out.append((name, first, node.end_lineno - first + 1))
