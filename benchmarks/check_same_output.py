@@ -26,6 +26,11 @@ Inputs:
 - every recording in /work/shared/realdata with the defaults (no options), except the paper GIFs,
   which get the ``skeletonize:`` block of their entries in config/config.yaml (paper_dead_trout,
   paper_hydra); WormTracer's 1500 frames are cut to ``--frames 0:300`` (said in the table).
+
+The same code does not always reproduce itself bit for bit: OpenCV 5.1's ``distanceTransform``
+(DIST_L2, DIST_MASK_PRECISE) gives one of two results ~5e-7 px apart for some masks, and a flipped
+tie can move a curve by up to a pixel on some real recordings. ``--repeat-ref`` runs the reference
+twice and shows that floor next to each input (docs/benchmarks.md).
 """
 from __future__ import annotations
 
