@@ -1,0 +1,578 @@
+"""The arena: the region(s) of the frame the animals live in (a dish, the wells of a plate, a tank).
+
+Everything outside the arena is never body: the dark rim of a dish, the dark outside, the plastic
+between the wells of a plate. ``find_arena`` finds it from one grey frame (``find_arena_in`` from a
+median of a few, which also wipes out the moving animals); ``arena_from_include`` builds one from the
+user's rectangles and polygons. ``draw_arena`` outlines it for previews.
+
+The arena is a bright floor lit from below or above (bright-field, as in every recording this
+project handles): the floor is the bright class of an Otsu threshold of a downsampled, blurred frame;
+each large bright connected component, its holes (the animals) filled and notches closed, is a
+candidate region. One candidate is a ``dish`` (round) or a ``tank`` (rectangular); several of about
+the same size, laid out on a grid, are ``wells``; no bright floor with a dark outside is ``frame``
+(the whole frame is the arena). Each region is shrunk ``margin`` px inside the floor's edge so that
+the dark wall is never inside it.
+
+This module depends on numpy, scipy and OpenCV only (and ``sss.errors.InputError``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from sss.errors import InputError
+
+KINDS = ("dish", "wells", "tank", "frame", "include")
+
+# The frame is analysed with its long side at most this many px: enough to separate the wells of a
+# 96-well plate filmed at 1024 px (walls ~10 px wide there, ~5 px here), small enough to take a few
+# ms. The regions' outlines are mapped back to full resolution (about 1 full-resolution px of error).
+WORK_SIZE = 512
+
+# Otsu's effectiveness (between-class / total variance) of the grey-level histogram. A unimodal
+# histogram cannot exceed 0.75 (a uniform one gives 0.75, a normal one 2/pi = 0.64), so a plain
+# background (with a few dark animals on it) stays below; a bright floor against a dark outside is
+# two well separated modes and scores close to 1 (0.94 on the real dish recording).
+MIN_BIMODALITY = 0.8
+
+# A region of the arena must be large enough to hold an animal: bright components under this
+# fraction of the frame are dirt, reflections, highlights on a wall.
+MIN_REGION_FRACTION = 0.002
+
+# The wells of one plate have the same size: components smaller than this fraction of the largest
+# are not wells of that plate (a highlight, a well cut by the image border to a sliver).
+MIN_WELL_RATIO = 0.4
+
+# When the regions (filled and closed) leave less than this fraction of the frame outside, there is
+# no arena: a real one's outside is far larger (a dish inscribed in the frame leaves 21 %), and what
+# remains is dark animals or dirt that touch the image border.
+MAX_OUTSIDE_FOR_FRAME = 0.02
+
+# An animal lying against the rim cuts a notch in the bright floor as wide as the animal; larvae and
+# worms are narrower than a tenth of their dish's (or well's) radius. A closing with a disc of this
+# fraction of the region's equivalent radius fills notches up to twice as wide, yet rolls freely
+# along the rim (whose curvature radius is the region's radius), so adds nothing there.
+CLOSING_FRACTION = 0.1
+
+# Default shrink inside the floor's edge, full-resolution px: the dark wall's blurred edge on the real
+# dish recording (1024 px) spans about 7 px from floor to wall; the threshold boundary lies near its
+# middle, so 4 px inward clears the wall. Regions are also drawn from a working-scale outline, which
+# moves their edge by up to half a working pixel more inward.
+DEFAULT_MARGIN = 4.0
+
+
+@dataclass(frozen=True)
+class Region:
+    """One region of an arena, in the frame's pixel coordinates (x right, y down, pixel centres).
+
+    ``outline``: float [n, 2] (x, y) polygon of the region (inside the wall, margin applied);
+    ``mask(shape)`` fills it. ``shape`` says what it looks like: "disc", "rect", "polygon" (neither, or
+    given by the user) or "frame". ``circle`` (cx, cy, r) is the circle fitted to the floor's edge
+    (before the margin) and ``rect`` ((cx, cy), (w, h), angle) the floor's minimum-area rectangle
+    (cv2.RotatedRect; w, h count pixels), when found automatically. ``bbox`` (x, y, w, h) bounds the
+    region's pixels.
+    """
+
+    outline: np.ndarray
+    shape: str = "polygon"
+    circle: tuple | None = None
+    rect: tuple | None = None
+    bbox: tuple = field(default=(0, 0, 0, 0))
+
+    def mask(self, shape) -> np.ndarray:
+        """Bool [H, W] of the region's pixels in a frame of ``shape`` (H, W, ...)."""
+        out = np.zeros(tuple(shape[:2]), np.uint8)
+        cv2.fillPoly(out, [_fixed(self.outline)], 1, cv2.LINE_8, _SHIFT)
+        return out.view(bool)
+
+    @property
+    def area(self) -> float:
+        """Area of the outline, px^2."""
+        return float(abs(cv2.contourArea(self.outline.astype(np.float32))))
+
+
+@dataclass(frozen=True)
+class Arena:
+    """Where the animals live: ``kind`` ("dish", "wells", "tank", "frame", "include"), the frame
+    ``shape`` (H, W) it was found in and its ``regions`` (one per dish, well, tank or user region).
+    ``grid`` (rows, cols) of a plate's wells when they lie on a regular grid; ``bimodality`` the Otsu
+    effectiveness of the frame's histogram (how clearly floor and outside differ; 0 if not found
+    automatically); ``margin`` the px shrink inside the wall."""
+
+    kind: str
+    shape: tuple
+    regions: tuple
+    grid: tuple | None = None
+    bimodality: float = 0.0
+    margin: float = 0.0
+
+    def region_masks(self, shape=None) -> list[np.ndarray]:
+        """One bool [H, W] mask per region (``shape`` defaults to the arena's frame shape)."""
+        shape = self.shape if shape is None else shape
+        return [region.mask(shape) for region in self.regions]
+
+    def mask(self, shape=None) -> np.ndarray:
+        """Bool [H, W]: the pixels inside any region."""
+        shape = self.shape if shape is None else shape
+        out = np.zeros(tuple(shape[:2]), np.uint8)
+        cv2.fillPoly(out, [_fixed(r.outline) for r in self.regions], 1, cv2.LINE_8, _SHIFT)
+        return out.view(bool)
+
+    def labels(self, shape=None) -> np.ndarray:
+        """int32 [H, W]: 1 + the region index of each pixel, 0 outside every region."""
+        shape = self.shape if shape is None else shape
+        out = np.zeros(tuple(shape[:2]), np.int32)
+        for i, region in enumerate(self.regions):
+            cv2.fillPoly(out, [_fixed(region.outline)], i + 1, cv2.LINE_8, _SHIFT)
+        return out
+
+    @property
+    def bboxes(self) -> list[tuple]:
+        """(x, y, w, h) per region."""
+        return [region.bbox for region in self.regions]
+
+    def region_of(self, x: float, y: float) -> int:
+        """Index of the region holding the point (x, y), or -1."""
+        for i, region in enumerate(self.regions):
+            if cv2.pointPolygonTest(region.outline.astype(np.float32), (float(x), float(y)), False) >= 0:
+                return i
+        return -1
+
+
+# -- finding the arena ------------------------------------------------------------------------------
+
+def find_arena(gray: np.ndarray, margin: float = DEFAULT_MARGIN) -> Arena:
+    """The arena in one grey frame (uint8 [H, W]; colour and other dtypes are converted).
+
+    ``margin``: px by which every region is shrunk inside the floor's edge (the wall stays out).
+    """
+    gray = _as_gray(gray)
+    return _find(_downsample(gray), gray.shape, margin)
+
+
+def _downsample(gray: np.ndarray) -> np.ndarray:
+    """The frame at working scale (long side at most WORK_SIZE px), by area averaging."""
+    H, W = gray.shape
+    scale = min(1.0, WORK_SIZE / max(H, W))
+    if scale == 1.0:
+        return gray
+    return cv2.resize(gray, (max(1, round(W * scale)), max(1, round(H * scale))), interpolation=cv2.INTER_AREA)
+
+
+def _find(small: np.ndarray, shape, margin: float) -> Arena:
+    """The arena of a frame of ``shape`` (H, W) from its working-scale version ``small``."""
+    H, W = shape
+    if min(H, W) < 16:  # too small to hold a dish and an animal: nothing to look for
+        return _frame_arena((H, W), 0.0)
+    # Pixel noise (and the animals' fine detail) out: INTER_AREA has averaged 1/scale^2 pixels, a
+    # Gaussian of one working pixel averages a few more. Walls and rims are much wider than that.
+    small = cv2.GaussianBlur(small, (0, 0), 1.0)
+    sy, sx = small.shape[0] / H, small.shape[1] / W  # exact per-axis scales after rounding
+
+    threshold, bimodality = _otsu(small)
+    if bimodality < MIN_BIMODALITY:
+        return _frame_arena((H, W), bimodality)
+    bright = (small > threshold).astype(np.uint8)
+
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(bright, connectivity=8)
+    min_area = MIN_REGION_FRACTION * small.size
+    order = [i for i in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1 if stats[i, cv2.CC_STAT_AREA] >= min_area]
+    if not order:
+        return _frame_arena((H, W), bimodality)
+
+    candidates = []
+    for i in order:
+        x, y, w, h = stats[i, :4]
+        filled = _filled(labels, i, (x, y, w, h), small.shape)
+        if filled is None:
+            continue
+        candidates.append(filled)
+    if not candidates:
+        return _frame_arena((H, W), bimodality)
+    areas = np.array([c["area"] for c in candidates], float)
+    largest = int(np.argmax(areas))
+    covered = np.zeros(small.shape, bool)
+    for c in candidates:
+        x, y, w, h = c["box"]
+        covered[y:y + h, x:x + w] |= c["mask"]
+    if covered.mean() >= 1.0 - MAX_OUTSIDE_FOR_FRAME:
+        return _frame_arena((H, W), bimodality)
+
+    wells = [c for c in candidates if c["area"] >= MIN_WELL_RATIO * areas[largest]]
+    grid = None
+    if len(wells) >= 2:
+        found = _grid([c["centroid"] for c in wells], np.median([c["diameter"] for c in wells]))
+        if found is not None:  # numbered row by row, left to right
+            grid, rows = found
+            order = sorted(range(len(wells)), key=lambda k: (rows[k], wells[k]["centroid"][0]))
+            wells = [wells[k] for k in order]
+    if grid is None:
+        wells = [candidates[largest]]
+
+    regions = []
+    for c in wells:
+        region = _region(c, small.shape, (sx, sy), (H, W), margin)
+        if region is not None:
+            regions.append(region)
+    if not regions:
+        return _frame_arena((H, W), bimodality)
+    if len(regions) >= 2:
+        kind = "wells"
+    else:
+        kind = "dish" if regions[0].shape == "disc" else "tank"
+        grid = None
+    return Arena(kind, (H, W), tuple(regions), grid, float(bimodality), float(margin))
+
+
+def find_arena_in(frames, margin: float = DEFAULT_MARGIN, max_frames: int = 9) -> Arena:
+    """The arena in the pixelwise median of ``frames`` (a list of grey or colour frames; at most
+    ``max_frames`` of them, spread evenly, are used). The median keeps the still floor and walls and
+    drops animals that move, so they neither cut the floor nor count as outside."""
+    frames = list(frames)
+    if not frames:
+        raise InputError("find_arena_in needs at least one frame")
+    if len(frames) > max_frames:
+        frames = [frames[i] for i in np.linspace(0, len(frames) - 1, max_frames).round().astype(int)]
+    grays = [_as_gray(f) for f in frames]
+    if any(g.shape != grays[0].shape for g in grays):
+        raise InputError("find_arena_in: the frames differ in size: "
+                         + ", ".join(sorted({f"{g.shape[1]}x{g.shape[0]}" for g in grays})))
+    # the median at working scale: the same arena as at full scale (area averaging commutes with the
+    # still floor and walls), at a fraction of the cost
+    smalls = [_downsample(g) for g in grays]
+    median = smalls[0] if len(smalls) == 1 else np.median(np.stack(smalls), axis=0).round().astype(np.uint8)
+    return _find(median, grays[0].shape, margin)
+
+
+def arena_from_include(shape, include) -> Arena:
+    """An arena of the user's regions, each one region: ``include`` is a list of rectangles
+    [x, y, w, h] (pixel centres x .. x + w - 1, as ``include`` elsewhere in SSS) and polygons
+    [[x, y], [x, y], [x, y], ...] (a single rectangle [x, y, w, h] is accepted too). Regions are
+    clipped to the frame of ``shape`` (H, W, ...)."""
+    H, W = int(shape[0]), int(shape[1])
+    if include is None or (hasattr(include, "__len__") and len(include) == 0):
+        raise InputError("include is empty: give rectangles [x, y, w, h] or polygons [[x, y], ...]")
+    items = list(include)
+    if len(items) == 4 and all(np.isscalar(v) for v in items):
+        items = [items]  # one rectangle
+    regions = []
+    for k, item in enumerate(items):
+        try:
+            points = np.asarray(item, float)
+        except (TypeError, ValueError):
+            raise InputError(f"include[{k}] = {item!r} is neither a rectangle [x, y, w, h] "
+                             "nor a polygon [[x, y], ...]") from None
+        if points.ndim == 1 and points.size == 4:
+            x, y, w, h = points
+            if w <= 0 or h <= 0:
+                raise InputError(f"include[{k}] = {item!r}: a rectangle needs positive width and height")
+            points = np.array([[x, y], [x + w - 1, y], [x + w - 1, y + h - 1], [x, y + h - 1]])
+            kind = "rect"
+        elif points.ndim == 2 and points.shape[1] == 2 and len(points) >= 3:
+            kind = "polygon"
+        else:
+            raise InputError(f"include[{k}] = {item!r} is neither a rectangle [x, y, w, h] "
+                             "nor a polygon of at least 3 points [[x, y], ...]")
+        if not np.isfinite(points).all():
+            raise InputError(f"include[{k}] = {item!r} has a coordinate that is not a number")
+        if np.abs(points).max() > 1e6:
+            raise InputError(f"include[{k}] = {item!r} lies far outside the {W}x{H} frame")
+        bbox = _outline_bbox(points, (H, W))  # the part inside the frame
+        if bbox is None:
+            raise InputError(f"include[{k}] = {item!r} lies outside the {W}x{H} frame")
+        regions.append(Region(points, kind, bbox=bbox))
+    return Arena("include", (H, W), tuple(regions))
+
+
+# -- drawing ----------------------------------------------------------------------------------------
+
+_COLOURS = [(0, 200, 255), (255, 160, 0), (80, 220, 80), (255, 80, 200), (80, 80, 255), (200, 200, 0)]
+
+
+def draw_arena(image: np.ndarray, arena: Arena, dim: float = 0.5) -> np.ndarray:
+    """A BGR copy of ``image`` (grey or BGR) with the arena outlined: each region's outline in its
+    own colour and numbered, the fitted circle of a dish or well thin, and the outside darkened to
+    ``dim`` of its brightness (what the arena excludes)."""
+    out = image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    if out.dtype != np.uint8:
+        out = _as_gray(out[..., 0] if out.ndim == 3 else out)
+        out = cv2.cvtColor(out, cv2.COLOR_GRAY2BGR)
+    H, W = out.shape[:2]
+    if arena.kind != "frame" and dim < 1.0:
+        outside = ~arena.mask((H, W))
+        out[outside] = (out[outside] * dim).astype(np.uint8)
+    thick = max(1, round(max(H, W) / 400))  # visible on a 1024 px preview, not crude on a 200 px one
+    for i, region in enumerate(arena.regions):
+        colour = _COLOURS[i % len(_COLOURS)]
+        cv2.polylines(out, [_fixed(region.outline)], True, colour, thick, cv2.LINE_AA, _SHIFT)
+        if region.circle is not None:
+            cx, cy, r = region.circle
+            cv2.circle(out, _fixed(np.array([cx, cy])).tolist(), int(round(r * 2 ** _SHIFT)), colour,
+                       max(1, thick // 2), cv2.LINE_AA, _SHIFT)
+        x, y, w, h = region.bbox
+        label = f"{arena.kind} {i}" if len(arena.regions) > 1 else arena.kind
+        size = 0.4 * thick
+        (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, size, thick)
+        cx, cy = x + w / 2, y + h / 2
+        org = (int(np.clip(cx - tw / 2, 0, W - tw)), int(np.clip(cy + th / 2, th, H - 1)))
+        cv2.putText(out, label, org, cv2.FONT_HERSHEY_SIMPLEX, size, colour, thick, cv2.LINE_AA)
+    return out
+
+
+# -- helpers ----------------------------------------------------------------------------------------
+
+_SHIFT = 4  # fixed-point bits for cv2 drawing: outlines keep 1/16 px
+
+
+def _fixed(points: np.ndarray) -> np.ndarray:
+    return np.round(np.asarray(points, float) * (1 << _SHIFT)).astype(np.int32)
+
+
+def _as_gray(image) -> np.ndarray:
+    """uint8 [H, W] from a grey or colour image of any numeric dtype (others scaled min..max)."""
+    if not isinstance(image, np.ndarray):
+        try:
+            image = np.asarray(image)
+        except Exception:
+            raise InputError(f"the arena needs an image array, not {type(image).__name__}") from None
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        if image.dtype != np.uint8:
+            image = image[..., :3].mean(axis=2)
+        else:
+            image = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY if image.shape[2] == 4 else cv2.COLOR_BGR2GRAY)
+    elif image.ndim == 3 and image.shape[2] == 1:
+        image = image[..., 0]
+    if image.ndim != 2 or image.size == 0:
+        raise InputError(f"the arena needs a grey [H, W] or colour [H, W, 3] frame, got shape {image.shape}")
+    if image.dtype == np.uint8:
+        return np.ascontiguousarray(image)
+    if image.dtype == bool or not np.issubdtype(image.dtype, np.number):
+        raise InputError(f"the arena needs a grey-level frame, got dtype {image.dtype}")
+    image = image.astype(np.float64)
+    if not np.isfinite(image).all():
+        raise InputError("the frame has pixels that are not numbers (NaN or infinite)")
+    lo, hi = float(image.min()), float(image.max())
+    if hi <= lo:
+        return np.zeros(image.shape, np.uint8)
+    return np.round((image - lo) * (255.0 / (hi - lo))).astype(np.uint8)
+
+
+def _otsu(small: np.ndarray) -> tuple[float, float]:
+    """Otsu's threshold of a uint8 image and its effectiveness (between-class / total variance)."""
+    hist = cv2.calcHist([small], [0], None, [256], [0, 256]).ravel().astype(float)
+    p = hist / hist.sum()
+    levels = np.arange(256, dtype=float)
+    omega = np.cumsum(p)
+    mu = np.cumsum(p * levels)
+    mu_total = mu[-1]
+    total_var = float(np.sum(p * (levels - mu_total) ** 2))
+    if total_var <= 0:
+        return 0.0, 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = (mu_total * omega - mu) ** 2 / (omega * (1.0 - omega))
+    between[~np.isfinite(between)] = 0.0
+    t = int(np.argmax(between))
+    return float(t), float(between[t] / total_var)
+
+
+def _filled(labels, i, box, shape) -> dict | None:
+    """Component ``i`` (in its box, padded) with its holes filled and notches up to the closing size
+    closed: mask, box (x, y, w, h) in working px, area, centroid, equivalent diameter."""
+    x, y, w, h = box
+    comp = (labels[y:y + h, x:x + w] == i).astype(np.uint8)
+    comp = _fill(comp)  # holes (the animals, dirt on the floor) out
+    area = float(np.count_nonzero(comp))
+    rho = CLOSING_FRACTION * np.sqrt(area / np.pi)
+    if rho >= 1.0:
+        comp, (x, y) = _close(comp, (x, y), rho, shape)
+    area = float(np.count_nonzero(comp))
+    if area == 0:
+        return None
+    mom = cv2.moments(comp, binaryImage=True)
+    return {"mask": comp.astype(bool), "box": (x, y, comp.shape[1], comp.shape[0]), "area": area,
+            "centroid": (x + mom["m10"] / mom["m00"], y + mom["m01"] / mom["m00"]), "diameter": 2 * np.sqrt(area / np.pi)}
+
+
+def _fill(comp: np.ndarray) -> np.ndarray:
+    """0/1 ``comp`` with its holes filled: its outer contours, drawn filled."""
+    contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    out = np.zeros_like(comp)
+    cv2.drawContours(out, contours, -1, 1, cv2.FILLED)
+    return out
+
+
+def _close(comp, origin, rho, shape):
+    """Morphological closing of the 0/1 ``comp`` (at ``origin`` in a frame of ``shape``) with a disc
+    of radius ``rho`` px, by two Euclidean distance transforms (fast for large discs). Beyond the
+    image border the mask is continued as it is at the border (a floor cut by the border goes on)."""
+    x, y = origin
+    Hs, Ws = shape
+    pad = int(np.ceil(rho)) + 1
+    # grow the box by the closing radius inside the frame (the closing can add pixels there)...
+    X0, Y0 = max(x - pad, 0), max(y - pad, 0)
+    X1, Y1 = min(x + comp.shape[1] + pad, Ws), min(y + comp.shape[0] + pad, Hs)
+    grown = np.zeros((Y1 - Y0, X1 - X0), np.uint8)
+    grown[y - Y0:y - Y0 + comp.shape[0], x - X0:x - X0 + comp.shape[1]] = comp
+    # ... and continue it beyond the frame's border where the box touches it
+    t, b = pad if Y0 == 0 else 0, pad if Y1 == Hs else 0
+    l, r = pad if X0 == 0 else 0, pad if X1 == Ws else 0
+    work = cv2.copyMakeBorder(grown, t, b, l, r, cv2.BORDER_REPLICATE)
+    work = cv2.copyMakeBorder(work, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
+    dilated = cv2.distanceTransform(1 - work, cv2.DIST_L2, cv2.DIST_MASK_5) <= rho
+    closed = cv2.distanceTransform(dilated.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5) > rho
+    closed = closed[pad + t:closed.shape[0] - pad - b, pad + l:closed.shape[1] - pad - r]
+    return _fill(closed.astype(np.uint8)), (X0, Y0)
+
+
+def _region(c, small_shape, scales, shape, margin) -> Region | None:
+    """The full-resolution Region of a filled candidate: shape fits on its edge, then the outline of
+    the candidate shrunk by ``margin``."""
+    sx, sy = scales
+    Hs, Ws = small_shape
+    H, W = shape
+    x, y, w, h = c["box"]
+    comp = c["mask"].astype(np.uint8)
+
+    def to_full(p):  # working-pixel centres -> full-resolution pixel centres
+        p = np.asarray(p, float).reshape(-1, 2)
+        return np.column_stack([(p[:, 0] + x + 0.5) / sx - 0.5, (p[:, 1] + y + 0.5) / sy - 0.5])
+
+    contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    edge = max(contours, key=len).reshape(-1, 2)
+    # edge points on the image border are where the frame cuts the floor, not the floor's edge
+    gx, gy = edge[:, 0] + x, edge[:, 1] + y
+    inner = (gx > 0) & (gy > 0) & (gx < Ws - 1) & (gy < Hs - 1)
+    half = 0.5 / min(sx, sy)  # boundary pixel centres lie half a pixel inside the edge
+    circle = _fit_circle(to_full(edge[inner])) if inner.sum() >= 8 else None
+    if circle is not None:
+        circle = (circle[0], circle[1], circle[2] + half)
+    full_edge = to_full(edge)
+    (rcx, rcy), (rw, rh), angle = cv2.minAreaRect(full_edge.astype(np.float32))
+    rect = ((float(rcx), float(rcy)), (float(rw + 1 / sx), float(rh + 1 / sy)), float(angle))
+
+    # Which shape is it: intersection over union of the floor with the circle and with the rectangle
+    # (both clipped to the frame), at working scale.
+    def iou(drawn):
+        inter = np.count_nonzero(drawn & comp)
+        return inter / max(1, np.count_nonzero(drawn | comp))
+    rect_img = np.zeros_like(comp)
+    box = cv2.boxPoints(cv2.minAreaRect(edge.astype(np.float32)))
+    cv2.fillPoly(rect_img, [_fixed(box)], 1, cv2.LINE_8, _SHIFT)
+    rect_iou = iou(rect_img)
+    circle_iou = 0.0
+    if circle is not None:
+        circ_img = np.zeros_like(comp)
+        ccx, ccy = (circle[0] + 0.5) * sx - 0.5 - x, (circle[1] + 0.5) * sy - 0.5 - y
+        cv2.circle(circ_img, _fixed(np.array([ccx, ccy])).tolist(), int(round(circle[2] * sx * 16)), 1,
+                   cv2.FILLED, cv2.LINE_8, _SHIFT)
+        circle_iou = iou(circ_img)
+    kind = "disc" if circle_iou >= rect_iou else "rect"
+    if max(circle_iou, rect_iou) < 0.8:  # neither shape describes it: say so
+        kind = "polygon"
+
+    # The margin: shrink inside the edge (not from the image border: the floor goes on beyond it).
+    m = margin * min(sx, sy)
+    if m > 0:
+        pad = int(np.ceil(m)) + 1
+        t, b = (pad if y == 0 else 0), (pad if y + h == Hs else 0)
+        l, r = (pad if x == 0 else 0), (pad if x + w == Ws else 0)
+        work = cv2.copyMakeBorder(comp, t, b, l, r, cv2.BORDER_REPLICATE)
+        work = cv2.copyMakeBorder(work, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+        inside = cv2.distanceTransform(work, cv2.DIST_L2, cv2.DIST_MASK_5) > m
+        inside = inside[1 + t:inside.shape[0] - 1 - b, 1 + l:inside.shape[1] - 1 - r].astype(np.uint8)
+    else:
+        inside = comp
+    contours, _ = cv2.findContours(inside, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None
+    outline = max(contours, key=cv2.contourArea)  # a thin neck may split it: keep the main part
+    if cv2.contourArea(outline) <= 0:
+        return None
+    outline = cv2.approxPolyDP(outline, 0.5, True).reshape(-1, 2)  # within half a working pixel
+    outline = to_full(outline)
+    # Working pixels on the image border stand for the full frame's border pixels: put the outline
+    # there (else a region cut by the border would miss its outermost full-resolution pixel).
+    lo_x, lo_y = 0.5 / sx - 0.5, 0.5 / sy - 0.5
+    hi_x, hi_y = (Ws - 0.5) / sx - 0.5, (Hs - 0.5) / sy - 0.5
+    outline[outline[:, 0] <= lo_x + 1e-6, 0] = 0
+    outline[outline[:, 1] <= lo_y + 1e-6, 1] = 0
+    outline[outline[:, 0] >= hi_x - 1e-6, 0] = W - 1
+    outline[outline[:, 1] >= hi_y - 1e-6, 1] = H - 1
+    outline = np.clip(outline, [0, 0], [W - 1, H - 1])
+    bbox = _outline_bbox(outline, (H, W))
+    if bbox is None:
+        return None
+    return Region(outline, kind, None if kind == "rect" else circle, rect, bbox)
+
+
+def _fit_circle(p: np.ndarray):
+    """(cx, cy, r) least-squares (Kasa) circle through points [n, 2], refitted once without the
+    points far off it (an animal or a shadow against the rim, a notch): beyond 3 robust sigmas."""
+    def kasa(q):
+        A = np.column_stack([2 * q, np.ones(len(q))])
+        s = np.linalg.lstsq(A, (q ** 2).sum(1), rcond=None)[0]
+        return s[0], s[1], float(np.sqrt(max(s[2] + s[0] ** 2 + s[1] ** 2, 0.0)))
+    cx, cy, r = kasa(p)
+    res = np.hypot(p[:, 0] - cx, p[:, 1] - cy) - r
+    sigma = 1.4826 * np.median(np.abs(res - np.median(res)))
+    keep = np.abs(res) <= max(3 * sigma, 1.0)
+    if 8 <= keep.sum() < len(p):
+        cx, cy, r = kasa(p[keep])
+    return float(cx), float(cy), float(r)
+
+
+def _grid(centres, diameter) -> tuple | None:
+    """((rows, cols), row index of each centre) when the centres lie on a regular grid (each row and column of centres within a
+    quarter of a well's diameter, the pitch between neighbouring rows or columns uniform to 25 %,
+    no two wells in one cell), else None."""
+    c = np.asarray(centres, float)
+    tol = diameter / 4  # wells of one row are aligned far better than a quarter of their size
+
+    def groups(v):
+        order = np.argsort(v)
+        ids = np.zeros(len(v), int)
+        gaps = np.diff(v[order]) > tol
+        ids[order] = np.concatenate([[0], np.cumsum(gaps)])
+        means = np.array([v[ids == k].mean() for k in range(ids.max() + 1)])
+        spread = max(np.ptp(v[ids == k]) for k in range(ids.max() + 1))
+        return ids, means, spread
+
+    rows, row_pos, row_spread = groups(c[:, 1])
+    cols, col_pos, col_spread = groups(c[:, 0])
+    if max(row_spread, col_spread) > tol:
+        return None
+    if len(set(zip(rows, cols))) != len(c):  # two wells in one cell
+        return None
+    for pos in (row_pos, col_pos):
+        if len(pos) >= 3:
+            pitch = np.diff(pos)
+            if pitch.max() > 1.25 * pitch.min():
+                return None
+    return (int(len(row_pos)), int(len(col_pos))), rows
+
+
+def _frame_arena(shape, bimodality) -> Arena:
+    H, W = shape
+    outline = np.array([[0, 0], [W - 1, 0], [W - 1, H - 1], [0, H - 1]], float)
+    return Arena("frame", (H, W), (Region(outline, "frame", bbox=(0, 0, W, H)),), None, float(bimodality), 0.0)
+
+
+def _outline_bbox(outline: np.ndarray, shape) -> tuple | None:
+    """(x, y, w, h) of the pixels ``Region.mask`` fills for ``outline`` in a frame of ``shape``, or
+    None when it fills none; drawn in a crop around the outline, not the whole frame."""
+    H, W = shape
+    x0 = int(np.clip(np.floor(outline[:, 0].min()) - 1, 0, W))
+    y0 = int(np.clip(np.floor(outline[:, 1].min()) - 1, 0, H))
+    x1 = int(np.clip(np.ceil(outline[:, 0].max()) + 2, 0, W))
+    y1 = int(np.clip(np.ceil(outline[:, 1].max()) + 2, 0, H))
+    if x1 <= x0 or y1 <= y0:
+        return None
+    crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.fillPoly(crop, [_fixed(outline - [x0, y0])], 1, cv2.LINE_8, _SHIFT)
+    ys, xs = np.nonzero(crop)
+    if len(xs) == 0:
+        return None
+    return (int(x0 + xs.min()), int(y0 + ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
