@@ -29,7 +29,7 @@ def larva(img, x, y, angle, length=40, width=7):
     """A dark tapered 'larva': a filled ellipse with a darker head."""
     cv2.ellipse(img, ((x, y), (length, width), angle), ANIMAL, -1)
     dx, dy = np.cos(np.deg2rad(angle)) * length * 0.35, np.sin(np.deg2rad(angle)) * length * 0.35
-    cv2.circle(img, (int(round(x + dx)), int(round(y + dy))), int(width * 0.8), 30, -1)
+    cv2.circle(img, (round(x + dx), round(y + dy)), int(width * 0.8), 30, -1)
 
 
 def plate(shape, centres, r, rng, square=False, noise=3.0, larvae=()):
@@ -60,13 +60,13 @@ def plate(shape, centres, r, rng, square=False, noise=3.0, larvae=()):
 def assert_inside(arena, points):
     mask = arena.mask()
     for x, y in points:
-        assert mask[int(round(y)), int(round(x))], f"({x}, {y}) should lie inside the arena"
+        assert mask[round(y), round(x)], f"({x}, {y}) should lie inside the arena"
 
 
 def assert_outside(arena, points):
     mask = arena.mask()
     for x, y in points:
-        assert not mask[int(round(y)), int(round(x))], f"({x}, {y}) should lie outside the arena"
+        assert not mask[round(y), round(x)], f"({x}, {y}) should lie outside the arena"
 
 
 def match_wells(arena, centres, r, tol=2.0):
@@ -366,3 +366,30 @@ def test_uniform_and_tiny_frames_are_the_frame():
     for img in (np.full((300, 300), 128, np.uint8), np.zeros((8, 8), np.uint8)):
         arena = find_arena(img)
         assert arena.kind == "frame" and arena.mask().all()
+
+
+def test_dish_larger_than_the_view_leaves_dark_corners_outside(rng):
+    img = np.full((1024, 1024), OUTSIDE, np.float32)
+    cv2.circle(img, (512, 512), 680, FLOOR, -1)  # only the corners are outside (~2 % of the frame)
+    larva(img, 500, 500, 30, length=70, width=10)
+    arena = find_arena(finish(img, rng))
+    assert arena.kind == "dish"
+    cx, cy, r = arena.regions[0].circle
+    assert np.hypot(cx - 512, cy - 512) <= 2.0 and abs(r - 680) <= 2.0
+    assert_outside(arena, [(3, 3), (1020, 3), (3, 1020), (1020, 1020)])
+    assert_inside(arena, [(500, 500), (512, 0), (0, 512), (1023, 512), (512, 1023)])
+
+
+def test_strong_vignetting_is_no_dish(rng):
+    yy, xx = np.mgrid[:600, :600]
+    img = 200 * (1 - 0.8 * ((xx - 300) ** 2 + (yy - 300) ** 2) / (2 * 300 ** 2))
+    arena = find_arena(finish(img, rng, noise=5.0))
+    assert arena.kind == "frame" and arena.mask().all()
+
+
+def test_ninety_six_well_plate(rng):
+    centres = [(80 + 90 * c, 70 + 90 * r) for r in range(8) for c in range(12)]
+    img = plate((800, 1140), centres, 38, rng, noise=10.0, larvae=(0, 50, 95))
+    arena = find_arena(img)
+    match_wells(arena, centres, 38)
+    assert arena.grid == (8, 12)

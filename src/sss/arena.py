@@ -177,7 +177,7 @@ def _find(small: np.ndarray, shape, margin: float) -> Arena:
         return _frame_arena((H, W), bimodality)
     bright = (small > threshold).astype(np.uint8)
 
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(bright, connectivity=8)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(bright, connectivity=8)
     min_area = MIN_REGION_FRACTION * small.size
     order = [i for i in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1 if stats[i, cv2.CC_STAT_AREA] >= min_area]
     if not order:
@@ -199,7 +199,13 @@ def _find(small: np.ndarray, shape, margin: float) -> Arena:
         x, y, w, h = c["box"]
         covered[y:y + h, x:x + w] |= c["mask"]
     if covered.mean() >= 1.0 - MAX_OUTSIDE_FOR_FRAME:
-        return _frame_arena((H, W), bimodality)
+        big = candidates[largest]
+        if big["unclosed"] is None or not _circle_beyond_frame(*big["unclosed"], small.shape):
+            return _frame_arena((H, W), bimodality)
+        # a dish larger than the view: its dark corners are the outside (not closed away)
+        candidates = [_candidate(*big["unclosed"])]
+        areas = np.array([candidates[0]["area"]])
+        largest = 0
 
     wells = [c for c in candidates if c["area"] >= MIN_WELL_RATIO * areas[largest]]
     grid = None
@@ -310,7 +316,7 @@ def draw_arena(image: np.ndarray, arena: Arena, dim: float = 0.5) -> np.ndarray:
         cv2.polylines(out, [_fixed(region.outline)], True, colour, thick, cv2.LINE_AA, _SHIFT)
         if region.circle is not None:
             cx, cy, r = region.circle
-            cv2.circle(out, _fixed(np.array([cx, cy])).tolist(), int(round(r * 2 ** _SHIFT)), colour,
+            cv2.circle(out, _fixed(np.array([cx, cy])).tolist(), round(r * 2 ** _SHIFT), colour,
                        max(1, thick // 2), cv2.LINE_AA, _SHIFT)
         x, y, w, h = region.bbox
         label = f"{arena.kind} {i}" if len(arena.regions) > 1 else arena.kind
@@ -336,7 +342,7 @@ def _as_gray(image) -> np.ndarray:
     if not isinstance(image, np.ndarray):
         try:
             image = np.asarray(image)
-        except Exception:
+        except (TypeError, ValueError):
             raise InputError(f"the arena needs an image array, not {type(image).__name__}") from None
     if image.ndim == 3 and image.shape[2] in (3, 4):
         if image.dtype != np.uint8:
@@ -386,14 +392,40 @@ def _filled(labels, i, box, shape) -> dict | None:
     comp = _fill(comp)  # holes (the animals, dirt on the floor) out
     area = float(np.count_nonzero(comp))
     rho = CLOSING_FRACTION * np.sqrt(area / np.pi)
-    if rho >= 1.0:
-        comp, (x, y) = _close(comp, (x, y), rho, shape)
+    closed, (cx, cy) = _close(comp, (x, y), rho, shape) if rho >= 1.0 else (comp, (x, y))
+    return _candidate(closed, (cx, cy), unclosed=(comp, (x, y)))
+
+
+def _candidate(comp, origin, unclosed=None) -> dict | None:
+    """The candidate region of the 0/1 mask ``comp`` at ``origin`` (working px)."""
+    x, y = origin
     area = float(np.count_nonzero(comp))
     if area == 0:
         return None
     mom = cv2.moments(comp, binaryImage=True)
     return {"mask": comp.astype(bool), "box": (x, y, comp.shape[1], comp.shape[0]), "area": area,
-            "centroid": (x + mom["m10"] / mom["m00"], y + mom["m01"] / mom["m00"]), "diameter": 2 * np.sqrt(area / np.pi)}
+            "centroid": (x + mom["m10"] / mom["m00"], y + mom["m01"] / mom["m00"]),
+            "diameter": 2 * np.sqrt(area / np.pi), "unclosed": unclosed}
+
+
+def _circle_beyond_frame(comp, origin, shape) -> bool:
+    """True when the 0/1 ``comp`` (at ``origin`` in a working frame of ``shape``) is a disc larger
+    than the frame: its edge off the image border is one circle (residuals within 2 % of its radius,
+    where an animal's outline cut by the border is no circle that size) of radius at least 40 % of
+    the frame's short side (a dish filling the view, leaving only dark corners or sides)."""
+    x, y = origin
+    Hs, Ws = shape
+    contours, _ = cv2.findContours(comp.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return False
+    edge = max(contours, key=len).reshape(-1, 2) + [x, y]
+    inner = (edge[:, 0] > 0) & (edge[:, 1] > 0) & (edge[:, 0] < Ws - 1) & (edge[:, 1] < Hs - 1)
+    if inner.sum() < 16:
+        return False
+    p = edge[inner].astype(float)
+    cx, cy, r = _fit_circle(p)
+    res = np.hypot(p[:, 0] - cx, p[:, 1] - cy) - r
+    return bool(r >= 0.4 * min(Hs, Ws) and np.sqrt(np.mean(res ** 2)) <= 0.02 * r)
 
 
 def _fill(comp: np.ndarray) -> np.ndarray:
@@ -466,7 +498,7 @@ def _region(c, small_shape, scales, shape, margin) -> Region | None:
     if circle is not None:
         circ_img = np.zeros_like(comp)
         ccx, ccy = (circle[0] + 0.5) * sx - 0.5 - x, (circle[1] + 0.5) * sy - 0.5 - y
-        cv2.circle(circ_img, _fixed(np.array([ccx, ccy])).tolist(), int(round(circle[2] * sx * 16)), 1,
+        cv2.circle(circ_img, _fixed(np.array([ccx, ccy])).tolist(), round(circle[2] * sx * 16), 1,
                    cv2.FILLED, cv2.LINE_8, _SHIFT)
         circle_iou = iou(circ_img)
     kind = "disc" if circle_iou >= rect_iou else "rect"
@@ -512,9 +544,11 @@ def _fit_circle(p: np.ndarray):
     """(cx, cy, r) least-squares (Kasa) circle through points [n, 2], refitted once without the
     points far off it (an animal or a shadow against the rim, a notch): beyond 3 robust sigmas."""
     def kasa(q):
-        A = np.column_stack([2 * q, np.ones(len(q))])
-        s = np.linalg.lstsq(A, (q ** 2).sum(1), rcond=None)[0]
-        return s[0], s[1], float(np.sqrt(max(s[2] + s[0] ** 2 + s[1] ** 2, 0.0)))
+        q0 = q.mean(axis=0)  # centred, for a well-conditioned 3 x 3 system of normal equations
+        d = q - q0
+        A = np.column_stack([2 * d, np.ones(len(d))])
+        s = np.linalg.solve(A.T @ A, A.T @ (d ** 2).sum(1))
+        return q0[0] + s[0], q0[1] + s[1], float(np.sqrt(max(s[2] + s[0] ** 2 + s[1] ** 2, 0.0)))
     cx, cy, r = kasa(p)
     res = np.hypot(p[:, 0] - cx, p[:, 1] - cy) - r
     sigma = 1.4826 * np.median(np.abs(res - np.median(res)))
@@ -551,7 +585,7 @@ def _grid(centres, diameter) -> tuple | None:
             pitch = np.diff(pos)
             if pitch.max() > 1.25 * pitch.min():
                 return None
-    return (int(len(row_pos)), int(len(col_pos))), rows
+    return (len(row_pos), len(col_pos)), rows
 
 
 def _frame_arena(shape, bimodality) -> Arena:
