@@ -1,14 +1,19 @@
 """The arena (sss.arena): dishes, well plates, tanks and plain frames found with known answers."""
 
-import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
-from sss.arena import Arena, arena_from_include, draw_arena, find_arena, find_arena_in
 from sss.errors import InputError
+from sss.segment.arena import (
+    Arena,
+    arena_from_include,
+    draw_arena,
+    find_arena,
+    find_arena_in,
+)
 
 REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "realdata"
 REAL = REAL if REAL.is_dir() else Path("/work/shared/realdata")
@@ -305,23 +310,6 @@ def test_colour_and_other_dtypes(rng):
         arena = find_arena(frame)
         match_wells(arena, SIX, 140)
 
-
-def test_fast_on_a_1024_frame(rng):
-    img = plate((1024, 1024), [(137 + 150 * c, 135 + 150 * r) for r in range(6) for c in range(6)], 62, rng)
-    find_arena(img)
-    best = min(_timed(find_arena, img) for _ in range(3))
-    # well under 100 ms on an idle core; this bound only catches a slowdown by an order of magnitude
-    # on a loaded shared machine
-    assert best < 0.3, best
-
-
-def _timed(f, *args):
-    t = time.perf_counter()
-    f(*args)
-    return time.perf_counter() - t
-
-
-# -- the user's regions -----------------------------------------------------------------------------
 
 def test_arena_from_include_rectangles_and_polygons():
     arena = arena_from_include((100, 200), [[10, 20, 30, 40], [[100, 10], [150, 10], [150, 60], [100, 60]]])

@@ -1,0 +1,262 @@
+"""The arena: the region(s) of the frame the animals live in (a dish, the wells of a plate, a tank).
+
+Everything outside the arena is never body: the dark rim of a dish, the dark outside, the plastic
+between the wells of a plate. ``find_arena`` finds it from one grey frame (``find_arena_in`` from a
+median of a few, which also wipes out the moving animals); ``arena_from_include`` builds one from the
+user's rectangles and polygons. ``draw_arena`` outlines it for previews.
+
+The arena is a bright floor lit from below or above (bright-field, as in every recording this
+project handles): the floor is the bright class of an Otsu threshold of a downsampled, blurred frame;
+each large bright connected component, its holes (the animals) filled and notches closed, is a
+candidate region. One candidate is a ``dish`` (round) or a ``tank`` (rectangular); several of about
+the same size, laid out on a grid, are ``wells``; no bright floor with a dark outside is ``frame``
+(the whole frame is the arena). Each region is shrunk ``margin`` px inside the floor's edge so that
+the dark wall is never inside it.
+
+It depends on numpy and OpenCV only; the regions and their geometry are :mod:`.arena_regions`.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from .arena_regions import (
+    SHIFT,
+    Arena,
+    Region,
+    as_gray,
+    candidate,
+    circle_beyond_frame,
+    filled_component,
+    fixed_point,
+    frame_arena,
+    otsu_split,
+    outline_bbox,
+    region_of_component,
+    well_grid,
+)
+
+KINDS = ("dish", "wells", "tank", "frame", "include")
+
+# The frame is analysed with its long side at most this many px: enough to separate the wells of a
+# 96-well plate filmed at 1024 px (walls ~10 px wide there, ~5 px here), small enough to take a few
+# ms. The regions' outlines are mapped back to full resolution (about 1 full-resolution px of error).
+WORK_SIZE = 512
+
+# Otsu's effectiveness (between-class / total variance) of the grey-level histogram. A unimodal
+# histogram cannot exceed 0.75 (a uniform one gives 0.75, a normal one 2/pi = 0.64), so a plain
+# background (with a few dark animals on it) stays below; a bright floor against a dark outside is
+# two well separated modes and scores close to 1 (0.94 on the real dish recording).
+MIN_BIMODALITY = 0.8
+
+# A region of the arena must be large enough to hold an animal: bright components under this
+# fraction of the frame are dirt, reflections, highlights on a wall.
+MIN_REGION_FRACTION = 0.002
+
+# The wells of one plate have the same size: components smaller than this fraction of the largest
+# are not wells of that plate (a highlight, a well cut by the image border to a sliver).
+MIN_WELL_RATIO = 0.4
+
+# When the regions (filled and closed) leave less than this fraction of the frame outside, there is
+# no arena: a real one's outside is far larger (a dish inscribed in the frame leaves 21 %), and what
+# remains is dark animals or dirt that touch the image border.
+MAX_OUTSIDE_FOR_FRAME = 0.02
+
+# Default shrink inside the floor's edge, full-resolution px: the dark wall's blurred edge on the real
+# dish recording (1024 px) spans about 7 px from floor to wall; the threshold boundary lies near its
+# middle, so 4 px inward clears the wall. Regions are also drawn from a working-scale outline, which
+# moves their edge by up to half a working pixel more inward.
+DEFAULT_MARGIN = 4.0
+
+
+# -- finding the arena ------------------------------------------------------------------------------
+
+def find_arena(gray: np.ndarray, margin: float = DEFAULT_MARGIN) -> Arena:
+    """The arena in one grey frame (uint8 [H, W]; colour and other dtypes are converted).
+
+    ``margin``: px by which every region is shrunk inside the floor's edge (the wall stays out).
+    """
+    gray = as_gray(gray)
+    return _find(_downsample(gray), gray.shape, margin)
+
+
+def _downsample(gray: np.ndarray) -> np.ndarray:
+    """The frame at working scale (long side at most WORK_SIZE px), by area averaging."""
+    H, W = gray.shape
+    scale = min(1.0, WORK_SIZE / max(H, W))
+    if scale == 1.0:
+        return gray
+    return cv2.resize(gray, (max(1, round(W * scale)), max(1, round(H * scale))), interpolation=cv2.INTER_AREA)
+
+
+def _find(small: np.ndarray, shape, margin: float) -> Arena:
+    """The arena of a frame of ``shape`` (H, W) from its working-scale version ``small``."""
+    H, W = shape
+    if min(H, W) < 16:  # too small to hold a dish and an animal: nothing to look for
+        return frame_arena((H, W), 0.0)
+    # Pixel noise (and the animals' fine detail) out: INTER_AREA has averaged 1/scale^2 pixels, a
+    # Gaussian of one working pixel averages a few more. Walls and rims are much wider than that.
+    small = cv2.GaussianBlur(small, (0, 0), 1.0)
+    sy, sx = small.shape[0] / H, small.shape[1] / W  # exact per-axis scales after rounding
+
+    threshold, bimodality = otsu_split(small)
+    if bimodality < MIN_BIMODALITY:
+        return frame_arena((H, W), bimodality)
+    bright = (small > threshold).astype(np.uint8)
+
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(bright, connectivity=8)
+    min_area = MIN_REGION_FRACTION * small.size
+    order = [i for i in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1 if stats[i, cv2.CC_STAT_AREA] >= min_area]
+    if not order:
+        return frame_arena((H, W), bimodality)
+
+    candidates = []
+    for i in order:
+        x, y, w, h = stats[i, :4]
+        filled = filled_component(labels, i, (x, y, w, h), small.shape)
+        if filled is None:
+            continue
+        candidates.append(filled)
+    if not candidates:
+        return frame_arena((H, W), bimodality)
+    areas = np.array([c["area"] for c in candidates], float)
+    largest = int(np.argmax(areas))
+    covered = np.zeros(small.shape, bool)
+    for c in candidates:
+        x, y, w, h = c["box"]
+        covered[y:y + h, x:x + w] |= c["mask"]
+    if covered.mean() >= 1.0 - MAX_OUTSIDE_FOR_FRAME:
+        big = candidates[largest]
+        if big["unclosed"] is None or not circle_beyond_frame(*big["unclosed"], small.shape):
+            return frame_arena((H, W), bimodality)
+        # a dish larger than the view: its dark corners are the outside (not closed away)
+        candidates = [candidate(*big["unclosed"])]
+        areas = np.array([candidates[0]["area"]])
+        largest = 0
+
+    wells = [c for c in candidates if c["area"] >= MIN_WELL_RATIO * areas[largest]]
+    grid = None
+    if len(wells) >= 2:
+        found = well_grid([c["centroid"] for c in wells], np.median([c["diameter"] for c in wells]))
+        if found is not None:  # numbered row by row, left to right
+            grid, rows = found
+            order = sorted(range(len(wells)), key=lambda k: (rows[k], wells[k]["centroid"][0]))
+            wells = [wells[k] for k in order]
+    if grid is None:
+        wells = [candidates[largest]]
+
+    regions = []
+    for c in wells:
+        region = region_of_component(c, small.shape, (sx, sy), (H, W), margin)
+        if region is not None:
+            regions.append(region)
+    if not regions:
+        return frame_arena((H, W), bimodality)
+    if len(regions) >= 2:
+        kind = "wells"
+    else:
+        kind = "dish" if regions[0].shape == "disc" else "tank"
+        grid = None
+    return Arena(kind, (H, W), tuple(regions), grid, float(bimodality), float(margin))
+
+
+def find_arena_in(frames, margin: float = DEFAULT_MARGIN, max_frames: int = 9) -> Arena:
+    """The arena in the pixelwise median of ``frames`` (a list of grey or colour frames; at most
+    ``max_frames`` of them, spread evenly, are used). The median keeps the still floor and walls and
+    drops animals that move, so they neither cut the floor nor count as outside."""
+    frames = list(frames)
+    if not frames:
+        raise InputError("find_arena_in needs at least one frame")
+    if len(frames) > max_frames:
+        frames = [frames[i] for i in np.linspace(0, len(frames) - 1, max_frames).round().astype(int)]
+    grays = [as_gray(f) for f in frames]
+    if any(g.shape != grays[0].shape for g in grays):
+        raise InputError("find_arena_in: the frames differ in size: "
+                         + ", ".join(sorted({f"{g.shape[1]}x{g.shape[0]}" for g in grays})))
+    # the median at working scale: the same arena as at full scale (area averaging commutes with the
+    # still floor and walls), at a fraction of the cost
+    smalls = [_downsample(g) for g in grays]
+    median = smalls[0] if len(smalls) == 1 else np.median(np.stack(smalls), axis=0).round().astype(np.uint8)
+    return _find(median, grays[0].shape, margin)
+
+
+def arena_from_include(shape, include) -> Arena:
+    """An arena of the user's regions, each one region: ``include`` is a list of rectangles
+    [x, y, w, h] (pixel centres x .. x + w - 1, as ``include`` elsewhere in SSS) and polygons
+    [[x, y], [x, y], [x, y], ...] (a single rectangle [x, y, w, h] is accepted too). Regions are
+    clipped to the frame of ``shape`` (H, W, ...)."""
+    H, W = int(shape[0]), int(shape[1])
+    if include is None or (hasattr(include, "__len__") and len(include) == 0):
+        raise InputError("include is empty: give rectangles [x, y, w, h] or polygons [[x, y], ...]")
+    items = list(include)
+    if len(items) == 4 and all(np.isscalar(v) for v in items):
+        items = [items]  # one rectangle
+    regions = []
+    for k, item in enumerate(items):
+        try:
+            points = np.asarray(item, float)
+        except (TypeError, ValueError):
+            raise InputError(f"include[{k}] = {item!r} is neither a rectangle [x, y, w, h] "
+                             "nor a polygon [[x, y], ...]") from None
+        if points.ndim == 1 and points.size == 4:
+            x, y, w, h = points
+            if w <= 0 or h <= 0:
+                raise InputError(f"include[{k}] = {item!r}: a rectangle needs positive width and height")
+            points = np.array([[x, y], [x + w - 1, y], [x + w - 1, y + h - 1], [x, y + h - 1]])
+            kind = "rect"
+        elif points.ndim == 2 and points.shape[1] == 2 and len(points) >= 3:
+            kind = "polygon"
+        else:
+            raise InputError(f"include[{k}] = {item!r} is neither a rectangle [x, y, w, h] "
+                             "nor a polygon of at least 3 points [[x, y], ...]")
+        if not np.isfinite(points).all():
+            raise InputError(f"include[{k}] = {item!r} has a coordinate that is not a number")
+        if np.abs(points).max() > 1e6:
+            raise InputError(f"include[{k}] = {item!r} lies far outside the {W}x{H} frame")
+        bbox = outline_bbox(points, (H, W))  # the part inside the frame
+        if bbox is None:
+            raise InputError(f"include[{k}] = {item!r} lies outside the {W}x{H} frame")
+        regions.append(Region(points, kind, bbox=bbox))
+    return Arena("include", (H, W), tuple(regions))
+
+
+# -- drawing ----------------------------------------------------------------------------------------
+
+_COLOURS = [(0, 200, 255), (255, 160, 0), (80, 220, 80), (255, 80, 200), (80, 80, 255), (200, 200, 0)]
+
+
+def draw_arena(image: np.ndarray, arena: Arena, dim: float = 0.5) -> np.ndarray:
+    """A BGR copy of ``image`` (grey or BGR) with the arena outlined: each region's outline in its
+    own colour and numbered, the fitted circle of a dish or well thin, and the outside darkened to
+    ``dim`` of its brightness (what the arena excludes)."""
+    out = image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    if out.dtype != np.uint8:
+        out = as_gray(out[..., 0] if out.ndim == 3 else out)
+        out = cv2.cvtColor(out, cv2.COLOR_GRAY2BGR)
+    H, W = out.shape[:2]
+    if arena.kind != "frame" and dim < 1.0:
+        outside = ~arena.mask((H, W))
+        out[outside] = (out[outside] * dim).astype(np.uint8)
+    thick = max(1, round(max(H, W) / 400))  # visible on a 1024 px preview, not crude on a 200 px one
+    for i, region in enumerate(arena.regions):
+        colour = _COLOURS[i % len(_COLOURS)]
+        cv2.polylines(out, [fixed_point(region.outline)], True, colour, thick, cv2.LINE_AA, SHIFT)
+        if region.circle is not None:
+            cx, cy, r = region.circle
+            cv2.circle(out, fixed_point(np.array([cx, cy])).tolist(), round(r * 2 ** SHIFT), colour,
+                       max(1, thick // 2), cv2.LINE_AA, SHIFT)
+        x, y, w, h = region.bbox
+        label = f"{arena.kind} {i}" if len(arena.regions) > 1 else arena.kind
+        size = 0.4 * thick
+        (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, size, thick)
+        cx, cy = x + w / 2, y + h / 2
+        org = (int(np.clip(cx - tw / 2, 0, W - tw)), int(np.clip(cy + th / 2, th, H - 1)))
+        cv2.putText(out, label, org, cv2.FONT_HERSHEY_SIMPLEX, size, colour, thick, cv2.LINE_AA)
+    return out
+
+
+# -- helpers ----------------------------------------------------------------------------------------
+
+
