@@ -27,10 +27,12 @@ Inputs:
   which get the ``skeletonize:`` block of their entries in config/config.yaml (paper_dead_trout,
   paper_hydra); WormTracer's 1500 frames are cut to ``--frames 0:300`` (said in the table).
 
-The same code does not always reproduce itself bit for bit: OpenCV 5.1's ``distanceTransform``
-(DIST_L2, DIST_MASK_PRECISE) gives one of two results ~5e-7 px apart for some masks, and a flipped
-tie can move a curve by up to a pixel on some real recordings. ``--repeat-ref`` runs the reference
-twice and shows that floor next to each input (docs/benchmarks.md).
+Releases up to a9b0238 do not reproduce themselves bit for bit: OpenCV 5.1's ``distanceTransform``
+(DIST_L2, DIST_MASK_PRECISE) gives values ~5e-7 px apart from one call to the next, and a flipped tie
+can move a curve by up to a pixel on some real recordings. ``sss.fields.distance_field`` rounds the
+squared distance since; compare against branch ``prev-deterministic`` (a9b0238 with that one fix)
+to check the restructuring of issue 16 at 1e-6 px. ``--repeat-ref`` runs the reference twice and
+shows its own floor next to each input (docs/benchmarks.md).
 """
 from __future__ import annotations
 
@@ -53,7 +55,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from release import PREVIOUS, REPO, release_src, sss_command  # noqa: E402
 
-REALDATA = Path("/work/shared/realdata")
+REALDATA = REPO.parent / "shared" / "realdata"
 SHAPES = ["straight", "arc", "s_shape", "spiral", "star"]  # sss.synth.shapes.SHAPES, in its order
 
 

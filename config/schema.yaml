@@ -101,7 +101,7 @@ $defs:
       basal_track: {type: [string, "null"]}
       track_point: {type: [string, "null"], minLength: 1}
       track_min_confidence: {type: number, minimum: 0, maximum: 1}
-      threshold: {anyOf: [{type: number, minimum: 0, maximum: 255}, {type: string, enum: [otsu, triangle, hysteresis, adaptive]}]}
+      threshold: {anyOf: [{type: number, minimum: 0, maximum: 255}, {type: string, enum: [auto, otsu, triangle, hysteresis, adaptive]}]}
       noise_sigmas: {type: number, exclusiveMinimum: 0, maximum: 50}
       adaptive_block: {type: integer, minimum: 3, maximum: 1001}
       presmooth: {type: number, minimum: 0, maximum: 20}

@@ -127,6 +127,22 @@ def test_avi_cut_in_half_is_reported_incomplete(tmp_path):
     assert_rows_hold_their_frames(result, min_ok=whole - 4)
 
 
+def test_avi_cut_in_half_runs_with_a_median_background(tmp_path):
+    """The median samples frames the container announces; it must take them from the frames the cut
+    file holds, not stop on one it announces and does not hold."""
+    path = write_mjpeg_avi(tmp_path / "v.avi", frames())
+    data = path.read_bytes()
+    path.write_bytes(data[:len(data) // 2])
+    whole = sum(e <= len(data) // 2 for _, e in frame_chunks(data))
+
+    proc = run_cli("skeletonize", path, "-o", tmp_path / "o", "--n-points", 50, "--workers", 1, "--no-progress",
+                   "--background", "median")
+    assert proc.returncode == 0, proc.stderr
+    result, params = load(tmp_path / "o")
+    assert params["complete"] is False and params["frames_decoded"] in (whole, whole + 1)
+    assert list(result["frame"][:whole]) == list(range(whole))  # a row for every frame the file holds
+
+
 def test_damaged_stretch_that_ffmpeg_skips_silently_is_reported(tmp_path):
     # FFmpeg reads this damaged mkv without a failed read, one concealed frame and then a jump of
     # 15 frames, so the frames after are numbered too low: the run must not call itself complete

@@ -19,14 +19,15 @@ def _frame_range(text: str):
 
 
 def _threshold(text: str):
-    from .segment import METHODS
+    from .params import THRESHOLDS
 
-    if text in METHODS:
+    if text in THRESHOLDS:
         return text
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a grey level or one of {', '.join(METHODS)}, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a grey level or one of {', '.join(THRESHOLDS)}, got {text!r}") \
+            from None
 
 
 def _hsv_range(values):
@@ -115,8 +116,9 @@ def add_skeleton_options(parser) -> None:
     sk.add_argument("--track-min-confidence", type=float,
                     help="track entries below this confidence count as missing (default 0.5)")
     sk.add_argument("--threshold", type=_threshold,
-                    help="grey level, otsu, triangle, hysteresis (faint parts kept) or adaptive (uneven light); "
-                         "default hysteresis")
+                    help="auto (chosen per video: hysteresis, or adaptive where it misses part of the body), "
+                         "a grey level, otsu, triangle, hysteresis (faint parts kept) or adaptive (uneven "
+                         "light); default auto")
     sk.add_argument("--noise-sigmas", type=float,
                     help="hysteresis/adaptive: noise standard deviations a faint body pixel stands out by (default 3)")
     sk.add_argument("--adaptive-block", type=int, help="adaptive: local window side, px, odd (default 51)")
@@ -190,6 +192,11 @@ def _summary(path) -> None:
         ok, frame, params = data["ok"], data["frame"], json.loads(str(data["params"]))
     print(f"{path}: {ok.shape[0]} frames x {ok.shape[1]} arm(s), {ok.mean():.1%} ok "
           f"(flagged frames and reasons in frames.csv){_decode_note(frame, params)}")
+    choice = params.get("segmentation")
+    if choice:
+        said = sum(e["misses_body"] for e in choice["evidence"])
+        print(f"threshold auto: {choice['chosen']} (the sensitive mask continues the body beyond the strict one "
+              f"on {said} of {len(choice['evidence'])} first frames with a body; params.segmentation has the evidence)")
 
 
 def _decode_note(frame, params) -> str:

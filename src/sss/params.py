@@ -18,6 +18,8 @@ IMAGE_SUFFIXES = {".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp", ".pgm"}
 
 #: grey-level methods of :func:`sss.segment.foreground` besides a fixed level
 METHODS = ("otsu", "triangle", "hysteresis", "adaptive")
+#: the values of ``threshold`` besides a grey level: a method, or "auto" (one chosen per video)
+THRESHOLDS = ("auto",) + METHODS
 
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
@@ -37,9 +39,11 @@ class SkeletonParams:
         SLEAP analysis HDF5 (see :func:`sss.io.tracks.read_track`).
     track_point : the keypoint of a DeepLabCut/SLEAP basal track (None: the file's only keypoint).
     track_min_confidence : track entries with a lower confidence count as missing.
-    threshold : grey level, "otsu", "triangle", "hysteresis" (a strict core plus every faint part
-        connected to it that stands out from the background's noise) or "adaptive" (a local threshold
-        for uneven light); see :func:`sss.segment.foreground`.
+    threshold : "auto" (hysteresis, or the adaptive threshold of a lightly blurred frame where the
+        masks say hysteresis misses part of the body, chosen on the first frames with a body:
+        :mod:`sss.segment.choose`), a grey level, "otsu", "triangle", "hysteresis" (a strict core plus
+        every faint part connected to it that stands out from the background's noise) or "adaptive"
+        (a local threshold for uneven light); see :func:`sss.segment.foreground`.
     noise_sigmas : hysteresis / adaptive: robust standard deviations of the background's noise a faint
         body pixel must stand out by (the core twice as many); also the contrast a body needs.
     adaptive_block : adaptive: side of the local window, px (odd).
@@ -93,7 +97,7 @@ class SkeletonParams:
     basal_track: str | None = None
     track_point: str | None = None
     track_min_confidence: float = 0.5
-    threshold: float | str = "hysteresis"
+    threshold: float | str = "auto"
     noise_sigmas: float = 3.0
     adaptive_block: int = 51
     presmooth: float = 0.0
@@ -140,8 +144,8 @@ class SkeletonParams:
         need(self.background in ("none", "median", "mog2") or (isinstance(self.background, str) and
              Path(self.background).suffix.lower() in IMAGE_SUFFIXES), "background",
              "must be none, median, mog2 or the path of a background image (png, tif, jpg, bmp)")
-        need(self.threshold in METHODS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
-             "threshold", f"must be {', '.join(repr(m) for m in METHODS)} or a grey level in [0, 255]")
+        need(self.threshold in THRESHOLDS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
+             "threshold", f"must be {', '.join(repr(m) for m in THRESHOLDS)} or a grey level in [0, 255]")
         # bounds: beyond them the method is meaningless or the numbers overflow (exp(alpha D))
         for name, low, high, what in BOUNDS:
             value = getattr(self, name)

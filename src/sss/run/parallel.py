@@ -57,11 +57,12 @@ def chunk_ranges(frames, workers: int):
     return list(zip(edges[:-1], edges[1:]))
 
 
-def track_parallel(source, params, ranges, outdir, background, progress, preview, fps) -> Path:
+def track_parallel(source, params, ranges, outdir, background, progress, preview, fps, notes=None) -> Path:
     """Track the chunks ``ranges`` [(start, stop), ...] in parallel and write skeleton.npz.
 
     The npz holds every frame computed, also when the run is stopped (KeyboardInterrupt) or a chunk
     fails; it then says ``complete: false`` and the interrupt or error is raised after writing it.
+    ``notes``: what else the written ``params`` record (see :func:`sss.run.sequential.track_range`).
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -83,7 +84,7 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
             return track_range(source, SkeletonParams.from_dict({**asdict(params), **_points_of(record)}),
                                record[0], stop, work / f"retry{k}", background, progress=False, preview=False)
 
-        used.update(frames=[ranges[0][0], ranges[-1][1]], workers=len(ranges), complete=False)
+        used.update(frames=[ranges[0][0], ranges[-1][1]], workers=len(ranges), complete=False, **(notes or {}))
         writer = SkeletonWriter(outdir, params.arms, params.n_points)
         try:
             complete, error, retracked = _stitch(chunks, ranges, writer, params, retrack,
@@ -91,7 +92,7 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
         except _Sequential:
             writer.close_files()
             return track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
-                               progress=progress, preview=preview, final=True)["path"]
+                               progress=progress, preview=preview, final=True, notes=notes)["path"]
         except BaseException:  # e.g. a second Ctrl-C: keep what is stitched
             writer.close(fps, used)
             raise

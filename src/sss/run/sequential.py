@@ -17,16 +17,20 @@ from ..params import SkeletonParams
 from ..segment import MedianBackground, Mog2Background
 from ..track import Tracker
 
+#: frames a median or MOG2 background is made from
+BACKGROUND_SAMPLE = 50
+
 
 def track_range(source, params, start, stop, outdir, background, progress=True, preview=True,
-                final=False, counter=None, should_stop=None):
+                final=False, counter=None, should_stop=None, notes=None):
     """Track frames [start, stop) into ``outdir``; returns a summary dict (params, records, raw, dir,
     complete, error).
 
     ``final``: write skeleton.npz, also when an error or a KeyboardInterrupt stops the run (raised
     after writing). Otherwise (a chunk of a parallel run) keep the raw curves and the records, and
     return what was computed with the exception that stopped it in ``error``. ``should_stop()`` is
-    asked before every frame: True ends the range early (``complete`` false).
+    asked before every frame: True ends the range early (``complete`` false). ``notes``: what else the
+    written ``params`` record (e.g. the automatic segmentation's choice and evidence).
     """
     from tqdm import tqdm
 
@@ -72,7 +76,8 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
     finally:
         used = asdict(params)
         used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
-                    source=str(source), complete=complete and not frames.cut_short(), **frames.report())
+                    source=str(source), complete=complete and not frames.cut_short(), **frames.report(),
+                    **(notes or {}))
         summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir),
                    "complete": complete, "error": error}
         if final:
@@ -112,17 +117,31 @@ class MaskReader:
 
 def background_model(params: SkeletonParams, source):
     """The background model of ``params.background`` (None for "none"): a median image or MOG2 primed
-    on 50 frames spread over the video, or the user's background image."""
+    on BACKGROUND_SAMPLE frames spread over the video, or the user's background image. Only frames
+    that decode are sampled: when a cut or damaged file holds fewer frames than its container says,
+    the sample is taken from the frames it does hold."""
     if params.background == "none":
         return None
     frames = open_frames(source, params.roi, params.frames, params.channel)
     if params.background not in ("median", "mog2"):
         return MedianBackground.from_file(params.background, frames.shape)
     count = min(len(frames), 10**6)
-    picks = np.unique(np.linspace(frames.start, frames.start + count - 1, 50).astype(int))
-    sample = [gray for pick in picks
-              for _, gray in open_frames(source, params.roi, (pick, pick + 1), params.channel)]
+    picks = np.unique(np.linspace(frames.start, frames.start + count - 1, BACKGROUND_SAMPLE).astype(int))
+    sample = [gray for pick in picks for gray in _decoded(source, params, pick)]
+    if len(sample) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
+        step = max(1, count // BACKGROUND_SAMPLE)
+        sample = [gray for k, (_, gray) in enumerate(frames) if k % step == 0][:BACKGROUND_SAMPLE]
+    if not sample:
+        raise InputError(f"no frame of {source} decodes, so no {params.background} background can be made")
     return MedianBackground(sample) if params.background == "median" else Mog2Background(sample)
+
+
+def _decoded(source, params, index) -> list:
+    """[frame ``index``] when it decodes, else []."""
+    try:
+        return [gray for _, gray in open_frames(source, params.roi, (index, index + 1), params.channel)]
+    except InputError:
+        return []
 
 
 def prefetch(iterable, depth: int = 8):

@@ -89,8 +89,12 @@ class Segmenter:
             if seg is not None and _inside(seg.box, window, gray.shape):
                 self.last_box = seg.box
                 return self._with_contrast(seg, image, polarity, given)
-        fg, used = self._foreground(image, bgr, given, polarity, seed, None)
-        seg = body_mask(fg, seed, min_area=min_area, hole_fraction=p.max_hole_fraction)
+        # everywhere the body may be: the frame, or the box of the include regions (whose grey levels,
+        # not those of the rest of the frame, then set the thresholds)
+        allowed = self._allowed_box(gray.shape)
+        fg, used = self._foreground(image, bgr, given, polarity, seed, allowed)
+        seg = body_mask(fg, seed, min_area=min_area, origin=allowed[:2], frame_shape=gray.shape,
+                        hole_fraction=p.max_hole_fraction)
         self.last_box = None if seg is None else seg.box
         deciding = self.polarity == "auto" and self.uses_image_threshold()
         if deciding and seg is not None:
@@ -128,6 +132,15 @@ class Segmenter:
         if allowed is not None:
             fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
         return morphology(fg, p.opening, p.closing), used
+
+    def _allowed_box(self, shape):
+        """(x0, y0, x1, y1): the bounding box of the include regions, else the whole frame."""
+        H, W = shape
+        allowed = self._regions(shape) if self.p.include else None
+        if allowed is None or not allowed.any():
+            return 0, 0, W, H
+        ys, xs = np.nonzero(allowed.any(axis=1))[0], np.nonzero(allowed.any(axis=0))[0]
+        return int(xs[0]), int(ys[0]), int(xs[-1]) + 1, int(ys[-1]) + 1
 
     def _regions(self, shape):
         if shape not in self._allowed:

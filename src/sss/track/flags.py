@@ -21,6 +21,9 @@ REASONS = {
                     "frame without it",
     "decode_failed": "the frame is in the file but cannot be decoded (the row keeps the frame's true index)",
     "mask_missing": "the external masks have no mask for this frame",
+    "body_too_short": "before the start: the body is shorter than the search radius epsilon (a speck, a body "
+                      "coming into view), so both ends would fall in one disc; the start waits for a longer body "
+                      "(give a smaller --epsilon for a body this small)",
     "basal_lost": "the basal point rule found no body pixel (or the annotated track has no entry)",
     "tip_lost": "no tip within epsilon of the previous one",
     "tip_at_search_edge": "the tip sits on the search disc's rim (the end moved farther than epsilon)",

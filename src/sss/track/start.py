@@ -8,7 +8,6 @@ from .. import backtrack as bt
 from ..errors import InputError
 from ..fields import extend_outside, travel_time
 from ..tracking import argmax_in, farthest_tips, snap_inside
-from .flags import body_length
 
 
 def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
@@ -77,10 +76,6 @@ def first_points(mask, D, offset, frame_shape, params, mode, basal, tips, guesse
         raise InputError("the body fills the first frame from edge to edge: the automatic polarity may have "
                          "taken the background for the body (is the basal point on the body?); set --polarity "
                          "dark or bright if the body really fills the frame, else a --threshold")
-    length = body_length(mask.sum(), D)
-    if mode == "end" and params.epsilon >= length:
-        raise InputError(f"epsilon = {params.epsilon:g} px is longer than the body (about {length:.0f} px in "
-                         "the first frame): both ends would fall in one search disc; give a smaller --epsilon")
     for name, point in [("basal", basal)] + [(f"tip {i + 1}", t) for i, t in enumerate([] if tips is None else tips)]:
         if point is not None and mode != "track" and snap_inside(D, point - offset, 3.0) is None:
             raise InputError(f"the {name} point ({point[0]:.1f}, {point[1]:.1f}) is outside the body in the "

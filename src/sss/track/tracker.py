@@ -9,12 +9,17 @@ import numpy as np
 
 from .. import backtrack as bt
 from ..errors import InputError
+from ..params import SkeletonParams
 from ..fields import distance_field, extend_outside, travel_time
-from ..segment import Segmenter
+from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, smooth_curve
 from .result import FrameResult, flagged_result
+
+DEFAULT_EPSILON = SkeletonParams.epsilon
+#: frames in a row with a body shorter than the user's epsilon before that is an error
+TOO_SHORT_FRAMES = 3
 from .start import first_points, restart_ends
 
 
@@ -29,7 +34,7 @@ class Tracker:
         self.p = params
         self.mode = params.resolved_mode()
         self.track = track
-        self.segmenter = Segmenter(params, background)
+        self.segmenter = make_segmenter(params, background)
         self.basal = None if params.basal is None else np.asarray(params.basal, float)
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
         self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
@@ -38,6 +43,7 @@ class Tracker:
         self.start_points = None
         self.last_curve = None  # mode "end": the previous frame's curve, when it was good
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
+        self.too_short = 0      # frames with a body shorter than epsilon before the start
 
     @property
     def polarity(self) -> str:
@@ -62,6 +68,8 @@ class Tracker:
         offset = np.array(seg.box[:2], float)
         mask, D = seg.mask, distance_field(seg.mask)
         if self.start_points is None:
+            if self.mode == "end" and p.epsilon >= flags.body_length(mask.sum(), D):
+                return self._too_short(seg, flags.body_length(mask.sum(), D))
             self._start(mask, D, offset, gray.shape, index)
         before = self.basal.copy(), self.tips.copy()
         source = self._basal_source(mask, D, offset, index)
@@ -89,10 +97,8 @@ class Tracker:
             tips = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
             result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset)
             ends = [(-1,)] * p.arms
-        if not (p.threshold == "hysteresis" and self.segmenter.uses_image_threshold()):
-            # a hysteresis of the frame itself already holds what the lenient reference connects
-            flags.faint_extensions(result, gray, seg, ends, p.max_extension,
-                                   self.segmenter.frame_polarity(gray, seed), p.noise_sigmas)
+        flags.faint_extensions(result, gray, seg, ends, p.max_extension, self.segmenter.frame_polarity(gray, seed),
+                               self.segmenter.p.noise_sigmas)
         self._update(result)
         return result
 
@@ -112,6 +118,17 @@ class Tracker:
         if anchor is not None:
             self.anchor = anchor
         self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
+
+    def _too_short(self, seg, length: float) -> FrameResult:
+        """No start on a body shorter than epsilon (a speck, a body coming into view): both its ends
+        would fall in one search disc. Flagged, and the start waits; with an epsilon the user set,
+        TOO_SHORT_FRAMES such frames in a row mean the body is known and epsilon is wrong for it."""
+        self.too_short += 1
+        if self.p.epsilon != DEFAULT_EPSILON and self.too_short >= TOO_SHORT_FRAMES:
+            raise InputError(f"epsilon = {self.p.epsilon:g} px is longer than the body (about {length:.0f} px in "
+                             f"{self.too_short} frames): both ends would fall in one search disc; give a smaller "
+                             "--epsilon")
+        return self.flagged(["body_too_short"], seg)
 
     def _restart(self, mask, D, offset):
         """Mode "end": both ends found afresh (:func:`sss.track.start.restart_ends`); the source in box

@@ -1,0 +1,198 @@
+"""``threshold: auto``: the segmentation that holds the whole body, chosen per video from the masks.
+
+Two candidates: the strict one (``hysteresis``: a core and its faint parts above the background's
+noise, which keeps edges tight) and a sensitive one (``adaptive`` on a lightly blurred frame at half
+the noise sigmas: a local threshold that joins a grainy, transparent tail). On each of the first
+frames with a body both masks are made, and the sensitive one is evidence that the strict one misses
+part of the body when
+
+1. it contains the strict mask (at least CONTAINED of its pixels),
+2. it continues the body beyond an end of the strict mask's longest path, along the body (the
+   geodesic reach past that end is more than ``max_extension`` of the strict body's length), and
+3. what it adds stands out from the background around it by at least EXTENSION_SIGMAS robust
+   standard deviations of that background's noise, on the sensitive candidate's own blurred frame
+   (a tail, not a halo of noise).
+
+The sensitive segmentation is chosen when the strict mask misses part of the body on a quarter of the
+decision frames (and on two of them); else the strict one. The
+choice depends only on what the masks say about the body, never on how many frames end up flagged,
+and ``sss inspect`` marks the row this rule picks, so the sheet and the run never disagree.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+import cv2
+import numpy as np
+
+from ..fields import distance_field, travel_time
+from ..tracking import argmax_in
+from .levels import body_bright, local_background, robust_stats
+from .segmenter import Segmenter
+
+#: the strict mask must lie inside the sensitive one for this fraction of its pixels
+CONTAINED = 0.8
+#: what the sensitive mask adds must stand out from the background by this many noise sigmas
+EXTENSION_SIGMAS = 2.0
+#: blur, px, of the sensitive candidate (joins a dithered or grainy faint tail)
+SENSITIVE_PRESMOOTH = 1.5
+#: frames with a body the decision is made on, every DECISION_STEP-th frame of the first DECISION_WINDOW
+#: (neighbouring frames of a fast camera are nearly the same picture)
+DECISION_FRAMES = 8
+DECISION_STEP = 5
+DECISION_WINDOW = 80
+#: the sensitive candidate is chosen when the strict mask misses part of the body on at least this
+#: fraction of the decision frames, and on two of them (one for a single image): a tail that a strict
+#: threshold keeps on some frames and loses on others is a tail it cannot be trusted with
+MIN_MISSING = 0.25
+
+
+def candidates(params) -> dict:
+    """{name: SkeletonParams} of the two candidates for ``params`` (whose threshold is "auto")."""
+    return {"hysteresis": replace(params, threshold="hysteresis"),
+            "adaptive": replace(params, threshold="adaptive", presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH),
+                                noise_sigmas=params.noise_sigmas / 2)}
+
+
+@dataclass
+class Evidence:
+    """What the two masks of one frame say: the strict body's geodesic length, how far the sensitive
+    mask reaches beyond its ends (px), the fraction of the strict mask inside the sensitive one, and
+    the contrast of what the sensitive mask adds, in noise sigmas."""
+
+    frame: int
+    strict_length: float
+    reach_beyond: float
+    contained: float
+    extension_sigmas: float
+    misses_body: bool
+
+    def summary(self) -> dict:
+        return {k: (round(v, 2) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Evidence | None:
+    """The evidence of one frame (grey or BGR), or None when the strict segmentation finds no body
+    that stands out (a blank frame, a speck)."""
+    cands = candidates(params)
+    strict_seg = Segmenter(cands["hysteresis"], background)
+    gray, bgr = strict_seg.grey(frame)
+    strict = strict_seg.segment(gray, bgr)
+    if strict is None or strict.low_contrast:
+        return None
+    S = _in_frame(strict, gray.shape)
+    D = distance_field(S)
+    deepest = argmax_in(D, S)
+    sensitive_seg = Segmenter(cands["adaptive"], background)
+    smooth, sbgr = sensitive_seg.grey(frame)
+    sensitive = sensitive_seg.segment(smooth, sbgr, seed=deepest)
+    if sensitive is None:
+        return Evidence(index, _longest_path(S)[0], 0.0, 0.0, 0.0, False)
+    A = _in_frame(sensitive, gray.shape) | S
+    contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
+    length, end_a, end_b = _longest_path(S)
+    reach = _reach_beyond(A, end_a, end_b)
+    sigmas = _extension_sigmas(smooth, S, A, strict_seg.polarity)
+    misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
+    return Evidence(index, length, reach, contained, sigmas, bool(misses))
+
+
+def choose(params, evidence: list[Evidence]) -> tuple:
+    """(the chosen SkeletonParams, a record of the choice and its evidence for ``params``)."""
+    missing = sum(e.misses_body for e in evidence)
+    name = "adaptive" if missing and missing >= max(min(2, len(evidence)), MIN_MISSING * len(evidence)) \
+        else "hysteresis"
+    record = {"chosen": name, "frames": [e.frame for e in evidence],
+              "evidence": [e.summary() for e in evidence],
+              "rule": "sensitive mask contains the strict one and continues the body beyond an end by more than "
+                      f"max_extension, at >= {EXTENSION_SIGMAS:g} noise sigmas, on >= {MIN_MISSING:.0%} of the "
+                      "decision frames (and two)"}
+    return candidates(params)[name], record
+
+
+def _in_frame(seg, shape) -> np.ndarray:
+    """The mask of ``seg`` as a bool array the size of the frame."""
+    out = np.zeros(shape, bool)
+    x0, y0, x1, y1 = seg.box
+    out[y0:y1, x0:x1] = seg.mask
+    return out
+
+
+def _crop(mask, *others, grow: int = 4):
+    """``mask`` and ``others`` cropped to the mask's box plus ``grow`` px, and the box's corner (x, y)."""
+    ys, xs = np.nonzero(mask)
+    H, W = mask.shape
+    y0, y1 = max(ys.min() - grow, 0), min(ys.max() + grow + 1, H)
+    x0, x1 = max(xs.min() - grow, 0), min(xs.max() + grow + 1, W)
+    return [a[y0:y1, x0:x1] for a in (mask,) + others], np.array([x0, y0], float)
+
+
+def _longest_path(mask) -> tuple[float, np.ndarray, np.ndarray]:
+    """(geodesic length px, end a, end b (x, y) in frame px) of the longest path through ``mask``:
+    the farthest point (at unit speed) from the deepest point, and the farthest point from that."""
+    (m,), corner = _crop(mask)
+    D = distance_field(m)
+    end_a = argmax_in(travel_time(m, D, argmax_in(D, m), 0.0), m)
+    T = travel_time(m, D, end_a, 0.0)
+    end_b = argmax_in(T, m)
+    return float(np.nanmax(T)), end_a + corner, end_b + corner
+
+
+def _reach_beyond(A, end_a, end_b) -> float:
+    """How far (px, geodesically, inside ``A``) the mask reaches beyond either end of the strict
+    body's longest path a-b: from a, the farthest point of A less the way to b; and the same from b."""
+    (m,), corner = _crop(A)
+    D = distance_field(m)
+    reach = 0.0
+    for start, other in ((end_a, end_b), (end_b, end_a)):
+        T = travel_time(m, D, start - corner, 0.0)
+        x, y = np.clip(np.round(other - corner).astype(int), 0, np.array(m.shape[::-1]) - 1)
+        if np.isfinite(T[y, x]):
+            reach = max(reach, float(np.nanmax(T)) - float(T[y, x]))
+    return reach
+
+
+def _extension_sigmas(smooth, S, A, polarity) -> float:
+    """Contrast of what A adds to S (away from S's edge) over the local background, in robust standard
+    deviations of the background's noise around A, on the grey frame ``smooth`` (the body made
+    bright; the background follows uneven light: :func:`sss.segment.levels.local_background`)."""
+    (s, a, image), _ = _crop(S, A, smooth, grow=16)
+    bright = body_bright(image, polarity if polarity in ("dark", "bright") else "dark", 0.5).astype(np.float32)
+    near_a = cv2.dilate(a.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
+    added = a & ~cv2.dilate(s.view(np.uint8), np.ones((9, 9), np.uint8)).view(bool)
+    ring = cv2.dilate(a.view(np.uint8), np.ones((17, 17), np.uint8)).view(bool) & ~near_a
+    if added.sum() < 5 or ring.sum() < 16:
+        return 0.0
+    level, _ = robust_stats(bright, ring)
+    residual = bright - local_background(bright, near_a, level, scale=8.0)
+    noise_level, noise = robust_stats(residual, ring)
+    return float((np.median(residual[added]) - noise_level) / noise)
+
+
+class AutoSegmenter:
+    """A :class:`Segmenter` for ``threshold: auto`` used frame by frame (the Python API; the video
+    driver decides on several frames before it starts, :func:`sss.run.driver.resolve_threshold`):
+    the strict candidate until the first frame with a body, the choice of that frame's evidence
+    from then on. ``choice`` is the record of :func:`choose` (None while undecided)."""
+
+    def __init__(self, params, background=None):
+        self.auto_params, self.background = params, background
+        self.inner = Segmenter(candidates(params)["hysteresis"], background)
+        self.choice, self.seen = None, 0
+
+    def __getattr__(self, name):  # everything else is the chosen segmenter's
+        return getattr(self.inner, name)
+
+    def grey(self, frame: np.ndarray):
+        if self.choice is None:
+            evidence = frame_evidence(frame, self.seen, self.auto_params, self.background)
+            if evidence is not None:
+                chosen, self.choice = choose(self.auto_params, [evidence])
+                self.inner = Segmenter(chosen, self.background)
+        self.seen += 1
+        return self.inner.grey(frame)
+
+
+def make_segmenter(params, background=None):
+    """The segmenter of ``params``: :class:`AutoSegmenter` for ``threshold: auto``, else a :class:`Segmenter`."""
+    return AutoSegmenter(params, background) if params.threshold == "auto" else Segmenter(params, background)
