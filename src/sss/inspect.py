@@ -8,7 +8,11 @@ start points are given), drawn like ``preview.png``: the mask outline, the ends 
 method and the frame's quality flags. What a cell shows is what ``sss skeletonize`` with that row's
 settings does when that frame is the first of a run.
 
-The recommendation (the sheet's top line), a simple rule over the cells:
+The recommendation (the sheet's top line). With the default ``threshold: auto`` it is the row the
+run itself will use: :func:`sss.run.driver.resolve_threshold` decides on the video's first frames with
+a body, by the rule of :mod:`sss.segment.choose` (the ``hysteresis`` and ``adaptive`` rows carry the
+two candidates' exact settings), so the sheet and the run never disagree. With ``--thresholds`` or a
+threshold given, a simple rule over the cells:
 
 1. the row with the most good cells: unflagged (every arm ok) and not ``short``, i.e. its curve is
    at least SHORT (75 %) of the median curve length of the rows on that frame (rows whose mask is
@@ -21,7 +25,7 @@ The recommendation (the sheet's top line), a simple rule over the cells:
    or ``low_contrast`` (it found noise, not a body) goes behind;
 3. then the longer median curve length of the good cells, lengths within LENGTH_TIE (5 %) of
    the longest counting as equal;
-4. then the library's default (``hysteresis``) first, then the order of the rows.
+4. then ``hysteresis`` (the automatic choice's strict candidate) first, then the order of the rows.
 
 No row with a good cell: no recommendation, the flags say what to change.
 """
@@ -40,8 +44,10 @@ from .io.tracks import read_track
 from .io.video import open_frames
 from .params import SkeletonParams
 from .plots.preview import draw_skeleton
+from .run.driver import resolve_threshold
 from .run.sequential import background_model, frame_channel
 from .segment import METHODS
+from .segment.choose import candidates
 from .track import FrameResult, Tracker
 
 #: frames spread over the video (columns of the sheet)
@@ -133,6 +139,12 @@ def inspect_rows(params: SkeletonParams, n_frames: int, thresholds=None) -> list
     if thresholds:
         return [Row(f"threshold {_format(t)}", {"threshold": t}) for t in dict.fromkeys(thresholds)]
     rows = [Row(method, {"threshold": method, "background": "none"}) for method in METHODS]
+    if params.threshold == "auto":  # the candidates of the automatic choice, as the run would use them
+        for row in rows:
+            if row.label in candidates(params):
+                chosen = candidates(params)[row.label]
+                row.overrides.update(threshold=chosen.threshold, presmooth=chosen.presmooth,
+                                     noise_sigmas=chosen.noise_sigmas)
     background = params.background if params.background != "none" else \
         "median" if n_frames >= MIN_MEDIAN_FRAMES else None
     if background is not None:
@@ -277,8 +289,8 @@ def mark_short(cells: dict[str, list[Cell]]) -> dict[str, list[Cell]]:
 def recommend(cells: dict[str, list[Cell]], rows: list[Row], default=None) -> tuple[Row | None, str]:
     """(the recommended row, one line naming its settings and why) by the rule of the module
     docstring; ``cells`` maps each row's label to its cells; ``default`` is the library's default
-    threshold (rule 4; None: SkeletonParams' own)."""
-    default = SkeletonParams.threshold if default is None else default
+    threshold (rule 4; None: hysteresis, the strict candidate of the automatic choice)."""
+    default = "hysteresis" if default is None else default
 
     def median_length(row):
         lengths = [c.length for c in cells[row.label] if c.good]
@@ -302,6 +314,17 @@ def recommend(cells: dict[str, list[Cell]], rows: list[Row], default=None) -> tu
     return first, (f"recommended: {first.settings() or '(the options given)'}  ({best_count}/{n} frames ok, "
                    f"median curve {median_length(first):.0f} px; rule: most frames ok and not short, then no "
                    f"faint_extension/low_contrast, then the longer curve, then the default)")
+
+
+def recommend_auto(source, params: SkeletonParams, rows: list[Row]) -> tuple[Row, str]:
+    """(the row ``threshold: auto`` runs with, one line naming it and why): the run's own choice."""
+    chosen, notes = resolve_threshold(source, params, background_model(params, source))
+    record = notes["segmentation"]
+    row = next(r for r in rows if r.label == record["chosen"])
+    said = sum(e["misses_body"] for e in record["evidence"])
+    return row, (f"recommended: the default (--threshold auto), which runs {row.settings()}  (the sensitive mask "
+                 f"continues the body beyond the strict one on {said} of {len(record['evidence'])} first frames "
+                 "with a body)")
 
 
 # -- the whole command --------------------------------------------------------------------------
@@ -343,7 +366,8 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
         cells[row.label] = [Cell(row.label, i, run_cell(frame, i, used, background, track, masks.get(i)))
                             for i, frame in sampled]
     cells = mark_short(cells)
-    best, line = recommend(cells, rows)
+    best, line = recommend(cells, rows) if thresholds or params.threshold != "auto" else \
+        recommend_auto(source, params, rows)
     crops = [zoom_box(column, frame.shape) if zoom else None
              for (_, frame), column in zip(sampled, zip(*cells.values()))]
     tiles = [[draw_cell(frame, cell, cell_size, crop) for (_, frame), cell, crop in
