@@ -63,6 +63,9 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--workers", type=int, default=None,
                     help="parallel processes for long videos (default: the CPU cores available, at most 4)")
     sk.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    sk.add_argument("--corrections", metavar="FILE",
+                    help="YAML corrections to apply: flip: [a, b], restart: {frame: N, basal: [x, y], tips: "
+                         "[[x, y], ...]}, drop: [a, b] (README, Correcting a run; sss review writes them)")
 
     sy = sub.add_parser("synth", help="generate a synthetic case study with ground truth")
     sy.add_argument("case", help="dead_trout, brittle_star, hydra, soft_arm or stereo_arm")
@@ -177,7 +180,14 @@ def _skeletonize(args) -> None:
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be 1 or more (1: no parallel processes), got {args.workers}")
     workers = args.workers if args.workers is not None else min(4, len(os.sched_getaffinity(0)))
-    path = skeletonize_video(args.input, args.outdir, params, progress=not args.no_progress, workers=workers)
+    if args.corrections:
+        from .run import skeletonize_corrected
+        from .track.corrections import load_corrections
+
+        path = skeletonize_corrected(args.input, args.outdir, params, load_corrections(args.corrections),
+                                     progress=not args.no_progress, workers=workers)
+    else:
+        path = skeletonize_video(args.input, args.outdir, params, progress=not args.no_progress, workers=workers)
     _summary(path)
 
 

@@ -52,6 +52,8 @@ REASONS = {
     "start_failed": "`sss inspect` only: the tracker refused to start on this frame (no body, a point off it)",
     "chunk_unmatched": "a parallel run was stopped before this chunk's arms could be matched to the "
                        "previous chunk's",
+    "dropped_by_user": "the frame lies in a `drop:` range of the run's corrections (`--corrections`); its "
+                       "curves are NaN",
 }
 
 #: reasons that mean an end was lost, not just that the frame looks unusual
