@@ -96,6 +96,18 @@ def _parser() -> argparse.ArgumentParser:
     ins.add_argument("--zoom", action="store_true", help="show in each column only the part of the frame "
                                                          "that holds the bodies found (small animals)")
 
+    rv = sub.add_parser("review", help="a sheet per stretch of a run to look at, with the corrections that fix it",
+                        description="Find the stretches of a run a user should look at (flagged runs, jumps, "
+                                    "contacts, swapped head and tail) and write one PNG each (frames before, in "
+                                    "and after, curves drawn, the corrections line that fixes it), index.md, "
+                                    "index.csv and corrections.yaml into OUTDIR/review (or -o).")
+    rv.add_argument("run", metavar="OUTDIR", help="the output folder of sss skeletonize (skeleton.npz, frames.csv)")
+    rv.add_argument("-o", "--outdir", default=None, help="where to write the review (default OUTDIR/review)")
+    rv.add_argument("--video", help="the video, if not where skeleton.npz params['source'] says")
+    rv.add_argument("--limit", type=int, default=20, help="stretches drawn, the longest (default 20)")
+    rv.add_argument("--gap", type=int, default=2, help="flagged runs at most this many frames apart are one "
+                                                       "stretch (default 2)")
+
     st = sub.add_parser("stereo", help="3D skeletons from a front and a side view")
     st.add_argument("front", help="sss skeletonize output of the front camera")
     st.add_argument("side", help="sss skeletonize output of the side camera")
@@ -281,6 +293,10 @@ def main(argv=None) -> int:
             png, table, _, line = inspect_video(args.input, args.outdir, skeleton_params(args), args.thresholds,
                                                 args.columns, args.cell_size, args.zoom)
             print(f"{line}\nwrote {png} and {table}")
+        elif args.command == "review":
+            from .review import review
+            index = review(args.run, args.outdir, args.limit, args.video, args.gap)
+            print(f"wrote {index}")
         elif args.command == "stereo":
             from .stereo import run
             run(args.front, args.side, args.outdir, n_points=args.n_points)
