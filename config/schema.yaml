@@ -198,6 +198,18 @@ $defs:
     properties:
       source: {$ref: "#/$defs/source"}
       skeletonize: {$ref: "#/$defs/skeletonize", default: {}}
+      corrections:
+        description: >
+          the user's corrections of the skeleton (README, Correcting a run): the path of a YAML file
+          (the skeleton reruns when it changes), or the entries inline - a list of flip: [a, b]
+          (swap head and tail on frames a..b, one arm), restart: {frame: N, basal: [x, y],
+          tips: [[x, y], ...]} (track on from these points from frame N), drop: [a, b] (frames a..b
+          flagged dropped_by_user); results/<case>/review/corrections.yaml proposes them
+        anyOf:
+          - {type: string}
+          - {type: array, items: {type: object, minProperties: 1, maxProperties: 1}}
+          - {type: object}
+          - {type: "null"}
       threads:
         type: integer
         minimum: 1

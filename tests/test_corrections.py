@@ -142,3 +142,18 @@ def test_command_line(video, tmp_path, capsys):
     assert not (tmp_path / "out2" / "skeleton.npz").exists()
     with pytest.raises(InputError, match="cannot be read"):
         load_corrections(tmp_path / "missing.yaml")
+
+
+def test_the_workflow_config_check_names_the_case(tmp_path):
+    from sss.workflow.config import corrections_errors
+
+    (tmp_path / "c.yaml").write_text("- restart: {frame: 5, basal: [1, 2]}\n")
+    case = {"source": {"video": "v.mp4"}, "corrections": "c.yaml"}
+    assert corrections_errors("cases.worm", case, PARAMS, 30, [tmp_path]) == [
+        "cases.worm.corrections, entry 1 (restart: {'frame': 5, 'basal': [1, 2]}): missing 'tips'; a restart has "
+        "frame, basal and tips"]
+    inline = {"source": {"video": "v.mp4"}, "corrections": [{"drop": [28, 31]}]}
+    assert corrections_errors("cases.worm", inline, PARAMS, 30, [tmp_path]) == [
+        "cases.worm.corrections: drop: [28, 31]: frame 31 is outside the run's frames 0..29"]
+    assert corrections_errors("cases.worm", {**case, "corrections": "nope.yaml"}, PARAMS, 30, [tmp_path])[0] \
+        .startswith("cases.worm.corrections = 'nope.yaml': file not found")

@@ -71,6 +71,19 @@ def source_input(case, view=""):
     return {"meta": f"{data_dir(case, view)}/meta.json"}
 
 
+def corrections_input(case, view=""):
+    """{"corrections": the case's corrections file} when config ``corrections:`` names a file (an
+    input, so the skeleton reruns when it changes); inline entries reach the rule as a param."""
+    given = CASES[case].get("corrections")
+    if not isinstance(given, str) or view:
+        return {}
+    return {"corrections": str(next((p / given for p in SEARCH if (p / given).exists()), given))}
+
+
+def review_of(case, view=""):
+    return f"{R}/{case}/review{view}"
+
+
 def skeleton_of(case, view=""):
     return f"{R}/{case}/skeleton{view}/skeleton.npz"
 
@@ -100,6 +113,7 @@ def all_outputs():
     for case in CASES:
         out += [f"{R}/{case}/overlay.mp4"] + case_figures(case)
         out += [f"{R}/{case}/skeleton{v}/frames.csv" for v in views(case)]
+        out += [review_of(case, v) for v in views(case)]  # the review sheets (skeleton.smk)
         if case in STEREO:
             out.append(f"{R}/{case}/stereo/error.csv")
         if CASES[case].get("agreement"):  # workflow/rules/paper.smk

@@ -5,7 +5,7 @@
 
 rule skeletonize:
     input:
-        unpack(lambda w: source_input(w.case, w.view)),
+        unpack(lambda w: {**source_input(w.case, w.view), **corrections_input(w.case, w.view)}),
     output:
         npz=f"{R}/{{case}}/skeleton{{view}}/skeleton.npz",
         csv=f"{R}/{{case}}/skeleton{{view}}/frames.csv",
@@ -13,6 +13,8 @@ rule skeletonize:
     params:
         overrides=case_param("skeletonize"),
         search=[str(p) for p in SEARCH],
+        corrections=lambda w: None if isinstance(CASES[w.case].get("corrections"), str) or w.view
+        else _sorted(CASES[w.case].get("corrections")),
     wildcard_constraints:
         case=_alt([c for c in CASES if c not in TEMP]),
     threads: lambda w: CASES[w.case]["threads"]
@@ -30,7 +32,7 @@ rule skeletonize:
 use rule skeletonize as skeletonize_full with:
     priority: 10  # the long pole of a full run (the soft arm): start it as soon as its video exists
     input:
-        unpack(lambda w: source_input(w.case)),
+        unpack(lambda w: {**source_input(w.case), **corrections_input(w.case)}),
     output:
         npz=temp(f"{R}/{{case}}/skeleton/skeleton_full.npz"),
         csv=f"{R}/{{case}}/skeleton/frames.csv",
@@ -82,3 +84,30 @@ rule overlay:
         mem_mb=1000,
     script:
         "../scripts/overlay.py"
+
+
+# The review sheets (sss review): one PNG per stretch to look at (at most 20, the longest), with the
+# corrections line that fixes it; index.md and corrections.yaml list them. Linked from the report.
+rule review:
+    input:
+        unpack(lambda w: {"skeleton": skeleton_of(w.case, w.view),
+                          "frames": f"{R}/{w.case}/skeleton{w.view}/frames.csv",
+                          **source_input(w.case, w.view)}),
+    output:
+        report(
+            directory(f"{R}/{{case}}/review{{view}}"),
+            patterns=["{name}.png"],
+            caption="../report/review.rst",
+            category="Review",
+            subcategory="{case}",
+        ),
+    params:
+        limit=20,
+    log:
+        f"{R}/logs/review/{{case}}{{view}}.log",
+    benchmark:
+        f"{R}/benchmarks/review/{{case}}{{view}}.tsv"
+    resources:
+        mem_mb=1000,
+    script:
+        "../scripts/review.py"

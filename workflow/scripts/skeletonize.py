@@ -1,9 +1,11 @@
-"""Skeletonize a case's video (sss.run.skeletonize_video) with its resolved parameters."""
+"""Skeletonize a case's video (sss.run.skeletonize_video) with its resolved parameters, and the
+case's corrections (a file given as an input, or inline entries as a param) when it has some."""
 import json
 from pathlib import Path
 
 from sss.io.skeleton_file import source_video
-from sss.run import skeletonize_video
+from sss.run import skeletonize_corrected, skeletonize_video
+from sss.track.corrections import load_corrections
 from sss.workflow.config import log_to, skeleton_params
 
 with log_to(snakemake.log[0]) as log:
@@ -13,8 +15,14 @@ with log_to(snakemake.log[0]) as log:
                              snakemake.params.search)
     video = source_video(snakemake.input.get("video") or meta)
     out = Path(snakemake.output.npz)
-    log.info("skeletonizing %s with %s", video, params)
-    written = skeletonize_video(video, out.parent, params, progress=False, workers=snakemake.threads)
+    corrections = load_corrections(snakemake.input.get("corrections") or snakemake.params.get("corrections"),
+                                   origin=f"cases.{snakemake.wildcards.case}.corrections")
+    log.info("skeletonizing %s with %s%s", video, params, f" and {corrections.entries()}" if corrections else "")
+    if corrections:
+        written = skeletonize_corrected(video, out.parent, params, corrections, progress=False,
+                                        workers=snakemake.threads)
+    else:
+        written = skeletonize_video(video, out.parent, params, progress=False, workers=snakemake.threads)
     if written != out:
         written.replace(out)
     log.info("wrote %s", out)

@@ -32,15 +32,21 @@ class open_source:
                     self.path = candidate
                     break
 
-    def frame(self, index: int):
+    def frames(self, indices, span: int = 200) -> list:
+        """The frames ``indices`` (sorted), read in one pass when they lie within ``span`` frames
+        (a GIF or a stream seeks slowly), else one by one."""
         if self.path is None:
-            return None
+            return [None] * len(indices)
+        ranges = [(indices[0], indices[-1] + 1)] if indices[-1] - indices[0] < span else \
+            [(k, k + 1) for k in indices]
+        got = {}
         try:
-            for _, gray in open_frames(self.path, self.roi, (index, index + 1), self.channel):
-                return gray
+            for a, b in ranges:
+                got.update((k, gray) for k, gray in open_frames(self.path, self.roi, (a, b), self.channel)
+                           if k in indices)
         except (InputError, OSError, ValueError):
-            return None
-        return None
+            pass
+        return [got.get(k) for k in indices]
 
 
 def shown_rows(first: int, last: int, n: int, around: int = 2, inside: int = 4) -> list[int]:
@@ -56,7 +62,7 @@ def draw_stretch(path, run, stretch, number: int, source, outdir) -> None:
     rows = shown_rows(stretch.first, stretch.last, len(run.frame))
     points = open_points(Path(outdir) / "skeleton.npz")
     curves = np.asarray(points[rows]) if len(points) else np.zeros((0,) + tuple(points.shape[1:]), np.float32)
-    frames = [source.frame(int(run.frame[r])) for r in rows]
+    frames = source.frames([int(run.frame[r]) for r in rows])
     box = _box(curves, run.basal[rows], run.tips[rows], frames)
     cells = [_cell(frames[i], run, r, curves[i], box, stretch) for i, r in enumerate(rows)]
     while len(cells) % COLUMNS:

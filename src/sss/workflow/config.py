@@ -76,7 +76,9 @@ def check_config(config: dict, search_dirs) -> list[str]:
         if "memory" in case and "video" in source and "input" not in source:
             errors.append(f"{key}.memory needs source.input (CSV frame,u) for a video source")
         if not missing:
-            errors += _case_rule_errors(key, case, params, frame_count(source, search_dirs))
+            n_frames = frame_count(source, search_dirs)
+            errors += _case_rule_errors(key, case, params, n_frames)
+            errors += corrections_errors(key, case, params, n_frames, search_dirs)
         if "video" not in source or missing:
             continue
         size = _frame_size(find_file(source["video"], search_dirs))
@@ -213,6 +215,31 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
     if case.get("export") and source.get("synth") == "stereo_arm":
         out.append(f"{key}.export: a two-camera case has two skeletons; export each view with sss export")
     return out
+
+
+def corrections_errors(key: str, case: dict, params: SkeletonParams, n_frames: int | None, search_dirs) -> list[str]:
+    """The problem of a case's ``corrections:`` (a file or inline entries), if any: a file not found,
+    an entry that does not parse, a frame beyond the case's frames, a restart's tips against its arms."""
+    from ..track.corrections import load_corrections
+
+    given = case.get("corrections")
+    if given is None:
+        return []
+    if case["source"].get("synth") == "stereo_arm":
+        return [f"{key}.corrections: a two-camera case has two skeletons; correct each view with sss skeletonize"]
+    if isinstance(given, str):
+        found = find_file(given, search_dirs)
+        if found is None:
+            return [f"{key}.corrections = {given!r}: file not found (looked in {', '.join(map(str, search_dirs))})"]
+        given = found
+    try:
+        corrections = load_corrections(given, origin=f"{key}.corrections")
+        start, stop = params.frames or (None, None)
+        stop = n_frames if stop is None else (stop if n_frames is None else min(stop, n_frames))
+        corrections.check_run(params.arms, start or 0, stop)
+    except InputError as exc:
+        return [str(exc)]
+    return []
 
 
 def skeleton_params(suggested: dict | None, overrides: dict | None, data_dir=None,
