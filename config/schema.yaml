@@ -131,6 +131,10 @@ $defs:
       stop_distance: {type: number, exclusiveMinimum: 0, maximum: 100}
       fmm_order: {type: integer, enum: [1, 2]}
       refine_ends: {type: boolean}
+      animals: {anyOf: [{type: integer, minimum: 1, maximum: 1000}, {type: string, enum: [auto]}],
+                description: "animals in the frame (each with `arms` curves), or auto (counted on the first frames)"}
+      arena: {type: string, enum: [auto, find, none],
+              description: "the dish, wells or tank: auto (found for several animals), find (always), none"}
 
   memory:
     type: object

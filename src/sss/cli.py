@@ -29,6 +29,15 @@ def _threshold(text: str):
         raise argparse.ArgumentTypeError(f"expected a grey level or one of {', '.join(METHODS)}, got {text!r}") from None
 
 
+def _animals(text: str):
+    if text == "auto":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of animals or auto, got {text!r}") from None
+
+
 def _hsv_range(values):
     """[h, s, v, h, s, v] -> {"lower": [h, s, v], "upper": [h, s, v]}."""
     return None if values is None else {"lower": values[:3], "upper": values[3:]}
@@ -148,6 +157,10 @@ def add_skeleton_options(parser) -> None:
                     help="region of interest, px; every coordinate in and out (--basal, --tip, the basal track, "
                          "regions, skeleton.npz, frames.csv) is then relative to its top-left corner (X, Y)")
     sk.add_argument("--channel", choices=["gray", "blue", "green", "red"])
+    sk.add_argument("--animals", type=_animals,
+                    help="number of animals (each with --arms curves), or auto: counted on the first frames (default 1)")
+    sk.add_argument("--arena", choices=["auto", "find", "none"],
+                    help="the dish, wells or tank the animals live in: auto (found for several animals), find, none")
 
 
 def skeleton_params(args):
@@ -166,6 +179,7 @@ def skeleton_params(args):
         "masks": args.masks, "alpha": args.alpha, "delta": args.delta, "smooth": args.smooth,
         "smooth_ends": args.smooth_ends, "n_points": args.n_points, "epsilon": args.epsilon,
         "frames": args.frames, "roi": tuple(args.roi) if args.roi else None, "channel": args.channel,
+        "animals": getattr(args, "animals", None), "arena": getattr(args, "arena", None),
     }
     return SkeletonParams.from_dict({k: v for k, v in given.items() if v is not None})
 
@@ -188,7 +202,8 @@ def _summary(path) -> None:
 
     with np.load(path) as data:
         ok, frame, params = data["ok"], data["frame"], json.loads(str(data["params"]))
-    print(f"{path}: {ok.shape[0]} frames x {ok.shape[1]} arm(s), {ok.mean():.1%} ok "
+    animals = f"{ok.shape[1]} animal(s) x {ok.shape[2]} arm(s)" if ok.ndim == 3 else f"{ok.shape[1]} arm(s)"
+    print(f"{path}: {ok.shape[0]} frames x {animals}, {ok.mean():.1%} ok "
           f"(flagged frames and reasons in frames.csv){_decode_note(frame, params)}")
 
 

@@ -19,6 +19,9 @@ IMAGE_SUFFIXES = {".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp", ".pgm"}
 #: grey-level methods of :func:`sss.segment.foreground` besides a fixed level
 METHODS = ("otsu", "triangle", "hysteresis", "adaptive")
 
+#: where the animals may be: found when there are several ("auto"), always, or never
+ARENAS = ("auto", "find", "none")
+
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
 
@@ -84,6 +87,11 @@ class SkeletonParams:
     stop_distance : backtracking stops this close to s(t), px.
     fmm_order : 1 or 2, order of scikit-fmm's travel-time solver.
     refine_ends : move each tip from the raw maximum of T to where the ridge of D leaves the body.
+    animals : how many animals (bodies, each with ``arms`` curves) the frame holds, or "auto" (counted
+        on the first frames); 1 is the single body of the paper (see :mod:`sss.track.animals`).
+    arena : "auto" (found in the frames when there are several animals, none for one), "find"
+        (always found) or "none"; everything outside the arena is never body, and a plate's wells (or
+        several ``include`` regions) hold one animal each (:mod:`sss.segment.arena`).
     """
 
     arms: int = 1
@@ -124,6 +132,8 @@ class SkeletonParams:
     stop_distance: float = 2.0
     fmm_order: int = 2
     refine_ends: bool = True
+    animals: int | str = 1
+    arena: str = "auto"
 
     def __post_init__(self):
         self.validate()
@@ -169,6 +179,12 @@ class SkeletonParams:
                  "must be a list of regions: [x, y, w, h] rectangles or [[x, y], [x, y], [x, y], ...] polygons")
         need(self.masks is None or isinstance(self.masks, str), "masks",
              "must be the path of a video, image folder or TIFF of binary masks")
+        need(self.animals == "auto" or (_is_int(self.animals) and 1 <= self.animals <= 1000), "animals",
+             "must be an integer in [1, 1000] or auto (counted on the first frames)")
+        need(self.arena in ARENAS, "arena", f"must be one of {', '.join(ARENAS)}")
+        need(self.animals == 1 or (self.basal is None and self.tips is None and self.basal_mode != "track"
+                                   and self.masks is None), "animals",
+             "several animals start automatically: leave out basal, tips, basal_track and masks")
         need(self.basal is None or _is_point(self.basal), "basal", "must be [x, y] in pixels")
         if self.tips is not None:
             need(isinstance(self.tips, (list, tuple)) and all(_is_point(t) for t in self.tips),
@@ -182,6 +198,10 @@ class SkeletonParams:
              "track_min_confidence", "must be a number in [0, 1]")
         need(self.roi is None or (len(self.roi) == 4 and all(_is_int(v) for v in self.roi)), "roi",
              "must be [x, y, w, h] integers")
+
+    def several_animals(self) -> bool:
+        """The run tracks animals (an arena, identities, an animal axis in the files), not one body."""
+        return self.animals != 1 or self.arena == "find"
 
     def resolved_mode(self) -> str:
         if self.basal_mode != "auto":

@@ -3,7 +3,8 @@
 :func:`export` writes a skeleton.npz as keypoint tracks: a DeepLabCut CSV + HDF5, a SLEAP analysis
 HDF5, an NWB file with ndx-pose, or a ``movement`` poses netCDF. The keypoints are the curve's points
 ``p000 .. pNNN`` from basal to tip (``points=K`` keeps K of them, equally spaced along the curve);
-arms are individuals ``arm1 ..``, or keypoints ``arm1_p000 ..`` in NWB, which has no individuals.
+arms are individuals ``arm1 ..``, or keypoints ``arm1_p000 ..`` in NWB, which has no individuals; the
+animals of a multi-animal skeleton are individuals ``animal1 ..`` (``animal1_arm1 ..`` with several arms).
 Flagged frames are NaN with confidence 0; ok frames have confidence 1.
 """
 from __future__ import annotations
@@ -40,10 +41,12 @@ class Poses:
     fps: float
     keypoints: list[str]
     source: str
+    individuals: list[str] | None = None
 
     @property
     def arms(self) -> list[str]:
-        return [f"arm{a + 1}" for a in range(self.xy.shape[1])]
+        """The individuals' names: the animals' (animal1 ..), else the arms' (arm1 ..)."""
+        return self.individuals or [f"arm{a + 1}" for a in range(self.xy.shape[1])]
 
 
 def load_poses(npz, points: int | None = None, chunk: int = 512) -> Poses:
@@ -63,15 +66,26 @@ def load_poses(npz, points: int | None = None, chunk: int = 512) -> Poses:
         all_points = open_points(npz)
     except (OSError, KeyError, ValueError) as exc:
         raise InputError(f"{npz} is not a skeleton.npz of sss skeletonize ({exc})") from None
-    n = all_points.shape[2]
+    names = None
+    if len(all_points.shape) == 5:  # several animals: [frames, animals, arms, N, 2] -> individuals
+        animals, arms_each = all_points.shape[1:3]
+        names = [f"animal{a + 1}" if arms_each == 1 else f"animal{a + 1}_arm{r + 1}"
+                 for a in range(animals) for r in range(arms_each)]
+        ok = ok.reshape(len(ok), animals * arms_each)
+    n = all_points.shape[-2]
     if points is not None and not (isinstance(points, (int, np.integer)) and 2 <= points <= n):
         raise InputError(f"--points {points!r}: must be an integer from 2 to the skeleton's {n} points")
     idx = np.round(np.linspace(0, n - 1, points or n)).astype(int)
-    xy = np.concatenate([np.asarray(all_points[i:i + chunk])[:, :, idx] for i in range(0, len(ok), chunk)]) \
+    def block(i):
+        part = np.asarray(all_points[i:i + chunk])[..., idx, :]
+        return part.reshape(len(part), -1, len(idx), 2)
+
+    xy = np.concatenate([block(i) for i in range(0, len(ok), chunk)]) \
         if len(ok) else np.zeros((0, ok.shape[1], len(idx), 2), np.float32)
     xy = np.where(ok[:, :, None, None], xy, np.nan).astype(np.float32)
     width = max(3, len(str(len(idx) - 1)))
-    return Poses(xy, ok.astype(np.float32), frame, fps, [f"p{k:0{width}d}" for k in range(len(idx))], source)
+    return Poses(xy, ok.astype(np.float32), frame, fps, [f"p{k:0{width}d}" for k in range(len(idx))], source,
+                 names)
 
 
 def export(npz, fmt: str, out, points: int | None = None) -> list[Path]:

@@ -91,6 +91,23 @@ def load_skeleton(npz) -> dict:
     return out
 
 
+def load_animals(npz) -> dict:
+    """All arrays of a skeleton.npz with an animal axis, for old (one body) and multi-animal files
+    alike: ``points`` [frames, animals, arms, N, 2], ``basal`` [frames, animals, 2], ``tips``
+    [frames, animals, arms, 2], ``ok`` [frames, animals, arms]; one body is animal 1 (docs/formats.md)."""
+    out = load_skeleton(npz)
+    if out["points"].ndim == 4:  # a single body: [frames, arms, N, 2]
+        for key in ("points", "basal", "tips", "ok"):
+            out[key] = out[key][:, None]
+    return out
+
+
+def animal_count(npz) -> int:
+    """Animals in a skeleton.npz (1 for a single body's file)."""
+    points = open_points(npz)
+    return int(points.shape[1]) if len(points.shape) == 5 else 1
+
+
 def save_skeleton(path, points, basal, tips, ok, frame, fps, params: dict) -> None:
     """Write a skeleton.npz in the format of docs/formats.md (compressed)."""
     np.savez_compressed(path, points=np.asarray(points, np.float32), basal=np.asarray(basal, np.float32),

@@ -31,6 +31,9 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         read_track(params.basal_track, params.track_point, params.track_min_confidence)  # fail early
     background = background_model(params, source)
     remove_stale_chunks(outdir)
+    if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
+        from .animals import track_animals
+        return track_animals(source, params, outdir, background, progress=progress, preview=preview)
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
         return track_range(source, params, frames.start, frames.stop, outdir, background,

@@ -50,6 +50,12 @@ REASONS = {
     "arms_share_tip": "two arms ended on one tip (tentacles touching)",
     "travel_time_failed": "no fast-marching front could start at the source (it fell off the body)",
     "start_failed": "`sss inspect` only: the tracker refused to start on this frame (no body, a point off it)",
+    "animals_touch": "several animals: this animal's body touches or crosses another's (their masks merge), "
+                     "so neither curve is trusted; both are tracked afresh, identities assigned from the motion "
+                     "before the contact, once the bodies part",
+    "animal_missing": "several animals: no body of this animal's size in its window or well (it left the "
+                      "arena or the frame, or vanished); a gap in its track until a body no other animal holds "
+                      "turns up",
     "chunk_unmatched": "a parallel run was stopped before this chunk's arms could be matched to the "
                        "previous chunk's",
 }

@@ -1,0 +1,80 @@
+"""Writing the results of several animals: frames.csv with an ``animal`` column, the curves streamed
+to disk, then skeleton.npz with an animal axis (docs/formats.md, "Several animals").
+
+As :class:`sss.io.output.SkeletonWriter`: only the small per-frame arrays stay in memory, the curves
+go to a raw file as they come and are copied into the npz in chunks at the end.
+"""
+from __future__ import annotations
+
+import csv
+import json
+from array import array
+from pathlib import Path
+
+import numpy as np
+
+from .output import RAW_NAME, _fmt, _write_npz
+
+CSV_COLUMNS = ["frame", "animal", "arm", "status", "reason", "length_px", "mask_area_px",
+               "basal_x", "basal_y", "tip_x", "tip_y", "ms"]
+
+
+class AnimalWriter:
+    """Streams the results of consecutive frames, each a list of one FrameResult per animal, to
+    ``outdir``; ``close`` writes skeleton.npz with ``points`` [frames, animals, arms, N, 2]."""
+
+    def __init__(self, outdir, animals: int, arms: int, n_points: int):
+        self.outdir = Path(outdir)
+        self.outdir.mkdir(parents=True, exist_ok=True)
+        self.animals, self.arms, self.n_points = animals, arms, n_points
+        self.raw_path = self.outdir / RAW_NAME
+        self.raw = open(self.raw_path, "wb")
+        self.csv_file = open(self.outdir / "frames.csv", "w", newline="")
+        self.csv = csv.writer(self.csv_file)
+        self.csv.writerow(CSV_COLUMNS)
+        self.index, self.basal, self.tips, self.ok = array("q"), array("f"), array("f"), array("b")
+        self.rows = 0  # frame/animal/arm rows written (the summary counts them)
+        self.reasons: list[tuple] = []  # per frame, per animal: the reasons of each arm
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def add(self, index: int, results) -> None:
+        """Append one frame: ``results`` holds one :class:`sss.track.FrameResult` per animal."""
+        mark = self.csv_file.tell()
+        try:
+            self.raw.write(np.stack([np.asarray(r.points, np.float32) for r in results]).tobytes())
+            self.raw.flush()
+            for animal, r in enumerate(results):
+                for arm in range(self.arms):
+                    why = r.reasons[arm]
+                    self.csv.writerow([index, animal + 1, arm + 1, "flagged" if why else "ok", ";".join(why),
+                                       f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
+                                       f"{r.ms:.2f}"])
+            self.csv_file.flush()
+        except BaseException:
+            self.csv_file.truncate(mark)
+            raise
+        self.basal.extend(np.stack([np.asarray(r.basal, np.float32) for r in results]).ravel())
+        self.tips.extend(np.stack([np.asarray(r.tips, np.float32) for r in results]).ravel())
+        self.ok.extend([not why for r in results for why in r.reasons])
+        self.reasons.append(tuple(tuple(tuple(w) for w in r.reasons) for r in results))
+        self.index.append(int(index))
+
+    def close_files(self) -> None:
+        self.raw.close()
+        self.csv_file.close()
+
+    def close(self, fps: float, params: dict) -> Path:
+        """Write skeleton.npz (also after a failure part-way, with what was computed); its path."""
+        self.close_files()
+        n, a, r = len(self), self.animals, self.arms
+        arrays = {"basal": np.frombuffer(self.basal, np.float32)[:2 * a * n].reshape(n, a, 2),
+                  "tips": np.frombuffer(self.tips, np.float32)[:2 * a * r * n].reshape(n, a, r, 2),
+                  "ok": np.frombuffer(self.ok, np.int8)[:a * r * n].reshape(n, a, r).astype(bool),
+                  "frame": np.frombuffer(self.index, np.int64).copy(),
+                  "fps": np.float64(fps), "params": np.array(json.dumps(params))}
+        path = self.outdir / "skeleton.npz"
+        _write_npz(path, arrays, ("points", self.raw_path, (n, a, r, self.n_points, 2)))
+        self.raw_path.unlink()
+        return path

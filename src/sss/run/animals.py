@@ -1,0 +1,104 @@
+"""The multi-animal driver: the arena found once, the animals counted (``animals: auto``), then the
+frames streamed through one :class:`sss.track.animals.AnimalTracker`, each frame's records written as
+they come (frames.csv with an ``animal`` column, skeleton.npz with an animal axis; docs/formats.md).
+
+It runs in one process (the animals of a frame are tracked one after another); a stopped run keeps
+what was computed, as the sequential driver does.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.animal_output import AnimalWriter
+from ..io.output import SkeletonWriter
+from ..io.video import open_frames
+from ..segment.arena import arena_from_include, find_arena_in
+from ..segment.arena_regions import frame_arena
+from ..track.animals import AnimalTracker, count_animals
+from ..track.result import flagged_result
+from .sequential import frame_channel, prefetch
+
+#: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
+ARENA_FRAMES, COUNT_FRAMES = 9, 5
+
+
+def find_run_arena(params, source, frames):
+    """The arena of a run: the ``include`` regions when given, none for ``arena: none``, else found
+    in the median of frames spread over the video."""
+    shape = tuple(frames.shape[:2])
+    if params.include and params.arena != "none":
+        return arena_from_include(shape, params.include)
+    if params.arena == "none":
+        return frame_arena(shape, 0.0)
+    picks = np.unique(np.linspace(frames.start, frames.start + max(len(frames), 1) - 1, ARENA_FRAMES).astype(int))
+    sample = [gray for pick in picks
+              for _, gray in open_frames(source, params.roi, (int(pick), int(pick) + 1), frame_channel(params))]
+    if not sample:
+        raise InputError(f"no frame of {source} could be read to find the arena")
+    return find_arena_in(sample)
+
+
+def first_frames(source, params, frames, count=COUNT_FRAMES):
+    stop = min(frames.start + count, frames.start + max(len(frames), 1))
+    return [gray for _, gray in open_frames(source, params.roi, (frames.start, stop), frame_channel(params))]
+
+
+def arena_summary(arena) -> dict:
+    """What ``params`` records of the arena: its kind, grid and each region's box (and circle)."""
+    return {"kind": arena.kind, "grid": list(arena.grid) if arena.grid else None,
+            "regions": [{"bbox": [int(v) for v in r.bbox],
+                         "circle": None if r.circle is None else [round(float(v), 1) for v in r.circle]}
+                        for r in arena.regions]}
+
+
+def track_animals(source, params, outdir, background=None, progress=True, preview=True) -> Path:
+    """Track the animals of ``source`` into ``outdir``; returns the skeleton.npz path.
+
+    ``points`` has an animal axis ([frames, animals, arms, N, 2]) unless ``params.animals`` is 1 (the
+    arena alone: the single body's format)."""
+    from tqdm import tqdm
+
+    frames = open_frames(source, params.roi, params.frames, frame_channel(params))
+    arena = find_run_arena(params, source, frames)
+    count = params.animals if params.animals != "auto" else \
+        count_animals(first_frames(source, params, frames), params, arena, background)
+    tracker = AnimalTracker(params, arena, count, background)
+    count = len(tracker.animals)
+    axis = params.animals != 1
+    writer = AnimalWriter(outdir, count, params.arms, params.n_points) if axis else \
+        SkeletonWriter(outdir, params.arms, params.n_points)
+    first, complete = None, False
+    try:
+        bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="animals",
+                   disable=not progress or len(frames) < 200)
+        for index, gray in prefetch(bar):
+            tick = time.perf_counter()
+            if gray is None:
+                results = [flagged_result(params.arms, params.n_points, ["decode_failed"]) for _ in range(count)]
+            else:
+                results = tracker(gray, index)
+            ms = 1e3 * (time.perf_counter() - tick)
+            for r in results:
+                r.ms = ms
+            writer.add(index, results if axis else results[0])
+            if first is None and gray is not None:
+                first = gray
+                if preview:
+                    from ..plots.animals import save_animals_preview
+                    save_animals_preview(Path(outdir) / "preview.png", gray, arena, results)
+        else:
+            complete = True
+    finally:
+        used = asdict(params)
+        used.update(animals=count, animals_asked=params.animals, arena_found=arena_summary(arena),
+                    basal_mode=params.resolved_mode(), polarity=tracker.polarity, source=str(source),
+                    complete=complete and not frames.cut_short(), **frames.report())
+        path = writer.close(frames.fps, used)
+    if first is None:
+        raise InputError(f"no frame of {source} could be read")
+    return path
