@@ -307,6 +307,10 @@ class AnimalTracker:
         tracker.segmenter = WindowSegmenter(self.single, self.background)
         window = self._window(body.box, gray.shape, grow=8)
         tracker.segmenter.restrict(self.allowed(a.region, window, gray.shape, others))
+        if self.polarity != "auto":
+            # segmented first around the body found (a threshold's levels are then the local ones,
+            # as on every later frame), with the polarity the search found
+            tracker.segmenter.polarity, tracker.segmenter.last_box = self.polarity, body.box
         try:
             result = tracker(gray, index)
         except InputError:  # the automatic start refused this body (e.g. shorter than epsilon)

@@ -1,0 +1,128 @@
+"""Several tapered bodies swimming in one frame, with ground truth (issue 19's tests and benchmark).
+
+A swimmer's head (its thick end) moves along a straight path at a constant velocity; its body trails
+behind along the heading with a travelling lateral wave whose amplitude grows towards the tail.
+:func:`swimmers` gives, per frame, each body's centreline [M, 2] (head first) and half-width [M];
+:func:`render_frame` draws them on the lit, textured background of :mod:`sss.synth.render`;
+:func:`plate_frame` does so inside the bright wells of a multi-well plate.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .render import Style, body_coverage, compose_frame
+
+M = 600
+STYLE = Style(background=200, body=60, gradient=0.2, texture=4, noise_sigma=3, blur_sigma=0.8)
+
+
+@dataclass(frozen=True)
+class Swimmer:
+    """A body of ``length`` px whose head starts at ``start`` (x, y) and moves by ``velocity`` px a
+    frame; ``thick`` / ``thin`` the half-widths at the head and the tail, ``wave`` the tail's lateral
+    amplitude, px, ``period`` the wave's period in frames, ``phase`` its phase."""
+
+    start: tuple
+    velocity: tuple
+    length: float = 120.0
+    thick: float = 7.0
+    thin: float = 2.0
+    wave: float = 8.0
+    period: float = 25.0
+    phase: float = 0.0
+    turn: float = 0.0  # radians a frame the path turns by (0: straight)
+
+
+def body(swimmer: Swimmer, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(centreline [M, 2] head to tail, half-width [M]) of ``swimmer`` at frame ``t``."""
+    s = np.linspace(0.0, 1.0, M)
+    v = np.asarray(swimmer.velocity, float)
+    speed = float(np.hypot(*v))
+    angle0 = np.arctan2(v[1], v[0])
+    if swimmer.turn and speed:
+        # a circular path: the head's angle around the centre grows by ``turn`` a frame
+        radius = speed / swimmer.turn
+        centre = np.asarray(swimmer.start, float) + radius * np.array([-np.sin(angle0), np.cos(angle0)])
+        angle = angle0 + swimmer.turn * t
+        head = centre + radius * np.array([np.sin(angle), -np.cos(angle)])
+        heading = angle
+    else:
+        head = np.asarray(swimmer.start, float) + v * t
+        heading = angle0
+    forward = np.array([np.cos(heading), np.sin(heading)])
+    normal = np.array([-forward[1], forward[0]])
+    lateral = swimmer.wave * s ** 1.5 * np.sin(2 * np.pi * (s * 0.8 - t / swimmer.period) + swimmer.phase)
+    raw = head - (s * swimmer.length)[:, None] * forward + lateral[:, None] * normal
+    # equal arc-length spacing (the lateral wave stretches the raw parameter)
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(raw, axis=0).T))))
+    even = np.linspace(0, arc[-1], M)
+    centreline = np.column_stack([np.interp(even, arc, raw[:, 0]), np.interp(even, arc, raw[:, 1])])
+    u = even / arc[-1]
+    radius = swimmer.thick + (swimmer.thin - swimmer.thick) * u ** 0.8
+    return centreline, radius
+
+
+def swimmers(bodies, frames: int):
+    """Per frame, the list of (centreline, radius) of every swimmer."""
+    return [[body(b, t) for b in bodies] for t in range(frames)]
+
+
+def render_frame(tubes, rng, shape=(480, 640), style: Style = STYLE) -> np.ndarray:
+    """uint8 [H, W]: the tubes [(centreline, radius), ...] on the textured background."""
+    coverage = body_coverage([c for c, _ in tubes], [r for _, r in tubes], shape)
+    return compose_frame(coverage, style, rng)
+
+
+def wells(rows: int = 2, cols: int = 3, diameter: float = 200.0, gap: float = 30.0, border: float = 30.0):
+    """(frame shape (H, W), well centres [rows * cols, 2], radius) of a plate, numbered row by row."""
+    pitch = diameter + gap
+    H = int(round(2 * border + rows * diameter + (rows - 1) * gap))
+    W = int(round(2 * border + cols * diameter + (cols - 1) * gap))
+    centres = np.array([[border + diameter / 2 + c * pitch, border + diameter / 2 + r * pitch]
+                        for r in range(rows) for c in range(cols)])
+    return (H, W), centres, diameter / 2
+
+
+def plate_frame(tubes, rng, shape, centres, radius, style: Style = STYLE, outside: float = 35.0) -> np.ndarray:
+    """uint8 [H, W]: the tubes in a plate whose wells (discs at ``centres`` of ``radius``) are the
+    lit floor and whose plastic between them is dark (``outside`` grey level)."""
+    floor = np.zeros(shape, np.float32)
+    for cx, cy in centres:
+        cv2.circle(floor, (int(round(cx * 16)), int(round(cy * 16))), int(round(radius * 16)), 1.0, -1,
+                   cv2.LINE_AA, 4)
+    floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
+    frame = render_frame(tubes, rng, shape, style).astype(np.float32)
+    dark = outside + rng.normal(0, style.noise_sigma, shape).astype(np.float32)
+    return np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8)
+
+
+#: the frame of :func:`crossing_pair`
+CROSSING_SHAPE = (560, 640)
+
+
+def crossing_pair(frames: int = 80, speed: float = 4.0):
+    """Three swimmers in a frame of CROSSING_SHAPE: two whose paths cross at right angles near
+    (300, 260) in the middle of the ``frames``, and a third on a circle far from them."""
+    a = Swimmer((300 - 0.4 * frames * speed, 260), (speed, 0.0), phase=0.0)
+    b = Swimmer((300, 260 - 0.4 * frames * speed), (0.0, speed), phase=1.0)
+    c = Swimmer((520, 390), (2.0, 0.0), turn=0.04, phase=2.0, length=80)
+    return [a, b, c]
+
+
+def leaving_pair(frames: int = 100):
+    """Two swimmers in a 480 x 640 frame: the first swims out through the right edge (wholly gone from about
+    frame 40) and comes back in from it at frame 2 * frames / 3 (a second Swimmer, the same animal);
+    the second swims slowly on a circle in the left half. Returns per frame the visible tubes and
+    which animal (0 or 1) each one is."""
+    out = [Swimmer((450, 150), (8.0, 0.0)), Swimmer((160, 300), (1.5, 0.0), turn=0.03, length=100)]
+    back_at = int(2 * frames / 3)
+    back = Swimmer((660, 330), (-8.0, 0.0), phase=0.5)
+    tubes, who = [], []
+    for t in range(frames):
+        first = body(out[0], t) if t < back_at else body(back, t - back_at)
+        tubes.append([first, body(out[1], t)])
+        who.append([0, 1])
+    return tubes, who

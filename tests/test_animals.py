@@ -1,0 +1,218 @@
+"""Several animals in one video (issue 19) against ground truth: swimmers that cross, one that leaves
+and comes back, a 6-well plate with one animal per well, the files and the exports."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from sss.io.export import dlc_table, load_poses, movement_dataset
+from sss.io.skeleton_file import animal_count, load_animals
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
+from sss.segment.arena import find_arena
+from sss.segment.arena_regions import frame_arena
+from sss.synth import several as sv
+from sss.synth import shapes
+from sss.synth.render import body_coverage
+from sss.track import REASONS
+from sss.track.animals import MISSING, TOUCH, AnimalTracker
+from sss.errors import InputError
+
+from conftest import write_video
+
+
+def errors_to(curve, tube):
+    """Curve-point distances to a true tube's centreline, its head cap and tail tip left out."""
+    centreline, radius = tube
+    return shapes.curve_errors(curve, centreline, radius, exclude_start=radius[0] + 1)
+
+
+def nearest_tube(curve, tubes):
+    """(index of the true tube the curve lies on, its mean error)."""
+    means = [errors_to(curve, t).mean() if len(errors_to(curve, t)) else np.inf for t in tubes]
+    return int(np.argmin(means)), float(min(means))
+
+
+def silhouettes_touch(tubes, shape, a, b) -> bool:
+    """The two true bodies overlap (pixels more than half covered by both)."""
+    cover = [body_coverage([tubes[k][0]], [tubes[k][1]], shape) > 0.5 for k in (a, b)]
+    return bool((cover[0] & cover[1]).any())
+
+
+@pytest.fixture(scope="module")
+def crossing():
+    frames = 80
+    truth = sv.swimmers(sv.crossing_pair(frames), frames)
+    rng = np.random.default_rng(0)
+    images = [sv.render_frame(t, rng, sv.CROSSING_SHAPE) for t in truth]
+    tracker = AnimalTracker(SkeletonParams(animals=3), frame_arena(sv.CROSSING_SHAPE, 0.0), 3)
+    return truth, images, [tracker(f, i) for i, f in enumerate(images)]
+
+
+def test_crossing_accuracy_identity_and_flags(crossing):
+    truth, _, results = crossing
+    errors, swaps, touching = [], [], []
+    for i, (tubes, frame) in enumerate(zip(truth, results)):
+        contact = silhouettes_touch(tubes, sv.CROSSING_SHAPE, 0, 1)
+        touching.append(contact)
+        for animal, r in enumerate(frame):
+            if r.ok.all():
+                k, mean = nearest_tube(r.points[0], tubes)
+                if k != animal:
+                    swaps.append((i, animal, k))
+                errors.append(errors_to(r.points[0], tubes[animal]))
+                # the head end first (the thick end), as for one body
+                assert np.hypot(*(r.points[0, 0] - tubes[animal][0][0])) < 3 * tubes[animal][1][0], (i, animal)
+        if contact:
+            for animal in (0, 1):
+                assert not frame[animal].ok.any(), f"frame {i}: animal {animal + 1} ok while the bodies touch"
+                assert TOUCH in frame[animal].reasons[0], (i, frame[animal].reasons)
+    assert not swaps, f"identity swaps (frame, animal, true body): {swaps}"
+    errors = np.concatenate(errors)
+    assert errors.mean() <= 0.15, errors.mean()
+    assert np.percentile(errors, 99) <= 1.0
+    assert sum(touching) >= 10  # the crossing is a real one
+    # both recovered when they part, the third never disturbed
+    contact_end = max(i for i, c in enumerate(touching) if c)
+    assert all(results[i][a].ok.all() for i in range(contact_end + 5, 80) for a in (0, 1))
+    assert np.mean([results[i][2].ok.all() for i in range(80)]) == 1.0
+    # the touch lasts no longer than the contact and a few frames around it
+    flagged = [i for i in range(80) if TOUCH in results[i][0].reasons[0]]
+    assert len(flagged) <= sum(touching) + 8
+
+
+def test_an_animal_that_leaves_is_a_flagged_gap_and_keeps_its_number():
+    tubes, _ = sv.leaving_pair(100)
+    rng = np.random.default_rng(1)
+    shape = (480, 640)
+    tracker = AnimalTracker(SkeletonParams(animals=2), frame_arena(shape, 0.0), 2)
+    results = [tracker(sv.render_frame(t, rng, shape), i) for i, t in enumerate(tubes)]
+    # the leaver is the right one on frame 0: animal 2 (numbered by x); the stayer animal 1
+    leaver, stayer = 1, 0
+    visible = [bool((body_coverage([t[0][0]], [t[0][1]], shape) > 0.5).sum() > 50) for t in tubes]
+    gone = [i for i, v in enumerate(visible) if not v]
+    assert len(gone) >= 15
+    for i in gone:
+        assert not results[i][leaver].ok.any() and MISSING in results[i][leaver].reasons[0], (i, results[i][leaver].reasons)
+    for i, (frame, t) in enumerate(zip(results, tubes)):
+        assert frame[stayer].ok.all(), (i, frame[stayer].reasons)
+        k, mean = nearest_tube(frame[stayer].points[0], t)
+        assert k == 1 and mean <= 0.3, (i, k, mean)
+        if frame[leaver].ok.all():
+            k, _ = nearest_tube(frame[leaver].points[0], t)
+            assert k == 0, f"frame {i}: animal {leaver + 1} on the other body"
+    inside = [i for i in range(gone[-1] + 1, 100) if tubes[i][0][0][:, 0].max() + 10 < shape[1]]
+    assert len(inside) >= 10
+    back = [i for i in inside if results[i][leaver].ok.all()]
+    assert len(back) >= 0.8 * len(inside), "the animal that came back was not found again"
+
+
+def test_six_well_plate_one_animal_per_well():
+    shape, centres, radius = sv.wells(2, 3)
+    bodies = [sv.Swimmer((cx + 35, cy), (0.0, 1.6), turn=0.04, length=70, thick=5.0, thin=1.5, wave=5.0,
+                         phase=k) for k, (cx, cy) in enumerate(centres)]
+    rng = np.random.default_rng(2)
+    truth = sv.swimmers(bodies, 40)
+    frames = [sv.plate_frame(t, rng, shape, centres, radius) for t in truth]
+    arena = find_arena(frames[0])
+    assert arena.kind == "wells" and len(arena.regions) == 6
+    tracker = AnimalTracker(SkeletonParams(animals="auto"), arena, 6)
+    errors = []
+    for i, (frame, tubes) in enumerate(zip(frames, truth)):
+        results = tracker(frame, i)
+        assert len(results) == 6
+        for well, r in enumerate(results):
+            assert r.ok.all(), (i, well, r.reasons)
+            k, mean = nearest_tube(r.points[0], tubes)
+            assert k == well
+            errors.append(mean)
+    assert np.mean(errors) <= 0.15
+
+
+def test_video_files_and_exports(crossing, tmp_path):
+    truth, images, _ = crossing
+    video = write_video(tmp_path / "three.mp4", images[:30])
+    out = tmp_path / "out"
+    npz = skeletonize_video(video, out, SkeletonParams(animals="auto", n_points=100), progress=False)
+    data = load_animals(npz)
+    assert data["points"].shape == (30, 3, 1, 100, 2) and data["ok"].shape == (30, 3, 1)
+    assert data["basal"].shape == (30, 3, 2) and data["tips"].shape == (30, 3, 1, 2)
+    assert animal_count(npz) == 3
+    params = json.loads(str(np.load(npz)["params"]))
+    assert params["animals"] == 3 and params["animals_asked"] == "auto" and params["arena_found"]["kind"] == "frame"
+    table = pd.read_csv(out / "frames.csv")
+    assert list(table.columns[:3]) == ["frame", "animal", "arm"] and len(table) == 90
+    assert set(table.animal) == {1, 2, 3} and (out / "preview.png").is_file()
+    for k in (0, 20):
+        for animal in range(3):
+            if data["ok"][k, animal, 0]:
+                assert errors_to(data["points"][k, animal, 0], truth[k][animal]).mean() < 0.4
+    # exports: the animals are the individuals
+    poses = load_poses(npz, points=10)
+    assert poses.arms == ["animal1", "animal2", "animal3"] and poses.xy.shape == (30, 3, 10, 2)
+    dlc = dlc_table(poses)
+    assert list(dlc.columns.names) == ["scorer", "individuals", "bodyparts", "coords"]
+    assert list(dlc.columns.get_level_values("individuals").unique()) == poses.arms
+    ds = movement_dataset(poses)
+    assert list(ds.individuals.values) == poses.arms
+    ok = data["ok"][:, :, 0]
+    idx = np.round(np.linspace(0, 99, 10)).astype(int)
+    expected = np.where(ok[:, :, None, None], data["points"][:, :, 0][:, :, idx], np.nan)
+    assert np.allclose(ds.position.transpose("time", "individuals", "keypoints", "space").values, expected,
+                       equal_nan=True)
+
+
+def test_export_round_trip_through_files(crossing, tmp_path):
+    from sss.io.export import export
+
+    _, images, _ = crossing
+    video = write_video(tmp_path / "three.mp4", images[:12])
+    npz = skeletonize_video(video, tmp_path / "out", SkeletonParams(animals=3, n_points=50), progress=False)
+    csv, h5 = export(npz, "dlc", tmp_path / "e" / "three", points=5)
+    back = pd.read_csv(csv, header=[0, 1, 2, 3], index_col=0)
+    assert list(back.columns.get_level_values(1).unique()) == ["animal1", "animal2", "animal3"]
+    data = load_animals(npz)
+    idx = np.round(np.linspace(0, 49, 5)).astype(int)
+    x = back.xs(("animal2", "x"), axis=1, level=(1, 3)).to_numpy()
+    expected = np.where(data["ok"][:, 1, 0, None], data["points"][:, 1, 0][:, idx, 0], np.nan)
+    assert np.allclose(x, expected, equal_nan=True, atol=1e-4)
+    import h5py
+    (sleap,) = export(npz, "sleap", tmp_path / "e" / "three")
+    with h5py.File(sleap) as f:
+        assert [n.decode() for n in f["track_names"][:]] == ["animal1", "animal2", "animal3"]
+        assert f["tracks"].shape == (3, 2, 50, 12)
+
+
+def test_old_single_body_files_load_with_an_animal_axis(s_video, tmp_path):
+    path, _ = s_video
+    npz = skeletonize_video(path, tmp_path / "one", SkeletonParams(n_points=50), progress=False)
+    assert np.load(npz)["points"].shape == (30, 1, 50, 2)  # the single body's format, unchanged
+    assert list(pd.read_csv(tmp_path / "one" / "frames.csv").columns[:2]) == ["frame", "arm"]
+    data = load_animals(npz)
+    assert data["points"].shape == (30, 1, 1, 50, 2) and data["ok"].shape == (30, 1, 1)
+    assert animal_count(npz) == 1
+
+
+def test_parameters_and_reasons():
+    assert SkeletonParams(animals="auto").several_animals() and not SkeletonParams().several_animals()
+    assert SkeletonParams(arena="find").several_animals()
+    for bad in (0, "three", 2.5):
+        with pytest.raises(InputError, match="animals"):
+            SkeletonParams(animals=bad)
+    with pytest.raises(InputError, match="arena"):
+        SkeletonParams(arena="dish")
+    with pytest.raises(InputError, match="animals"):
+        SkeletonParams(animals=2, basal=(1.0, 2.0))
+    assert TOUCH in REASONS and MISSING in REASONS
+
+
+def test_cli_animals_option():
+    from sss.cli import _parser, skeleton_params
+
+    args = _parser().parse_args(["skeletonize", "v.mp4", "-o", "out", "--animals", "auto", "--arena", "find"])
+    params = skeleton_params(args)
+    assert params.animals == "auto" and params.arena == "find"
+    assert skeleton_params(_parser().parse_args(["skeletonize", "v.mp4", "-o", "o", "--animals", "4"])).animals == 4
