@@ -7,7 +7,9 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import write_video
 
+from sss.errors import InputError
 from sss.io.export import dlc_table, load_poses, movement_dataset
 from sss.io.skeleton_file import animal_count, load_animals
 from sss.params import SkeletonParams
@@ -19,9 +21,6 @@ from sss.synth import shapes
 from sss.synth.render import body_coverage
 from sss.track import REASONS
 from sss.track.animals import MISSING, TOUCH, AnimalTracker
-from sss.errors import InputError
-
-from conftest import write_video
 
 
 def errors_to(curve, tube):
@@ -60,7 +59,7 @@ def test_crossing_accuracy_identity_and_flags(crossing):
         touching.append(contact)
         for animal, r in enumerate(frame):
             if r.ok.all():
-                k, mean = nearest_tube(r.points[0], tubes)
+                k, _ = nearest_tube(r.points[0], tubes)
                 if k != animal:
                     swaps.append((i, animal, k))
                 errors.append(errors_to(r.points[0], tubes[animal]))
@@ -171,7 +170,7 @@ def test_export_round_trip_through_files(crossing, tmp_path):
     _, images, _ = crossing
     video = write_video(tmp_path / "three.mp4", images[:12])
     npz = skeletonize_video(video, tmp_path / "out", SkeletonParams(animals=3, n_points=50), progress=False)
-    csv, h5 = export(npz, "dlc", tmp_path / "e" / "three", points=5)
+    csv, _ = export(npz, "dlc", tmp_path / "e" / "three", points=5)
     back = pd.read_csv(csv, header=[0, 1, 2, 3], index_col=0)
     assert list(back.columns.get_level_values(1).unique()) == ["animal1", "animal2", "animal3"]
     data = load_animals(npz)

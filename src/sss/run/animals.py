@@ -91,8 +91,7 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
                 if preview:
                     from ..plots.animals import save_animals_preview
                     save_animals_preview(Path(outdir) / "preview.png", gray, arena, results)
-        else:
-            complete = True
+        complete = True
     finally:
         used = asdict(params)
         used.update(animals=count, animals_asked=params.animals, arena_found=arena_summary(arena),

@@ -92,7 +92,7 @@ def body_of(mask: np.ndarray, box) -> Body:
     centre = np.array([xs.mean() + box[0], ys.mean() + box[1]])
     if len(xs) > 1:
         cov = np.cov(np.vstack((xs, ys)).astype(float))
-        values, vectors = np.linalg.eigh(cov)
+        _, vectors = np.linalg.eigh(cov)
         axis = vectors[:, -1]
     else:
         axis = np.array([1.0, 0.0])
