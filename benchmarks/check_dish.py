@@ -5,8 +5,7 @@ length within 10 %), and a sheet of frames spread over the video with each anima
     PYTHONPATH=src python benchmarks/check_dish.py [--animals 3|auto] [--sheet /tmp/dish_sheet.png]
         [-- extra sss skeletonize options]
 
-Until the automatic threshold (issue 17) lands, the dish's faint tails need the README's larva
-settings, which this script uses by default (--threshold adaptive --presmooth 1.5 --noise-sigmas 1.5).
+It runs with the defaults (``threshold: auto`` chooses the segmentation that holds the faint tails).
 """
 from __future__ import annotations
 
@@ -28,7 +27,6 @@ from sss.run.animals import find_run_arena
 
 ROOT = Path(__file__).resolve().parents[1]
 DISH = ROOT.parent / "shared" / "realdata" / "zebrafish_dish"
-LARVA = dict(threshold="adaptive", presmooth=1.5, noise_sigmas=1.5)
 
 
 def references() -> pd.DataFrame:
@@ -100,7 +98,7 @@ def main():
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     animals = args.animals if args.animals == "auto" else int(args.animals)
-    params = SkeletonParams(animals=animals, **LARVA)
+    params = SkeletonParams(animals=animals)
     out = Path(args.out or tempfile.mkdtemp(prefix="dish_"))
     tick = time.perf_counter()
     npz = skeletonize_video(DISH, out, params, progress=False)

@@ -44,10 +44,10 @@ from .io.tracks import read_track
 from .io.video import open_frames
 from .params import SkeletonParams
 from .plots.preview import draw_skeleton
-from .run.driver import resolve_threshold
+from .run.choice import resolve_threshold
 from .run.sequential import background_model, frame_channel
 from .segment import METHODS
-from .segment.choose import candidates
+from .segment.choose import candidates, chooses
 from .track import FrameResult, Tracker
 
 #: frames spread over the video (columns of the sheet)
@@ -366,8 +366,8 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
         cells[row.label] = [Cell(row.label, i, run_cell(frame, i, used, background, track, masks.get(i)))
                             for i, frame in sampled]
     cells = mark_short(cells)
-    best, line = recommend(cells, rows) if thresholds or params.threshold != "auto" else \
-        recommend_auto(source, params, rows)
+    best, line = recommend_auto(source, params, rows) if chooses(params) and not thresholds else \
+        recommend(cells, rows)
     crops = [zoom_box(column, frame.shape) if zoom else None
              for (_, frame), column in zip(sampled, zip(*cells.values()))]
     tiles = [[draw_cell(frame, cell, cell_size, crop) for (_, frame), cell, crop in

@@ -8,7 +8,7 @@ what was computed, as the sequential driver does.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +21,7 @@ from ..segment.arena import arena_from_include, find_arena_in
 from ..segment.arena_regions import frame_arena
 from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
+from .choice import resolve_threshold
 from .sequential import frame_channel, prefetch
 
 #: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
@@ -65,6 +66,10 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
 
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     arena = find_run_arena(params, source, frames)
+    # threshold auto: decided on the bodies inside the arena (its rim and the dark outside are no body)
+    within = replace(params, include=[r.outline.tolist() for r in arena.regions]) if arena.kind != "frame" else params
+    chosen, notes = resolve_threshold(source, within, background)
+    params = replace(chosen, include=params.include)
     count = params.animals if params.animals != "auto" else \
         count_animals(first_frames(source, params, frames), params, arena, background)
     tracker = AnimalTracker(params, arena, count, background)
@@ -96,7 +101,7 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
         used = asdict(params)
         used.update(animals=count, animals_asked=params.animals, arena_found=arena_summary(arena),
                     basal_mode=params.resolved_mode(), polarity=tracker.polarity, source=str(source),
-                    complete=complete and not frames.cut_short(), **frames.report())
+                    complete=complete and not frames.cut_short(), **frames.report(), **notes)
         path = writer.close(frames.fps, used)
     if first is None:
         raise InputError(f"no frame of {source} could be read")

@@ -193,6 +193,12 @@ class AutoSegmenter:
         return self.inner.grey(frame)
 
 
+def chooses(params) -> bool:
+    """``params`` leave the threshold to this module: ``threshold: auto``, and the mask comes from a
+    threshold (not a colour range or external masks, which have no threshold to choose)."""
+    return params.threshold == "auto" and params.colour_range is None and params.masks is None
+
+
 def make_segmenter(params, background=None):
-    """The segmenter of ``params``: :class:`AutoSegmenter` for ``threshold: auto``, else a :class:`Segmenter`."""
-    return AutoSegmenter(params, background) if params.threshold == "auto" else Segmenter(params, background)
+    """The segmenter of ``params``: :class:`AutoSegmenter` when :func:`chooses`, else a :class:`Segmenter`."""
+    return AutoSegmenter(params, background) if chooses(params) else Segmenter(params, background)

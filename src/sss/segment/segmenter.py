@@ -126,12 +126,26 @@ class Segmenter:
                 raise InputError("colour_range needs colour frames; the input is greyscale (use a threshold)")
             fg, used = hsv_mask(bgr[y0:y1, x0:x1], p.colour_range["lower"], p.colour_range["upper"]), polarity
         else:
-            fg, used = foreground(image[y0:y1, x0:x1], p.threshold, polarity, seed, p.noise_sigmas,
-                                  p.adaptive_block)
+            local_seed = None if seed is None else (seed[0] - x0, seed[1] - y0)
+            fg, used = foreground(self._outside_neutral(image, window), p.threshold, polarity, local_seed,
+                                  p.noise_sigmas, p.adaptive_block)
         allowed = self._regions(image.shape)
         if allowed is not None:
             fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
         return morphology(fg, p.opening, p.closing), used
+
+    def _outside_neutral(self, image, window):
+        """``image`` cut to ``window``, with the pixels outside the include regions set to the median
+        grey level of those inside: they are never body, and must not set the thresholds either (a
+        dish's dark rim and the dark outside would be the largest dark region)."""
+        x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
+        cut = image[y0:y1, x0:x1]
+        if not self.p.include:
+            return cut
+        inside = self._regions(image.shape)[y0:y1, x0:x1]
+        if inside.all() or not inside.any():
+            return cut
+        return np.where(inside, cut, np.uint8(np.median(cut[inside]))).astype(cut.dtype)
 
     def _allowed_box(self, shape):
         """(x0, y0, x1, y1): the bounding box of the include regions, else the whole frame."""

@@ -1,0 +1,47 @@
+"""``threshold: auto`` resolved for a whole video, once, before any tracking: the rule of
+:mod:`sss.segment.choose` on the video's first frames with a body, so that every chunk of a parallel
+run and every animal use one segmentation, and ``sss inspect`` recommends what the run will use."""
+from __future__ import annotations
+
+import logging
+import time
+
+from ..io.video import open_frames
+from ..params import SkeletonParams
+from ..segment.choose import (
+    DECISION_FRAMES,
+    DECISION_STEP,
+    DECISION_WINDOW,
+    choose,
+    chooses,
+    frame_evidence,
+)
+from .sequential import frame_channel
+
+log = logging.getLogger("sss")
+
+
+def resolve_threshold(source, params: SkeletonParams, background=None) -> tuple[SkeletonParams, dict]:
+    """(params with ``threshold: auto`` resolved, notes for the written params) by the rule of
+    :mod:`sss.segment.choose`, on the first DECISION_FRAMES frames with a body among every
+    DECISION_STEP-th of the first DECISION_WINDOW frames of the range (frames that do not decode are
+    skipped). Other thresholds
+    are returned as they are, with no notes. The choice is logged and recorded with its evidence
+    under ``segmentation`` (and ``threshold_requested: auto``)."""
+    if not chooses(params):
+        return params, {}
+    tick = time.perf_counter()
+    frames = open_frames(source, params.roi, params.frames, frame_channel(params))
+    evidence = []
+    for k, (index, frame) in enumerate(frames.with_damaged()):
+        if k >= DECISION_WINDOW or len(evidence) >= DECISION_FRAMES:
+            break
+        if k % DECISION_STEP or frame is None:
+            continue
+        if (found := frame_evidence(frame, index, params, background)) is not None:
+            evidence.append(found)
+    chosen, record = choose(params, evidence)
+    record["seconds"] = round(time.perf_counter() - tick, 3)
+    log.info("threshold auto: %s (sensitive mask continues the body on %d of %d frames with a body), %.2f s",
+             record["chosen"], sum(e.misses_body for e in evidence), len(evidence), record["seconds"])
+    return chosen, {"threshold_requested": "auto", "segmentation": record}
