@@ -1,10 +1,12 @@
 """Each segmentation method on each real recording and on the synthetic cases.
 
-Methods: the thresholds otsu, triangle, hysteresis (the default) and adaptive, and a median
+Methods: ``auto`` (the default: hysteresis, or adaptive on a lightly blurred frame where the masks say
+hysteresis misses part of the body; the row says what it chose), the thresholds otsu, triangle,
+hysteresis and adaptive, and a median
 background image (the median of 50 frames spread over the whole video, handed to sss as a background
-image file so that short excerpts use it too). Every other setting is the one the README recommends
-for that recording (tests/test_real_references.py SETTINGS: e.g. the dead trout's ROI and
-inpainted line; for the zebrafish presmooth 1.5 and noise_sigmas 1.5).
+image file so that short excerpts use it too). Every other setting is the one of
+tests/test_real_references.py SETTINGS: the defaults, but for the dead trout's ROI and inpainted line
+and each dish larva's include rectangle.
 
 Real recordings (../shared/realdata), against the reference frames read by eye
 (tests/data/real_references.csv):
@@ -12,7 +14,9 @@ Real recordings (../shared/realdata), against the reference frames read by eye
 - median length / reference: over the ok reference frames, each tracked on the 8 frames before it
   (as in the test);
 - ends ok: the fraction of the ok reference frames whose two ends lie within 2 x the reading's
-  uncertainty of the reference ends (tests/test_real_references.py end_errors).
+  uncertainty of the reference ends (tests/test_real_references.py end_errors);
+- short / head off: the ok reference frames under 90 % of the reference length, and those whose head
+  end is farther than that tolerance from the reference head (between a larva's eyes).
 
 Synthetic cases (sss.synth, --quick sizes, the first --synth-frames frames), scored against the
 generator's ground truth as benchmarks/bench_cases.py does: ms/frame, fraction ok, and the mean
@@ -52,9 +56,10 @@ from test_real_references import (  # noqa: E402
     end_errors,
     reference_rows,
     skeletonize_reference_frame,
+    source_of,
 )
 
-METHODS = ["otsu", "triangle", "hysteresis", "adaptive", "median background"]
+METHODS = ["auto", "otsu", "triangle", "hysteresis", "adaptive", "median background"]
 SYNTH_CASES = ["dead_trout", "brittle_star", "hydra", "soft_arm"]
 
 
@@ -76,19 +81,20 @@ def median_background_png(source, settings: dict, path: Path) -> Path:
 def bench_real(recording: str, method: str, frames: int, work: Path) -> dict:
     base = dict(SETTINGS[recording])
     base.pop("threshold", None)
-    background_png = median_background_png(REAL / recording, base, work / "background.png") \
+    background_png = median_background_png(source_of(recording), base, work / "background.png") \
         if method == "median background" else None
     settings = {**base, **method_settings(method, background_png)}
     out = work / "sequence"
     tick = time.perf_counter()
     try:
-        skeletonize_video(REAL / recording, out, SkeletonParams(**settings, frames=(0, frames)), progress=False,
-                          preview=False)
+        npz = skeletonize_video(source_of(recording), out, SkeletonParams(**settings, frames=(0, frames)),
+                                progress=False, preview=False)
     except InputError as exc:
         return {"error": str(exc)}
     seconds = time.perf_counter() - tick
     table = pd.read_csv(out / "frames.csv", keep_default_na=False)
-    ratios, ends_ok = [], []
+    chosen = json.loads(str(np.load(npz)["params"])).get("segmentation", {}).get("chosen")
+    ratios, ends_ok, heads_off = [], [], []
     for row in reference_rows(recording).itertuples():
         try:
             ok, _, curve = skeletonize_reference_frame(recording, int(row.frame), work / f"ref{row.frame}", settings)
@@ -98,10 +104,12 @@ def bench_real(recording: str, method: str, frames: int, work: Path) -> dict:
             ratios.append(curve_length(curve) / row.length_px)
             errors = end_errors(curve, row, recording in HEAD_KNOWN)
             ends_ok.append(max(errors) <= END_TOLERANCE * row.uncertainty_px)
+            heads_off.append(recording in HEAD_KNOWN and errors[0] > END_TOLERANCE * row.uncertainty_px)
     n_refs = len(reference_rows(recording))
     return {"ms": 1e3 * seconds / len(table), "ok": float((table.status == "ok").mean()),
             "length": float(np.median(ratios)) if ratios else np.nan, "refs_ok": len(ends_ok), "refs": n_refs,
-            "ends": float(np.mean(ends_ok)) if ends_ok else np.nan}
+            "ends": float(np.mean(ends_ok)) if ends_ok else np.nan, "chosen": chosen,
+            "short": int(np.sum(np.array(ratios) < 0.9)), "heads_off": int(np.sum(heads_off))}
 
 
 def bench_synthetic(case: str, method: str, frames: int, work: Path) -> dict:
@@ -135,14 +143,15 @@ def fmt(value, pattern):
 
 
 def real_table(rows) -> str:
-    lines = ["| recording | method | ms/frame | ok | median length / reference | ends within tolerance (ok refs) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| recording | method | ms/frame | ok | median length / reference | ends within tolerance (ok refs) "
+             "| short / head off (ok refs) |", "|---|---|---|---|---|---|---|"]
     for recording, method, r in rows:
         if "error" in r:
             lines.append(f"| {recording} | {method} | error: {r['error'][:90]} | | | |")
             continue
-        lines.append(f"| {recording} | {method} | {r['ms']:.1f} | {r['ok']:.0%} | {fmt(r['length'], '{:.3f}')} | "
-                     f"{fmt(r['ends'], '{:.0%}')} ({r['refs_ok']} of {r['refs']}) |")
+        label = f"auto: {r['chosen']}" if method == "auto" and r.get("chosen") else method
+        lines.append(f"| {recording} | {label} | {r['ms']:.1f} | {r['ok']:.0%} | {fmt(r['length'], '{:.3f}')} | "
+                     f"{fmt(r['ends'], '{:.0%}')} ({r['refs_ok']} of {r['refs']}) | {r['short']} / {r['heads_off']} |")
     return "\n".join(lines)
 
 

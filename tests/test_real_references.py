@@ -2,7 +2,9 @@
 (tests/data/real_references.csv, how: tests/data/real_references.md), never from sss's output.
 
 Each reference frame is skeletonized on a short excerpt that ends with it (LEAD frames before it, so
-the tracker has a history), with the settings the README recommends for that kind of recording.
+the tracker has a history), with the defaults (``threshold: auto`` chooses the segmentation), except
+the paper's GIF, which gets its config entry, and the dish's larvae, each inside its include
+rectangle (tests/data/dish_larvae.yaml; all three at once: tests/test_animals.py).
 A reference frame must be either flagged or right: both ends within END_TOLERANCE x its reading
 uncertainty of the reference ends, and the length within 10 %. No frame reported ok may have its
 tail cut off (a curve shorter than 85 % of the reference), and enough reference frames must be ok
@@ -18,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from sss.params import SkeletonParams
 from sss.run import skeletonize_video
@@ -25,11 +28,12 @@ from sss.run import skeletonize_video
 REAL = Path(__file__).resolve().parents[2] / "shared" / "realdata"
 REFERENCES = pd.read_csv(Path(__file__).parent / "data" / "real_references.csv")
 
-#: the settings per recording (those the README recommends for that kind of recording)
+#: the settings per recording: the defaults, but for the paper's GIF and the dish's larvae
 DEAD_TROUT_ROI = [0, 130, 480, 225]
+DISH_LARVAE = yaml.safe_load((Path(__file__).parent / "data" / "dish_larvae.yaml").read_text())
 SETTINGS = {
-    # a faint, transparent tail on a grainy dish: a local threshold of the lightly blurred frame
-    "zebrafish_larva": dict(threshold="adaptive", presmooth=1.5, noise_sigmas=1.5),
+    "zebrafish_larva": {},
+    **{f"zebrafish_dish/{name}": entry for name, entry in DISH_LARVAE.items()},
     "trackter/trout.avi": {},
     "trackter/sunfish_pect.avi": {},
     "tierpsy/test.avi": {},
@@ -39,10 +43,15 @@ SETTINGS = {
                                  exclude=[[0, 0, 125, 225]], polarity="dark"),
 }
 #: recordings whose head is told apart by eye (fish): the curve must start there (sss: the thicker end)
-HEAD_KNOWN = {"zebrafish_larva", "trackter/trout.avi", "trackter/sunfish_pect.avi", "inoue/dead_trout.gif"}
+HEAD_KNOWN = {"zebrafish_larva", "trackter/trout.avi", "trackter/sunfish_pect.avi", "inoue/dead_trout.gif",
+              *(f"zebrafish_dish/{name}" for name in DISH_LARVAE)}
 #: the fraction of the reference frames that must be reported ok
 MIN_OK = {"zebrafish_larva": 0.8, "trackter/trout.avi": 0.8, "trackter/sunfish_pect.avi": 0.4,
-          "tierpsy/test.avi": 0.6, "wormtracer/WT_grayscale.avi": 0.6, "inoue/dead_trout.gif": 0.8}
+          "tierpsy/test.avi": 0.6, "wormtracer/WT_grayscale.avi": 0.6,
+          # frames 44 and 88 are flagged faint_extension: the grey caudal fin beyond the inpainted line is
+          # not in the mask (frame 88 was ok 26 px short before faint_extension checked hysteresis too)
+          "inoue/dead_trout.gif": 0.6,
+          **{f"zebrafish_dish/{name}": 0.8 for name in DISH_LARVAE}}
 LEAD = 8
 #: an end may be off by the reading's uncertainty plus as much again for where a threshold puts the
 #: body's blurred edge (1-3 px of grey ramp on these recordings)
@@ -50,6 +59,10 @@ END_TOLERANCE = 2.0
 LENGTH_TOLERANCE = 0.10
 CUT_TAIL = 0.85
 
+#: the larva references added for issue 17 were read on frames with the static floor subtracted (a
+#: background over all frames, tests/data/real_references.md), which shows the last 10 % of the faint
+#: tail; in a single frame it is below the grain, and the curve ends 9-14 px before it
+BACKGROUND_READ = "the tail ends 9-14 px before the reference read on the background-subtracted frames"
 #: frames where sss is wrong although the frame is reported ok (findings, see the report of issue 9)
 FINDINGS = {
     ("trackter/sunfish_pect.avi", 30): "the head end slides 12 px down the blunt nose's rim, off the midline",
@@ -57,13 +70,21 @@ FINDINGS = {
     ("trackter/sunfish_pect.avi", 119): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/trout.avi", 28): "the pale last 14 px of the thin caudal-fin lobe are not in the mask (tail 15 px short)",
     ("wormtracer/WT_grayscale.avi", 50): "the curve's end folds back 9 px inside the hooked end (length +14 %)",
-    ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
-                                  "short; faint_extension flagged it in an earlier state of the core)",
     ("inoue/dead_trout.gif", 132): "the head end sits 8 px off the snout, on the side of the blunt head",
+    **{(recording, frame): BACKGROUND_READ for recording, frame in [
+        ("zebrafish_larva", 15), ("zebrafish_larva", 30), ("zebrafish_dish/larva1", 0), ("zebrafish_dish/larva1", 24),
+        ("zebrafish_dish/larva1", 72), ("zebrafish_dish/larva2", 0), ("zebrafish_dish/larva2", 24),
+        ("zebrafish_dish/larva2", 97), ("zebrafish_dish/larva3", 0), ("zebrafish_dish/larva3", 24),
+        ("zebrafish_dish/larva3", 48), ("zebrafish_dish/larva3", 97)]},
 }
 
 pytestmark = pytest.mark.skipif(not REAL.exists(), reason="../shared/realdata (the real recordings, "
                                 "trackter/ under GPL) is not beside the checkout")
+
+
+def source_of(recording: str) -> Path:
+    """The file or folder of a recording (one larva of the dish: the dish's folder)."""
+    return REAL / ("zebrafish_dish" if recording.startswith("zebrafish_dish/") else recording)
 
 
 def reference_rows(recording: str) -> pd.DataFrame:
@@ -87,7 +108,7 @@ def skeletonize_reference_frame(recording: str, frame: int, outdir: Path, settin
     tracked on the LEAD frames before it, with ``settings`` (SkeletonParams keys; None: SETTINGS')."""
     settings = SETTINGS[recording] if settings is None else settings
     params = SkeletonParams(**settings, frames=(max(0, frame - LEAD), frame + 1))
-    data = np.load(skeletonize_video(REAL / recording, outdir, params, progress=False, preview=False))
+    data = np.load(skeletonize_video(source_of(recording), outdir, params, progress=False, preview=False))
     k = int(np.nonzero(data["frame"] == frame)[0][0])
     table = pd.read_csv(outdir / "frames.csv", keep_default_na=False)
     reason = str(table.loc[table.frame == frame, "reason"].iloc[0])
@@ -151,7 +172,7 @@ def test_reference_frame_is_flagged_or_right(results, recording, frame):
 
 
 #: recordings with an ok reference frame whose tail is cut off (findings)
-CUT_FINDINGS = {"inoue/dead_trout.gif": "frame 88 is ok at 85.0 % of the reference: the grey caudal fin is not reached"}
+CUT_FINDINGS: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("recording", [pytest.param(r, marks=[pytest.mark.xfail(strict=True, reason=CUT_FINDINGS[r])]
