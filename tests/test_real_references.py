@@ -47,10 +47,7 @@ HEAD_KNOWN = {"zebrafish_larva", "trackter/trout.avi", "trackter/sunfish_pect.av
               *(f"zebrafish_dish/{name}" for name in DISH_LARVAE)}
 #: the fraction of the reference frames that must be reported ok
 MIN_OK = {"zebrafish_larva": 0.8, "trackter/trout.avi": 0.8, "trackter/sunfish_pect.avi": 0.4,
-          "tierpsy/test.avi": 0.6, "wormtracer/WT_grayscale.avi": 0.6,
-          # frames 44 and 88 are flagged faint_extension: the grey caudal fin beyond the inpainted line is
-          # not in the mask (frame 88 was ok 26 px short before faint_extension checked hysteresis too)
-          "inoue/dead_trout.gif": 0.6,
+          "tierpsy/test.avi": 0.6, "wormtracer/WT_grayscale.avi": 0.6, "inoue/dead_trout.gif": 0.8,
           **{f"zebrafish_dish/{name}": 0.8 for name in DISH_LARVAE}}
 LEAD = 8
 #: an end may be off by the reading's uncertainty plus as much again for where a threshold puts the
@@ -70,6 +67,8 @@ FINDINGS = {
     ("trackter/sunfish_pect.avi", 119): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/trout.avi", 28): "the pale last 14 px of the thin caudal-fin lobe are not in the mask (tail 15 px short)",
     ("wormtracer/WT_grayscale.avi", 50): "the curve's end folds back 9 px inside the hooked end (length +14 %)",
+    ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
+                                  "short; faint_extension, skipped for a hysteresis mask, would flag it)",
     ("inoue/dead_trout.gif", 132): "the head end sits 8 px off the snout, on the side of the blunt head",
     **{(recording, frame): BACKGROUND_READ for recording, frame in [
         ("zebrafish_larva", 15), ("zebrafish_larva", 30), ("zebrafish_dish/larva1", 0), ("zebrafish_dish/larva1", 24),
@@ -172,7 +171,7 @@ def test_reference_frame_is_flagged_or_right(results, recording, frame):
 
 
 #: recordings with an ok reference frame whose tail is cut off (findings)
-CUT_FINDINGS: dict[str, str] = {}
+CUT_FINDINGS = {"inoue/dead_trout.gif": "frame 88 is ok at 85.0 % of the reference: the grey caudal fin is not reached"}
 
 
 @pytest.mark.parametrize("recording", [pytest.param(r, marks=[pytest.mark.xfail(strict=True, reason=CUT_FINDINGS[r])]

@@ -12,6 +12,7 @@ core plus its faint parts, and the references that tell when a mask misses part 
 :mod:`.background` (background models), :mod:`.regions` (regions, colour, morphology), :mod:`.body`
 (the body mask, holes, self-contact) and :mod:`.segmenter` (the state carried between frames).
 """
+from .adaptive import adaptive_foreground
 from .background import MedianBackground, Mog2Background
 from .body import Segmentation, body_mask, bridge_diagonals, fill_holes
 from .hysteresis import (
@@ -25,7 +26,7 @@ from .hysteresis import (
 from .levels import body_bright, keep_connected, local_background, robust_stats
 from .regions import hsv_mask, morphology, region_mask, remove_colour
 from .segmenter import Segmenter
-from .threshold import METHODS, adaptive_foreground, auto_polarity, foreground
+from .threshold import METHODS, auto_polarity, foreground
 
 __all__ = ["CORE_BAND", "FAINT_CONTRAST", "METHODS", "REFERENCE_SMOOTH", "MedianBackground", "Mog2Background",
            "Segmentation", "Segmenter", "adaptive_foreground", "auto_polarity", "body_bright", "body_mask",

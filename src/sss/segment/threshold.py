@@ -6,8 +6,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..params import METHODS
+from .adaptive import adaptive_foreground
 from .hysteresis import hysteresis_foreground
-from .levels import body_bright, robust_stats
+from .levels import robust_stats
 
 
 def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None, noise_sigmas: float = 3.0,
@@ -44,17 +45,6 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
     if threshold == "adaptive":
         return adaptive_foreground(gray, polarity, noise_sigmas, block), polarity
     return (bright if polarity == "bright" else cv2.bitwise_not(bright)), polarity
-
-
-def adaptive_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3.0, block: int = 51) -> np.ndarray:
-    """Local threshold (uint8 0/255): a pixel is body when it stands out from the Gaussian mean of its
-    ``block`` x ``block`` neighbourhood by ``noise_sigmas`` robust standard deviations of the frame's
-    local contrast (so the offset follows the noise, not a hand-set grey level)."""
-    body = body_bright(gray, polarity).astype(np.float32)
-    block = max(3, block | 1)
-    contrast = body - cv2.GaussianBlur(body, (block, block), 0)
-    level, spread = robust_stats(contrast)
-    return (contrast > level + noise_sigmas * spread).astype(np.uint8) * 255
 
 
 def auto_polarity(gray: np.ndarray, seed_xy, threshold="otsu", bright: np.ndarray | None = None) -> str:

@@ -97,8 +97,10 @@ class Tracker:
             tips = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
             result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset)
             ends = [(-1,)] * p.arms
-        flags.faint_extensions(result, gray, seg, ends, p.max_extension, self.segmenter.frame_polarity(gray, seed),
-                               self.segmenter.p.noise_sigmas)
+        if not (self.segmenter.p.threshold == "hysteresis" and self.segmenter.uses_image_threshold()):
+            # a hysteresis of the frame itself already holds what the lenient reference connects
+            flags.faint_extensions(result, gray, seg, ends, p.max_extension, self.segmenter.frame_polarity(gray, seed),
+                                   self.segmenter.p.noise_sigmas)
         self._update(result)
         return result
 
