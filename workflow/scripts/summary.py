@@ -3,7 +3,8 @@ figure (fraction ok, flagged frame/arms by reason, ms per frame, at a glance).""
 import numpy as np
 import pandas as pd
 
-from sss.plots.figures import plt, save
+from sss.plots.layout import save
+from sss.plots.summary import summary_figure
 from sss.workflow_config import log_to
 
 
@@ -33,30 +34,6 @@ def summary_table(tables: dict, videos: dict) -> pd.DataFrame:
     flags = sorted(c for c in table.columns if c.startswith("flag_"))
     table[flags] = table[flags].fillna(0).astype(int)
     return table[[c for c in table.columns if not c.startswith("flag_")] + flags]
-
-
-def summary_figure(table: pd.DataFrame):
-    """Three panels, one bar per video: fraction ok, flagged rows by reason (stacked), ms per frame."""
-    flags = [c for c in table.columns if c.startswith("flag_")]
-    y = np.arange(len(table))
-    fig, axes = plt.subplots(1, 3, figsize=(13, 1.5 + 0.35 * len(table)), sharey=True, constrained_layout=True)
-    axes[0].barh(y, table["fraction_ok"], color="tab:green")
-    axes[0].set(xlim=(0, 1), xlabel="fraction of frame/arms ok", yticks=y, yticklabels=table["case"],
-                title="quality")
-    left = np.zeros(len(table))
-    for flag in flags:
-        axes[1].barh(y, table[flag], left=left, label=flag[len("flag_"):])
-        left += table[flag].to_numpy()
-    axes[1].set(xlabel="flagged frame/arms (count)", title="flags by reason")
-    if flags:
-        axes[1].legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=4, frameon=False)
-    else:
-        axes[1].text(0.5, 0.5, "no flagged frames", transform=axes[1].transAxes, ha="center", va="center")
-    axes[2].barh(y, table["ms_per_frame"], color="tab:blue")
-    axes[2].set(xlabel="ms per frame (solve, decoding excluded)", title="speed")
-    axes[0].invert_yaxis()
-    fig.suptitle(f"summary of {len(table)} video(s)")
-    return fig
 
 
 with log_to(snakemake.log[0]) as log:

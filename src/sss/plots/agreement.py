@@ -8,30 +8,39 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .figures import ARM_COLOURS, plt, read_frames, time_axis
+from .data import read_frames, time_axis
+from .layout import finish, new_figure
+from .palette import arm_colour
 
 
 def panel_distance_histograms(ax, table: pd.DataFrame):
     """Histograms of ours -> theirs and theirs -> ours (px) over the ok frames, one colour per curve."""
     good = table[table["ours_ok"]].dropna(subset=["mean_ours_to_theirs_px"])
     top = float(np.nanpercentile(good[["mean_ours_to_theirs_px", "mean_theirs_to_ours_px"]], 99)) if len(good) else 1
+    from matplotlib.lines import Line2D
+
     bins = np.linspace(0, max(top, 1.0), 40)
+    handles = []   # lines, not the step outlines: a step histogram's legend patch drops its line style
     for k, (name, g) in enumerate(good.groupby("curve", sort=False)):
-        c = ARM_COLOURS[k % 10]
-        ax.hist(g["mean_ours_to_theirs_px"], bins, histtype="step", color=c, label=f"{name}: ours -> theirs")
-        ax.hist(g["mean_theirs_to_ours_px"], bins, histtype="step", color=c, ls="--", label=f"{name}: theirs -> ours")
+        c = arm_colour(k)
+        ax.hist(g["mean_ours_to_theirs_px"], bins, histtype="step", color=c)
+        ax.hist(g["mean_theirs_to_ours_px"], bins, histtype="step", color=c, ls="--")
+        handles += [Line2D([], [], color=c, label=f"{name}: ours -> theirs"),
+                    Line2D([], [], color=c, ls="--", label=f"{name}: theirs -> ours")]
     ax.set(xlabel="mean distance per frame (px)", ylabel="frames", title="distance distributions (ok frames)")
-    ax.legend(fontsize=6)
+    ax.legend(handles=handles, fontsize=6)
 
 
 def panel_length_ratio(ax, table: pd.DataFrame, fps: float):
     """Our length over theirs per frame and curve (flagged frames hollow)."""
     t, tl = time_axis(int(table["frame"].max()) + 1, fps)
     for k, (name, g) in enumerate(table.groupby("curve", sort=False)):
-        c = ARM_COLOURS[k % 10]
+        c = arm_colour(k)
         ok = g["ours_ok"].to_numpy()
         ax.plot(t[g["frame"][ok]], g["length_ratio"][ok], ".", ms=3, color=c, label=name)
         ax.plot(t[g["frame"][~ok]], g["length_ratio"][~ok], "o", ms=3, mfc="none", color=c)
+    if (~table["ours_ok"]).any():
+        ax.plot([], [], "o", ms=3, mfc="none", color="k", label="our frame flagged")
     ax.axhline(1, color="k", lw=0.5)
     ax.set(xlabel=tl, ylabel="length ours / theirs", title="length ratio (hollow: our frame flagged)")
     ax.legend(fontsize=6)
@@ -82,8 +91,7 @@ def agreement_figure(inputs, params, case, worst: int = 3):
     grays = read_frames(inputs["source"], picks, p.roi, p.channel) if picks else {}
     row_of = {int(f): k for k, f in enumerate(sk["frame"])}
     drawn_of = {int(f): k for k, f in enumerate(frames)}
-    fig = plt.figure(figsize=(13, 8), constrained_layout=True)
-    grid = fig.add_gridspec(2, max(len(picks), 2))
+    fig, grid = new_figure(13, [3.6, 3.8], max(len(picks), 2))
     panel_distance_histograms(fig.add_subplot(grid[0, : grid.ncols // 2]), table)
     panel_length_ratio(fig.add_subplot(grid[0, grid.ncols // 2:]), table, float(sk["fps"]))
     for j, f in enumerate(picks):
@@ -94,5 +102,4 @@ def agreement_figure(inputs, params, case, worst: int = 3):
                          f"{r.mean_ours_to_theirs_px:.1f} / {r.mean_theirs_to_ours_px:.1f} px, "
                          f"length x{r.length_ratio:.2f}", arm=int(r.arm) - 1 if several else None,
                          curve=r.curve if several else None)
-    fig.suptitle(f"{case}: our skeleton (red) against the authors' drawn skeleton (cyan, dashed)")
-    return fig
+    return finish(fig, grid, f"{case}: our skeleton (red) against the authors' drawn skeleton (cyan, dashed)")

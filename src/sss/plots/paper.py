@@ -15,8 +15,10 @@ import numpy as np
 import pandas as pd
 
 from .agreement import agreement_figure
-from .figures import (ARM_COLOURS, _results_at, curvature, panel_map, panel_snapshots, plt, read_frames,
-                      snapshot_rows, time_axis)
+from .data import _results_at, cell_edges, curvature, read_frames, snapshot_rows, time_axis
+from .layout import finish, new_figure
+from .palette import arm_colour
+from .panels import mark_flagged, panel_map, panel_snapshots
 
 
 def point_speed(points: np.ndarray, fps: float) -> np.ndarray:
@@ -45,21 +47,23 @@ def kinematics(inputs, params, case):
     t, tl = time_axis(len(pts), fps)
     stride = max(pts.shape[1] // 100, 1)
     speed_unit = "px/s" if fps > 0 else "px/frame"
-    fig = plt.figure(figsize=(13, 10), constrained_layout=True)
-    grid = fig.add_gridspec(3, 2)
-    panel_map(fig.add_subplot(grid[0, 0]), pts[..., 0], t, tl, "x (px)", "x coordinate of each point")
-    panel_map(fig.add_subplot(grid[0, 1]), pts[..., 1], t, tl, "y (px)", "y coordinate of each point")
+    flagged = ~np.asarray(sk["ok"])[:, 0]
+    fig, grid = new_figure(13, [3.0, 3.0, 3.4], 2)
+    panel_map(fig.add_subplot(grid[0, 0]), pts[..., 0], t, tl, "x (px)", "x coordinate of each point",
+              flagged=flagged)
+    panel_map(fig.add_subplot(grid[0, 1]), pts[..., 1], t, tl, "y (px)", "y coordinate of each point",
+              flagged=flagged)
     # tangent angle smoothed over 4 of the ~100 samples (4 % of the body): a real centreline wiggles
     # by a pixel, which at 1 px spacing would swamp the body's bends
     panel_map(fig.add_subplot(grid[1, 0]), curvature(pts[:, ::stride], smooth=4), t, tl, "curvature (1/px)",
-              "curvature kymograph", cmap="RdBu_r", ylabel=f"point index i / {stride}")
+              "curvature kymograph", cmap="RdBu_r", ylabel=f"point index i / {stride}", flagged=flagged)
     panel_map(fig.add_subplot(grid[1, 1]), point_speed(pts[:, ::stride], fps), t, tl, f"speed ({speed_unit})",
-              "speed kymograph |$\\Delta$r$_i$|", cmap="magma", ylabel=f"point index i / {stride}")
+              "speed kymograph |$\\Delta$r$_i$|", cmap="magma", ylabel=f"point index i / {stride}",
+              flagged=flagged)
     rows = snapshot_rows(len(pts), params["snapshots"])
     _snapshots(fig, grid[2, :], inputs, sk, rows, f"snapshots at {', '.join(f'{v:.1f}' for v in t[rows])} "
                                                    f"{tl.split('(')[1][:-1]}")
-    fig.suptitle(f"{case}: spine dynamics (flagged frames blank)")
-    return fig
+    return finish(fig, grid, f"{case}: spine dynamics (flagged frames blank, hatched)")
 
 
 def stem_and_arm_lengths(points: np.ndarray, ok: np.ndarray, stride: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -101,12 +105,11 @@ def arms(inputs, params, case):
     n_arms = sk["points"].shape[1]
     t, tl = time_axis(len(sk["frame"]), float(sk["fps"]))
     stem, lengths = stem_and_arm_lengths(np.asarray(sk["points"], float), np.asarray(sk["ok"]))
-    fig = plt.figure(figsize=(13, 11), constrained_layout=True)
-    grid = fig.add_gridspec(3, 1, height_ratios=[1.2, 1, 0.7])
+    fig, grid = new_figure(13, [4.0, 3.4, 2.4])
     _snapshots(fig, grid[0, 0], inputs, sk, snapshot_rows(len(t), params["snapshots"]), "snapshots with skeletons")
     ax_arm, ax_stem = fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[2, 0])
     for a in range(n_arms):
-        ax_arm.plot(t, lengths[:, a], lw=0.9, color=ARM_COLOURS[a % 10], label=f"arm #{a + 1}")
+        ax_arm.plot(t, lengths[:, a], lw=0.9, color=arm_colour(a), label=f"arm #{a + 1}")
     ax_stem.plot(t, stem, lw=0.9, color="k", label="ours (where our curves part)")
     if "drawn" in inputs and "agreement" in inputs:
         frames, curves, names = load_drawn(inputs["drawn"])
@@ -118,17 +121,21 @@ def arms(inputs, params, case):
         if stem_name in names:
             their_stem, theirs = drawn_stem_and_arm_lengths(curves, stem_name, list(matched))
             for j, a in enumerate(matched.index):
-                ax_arm.plot(t, theirs[:, j], lw=0.7, ls="--", color=ARM_COLOURS[(a - 1) % 10],
+                ax_arm.plot(t, theirs[:, j], lw=0.7, ls="--", color=arm_colour(a - 1),
                             label=f"theirs ({matched[a]})")
             ax_stem.plot(t, their_stem, lw=0.9, ls="--", color="tab:red", label=f"theirs (drawn {stem_name})")
+    flagged = ~np.asarray(sk["ok"]).all(axis=1)
+    edges = cell_edges(t)
+    marks = [mark_flagged(ax, edges, flagged, what="frames (an arm or more)") for ax in (ax_arm, ax_stem)]
     ax_arm.set(xlabel=tl, ylabel="length (px)", title="arm lengths beyond the body column (ok frames; dashed: "
                                                        "the authors' drawn curves)")
-    ax_arm.legend(fontsize=6, ncol=6, loc="upper right")
+    ax_arm.legend(handles=ax_arm.get_legend_handles_labels()[0] + marks[:1] * (marks[0] is not None), fontsize=6,
+                  ncol=6, loc="upper right")
     ax_stem.set(xlabel=tl, ylabel="length (px)", title="body column: basal point (deepest point) to where the "
                                                         "arms part (the hypostome)")
-    ax_stem.legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"{case}: arms from one basal point")
-    return fig
+    ax_stem.legend(handles=ax_stem.get_legend_handles_labels()[0] + marks[1:] * (marks[1] is not None), fontsize=7,
+                   loc="upper right")
+    return finish(fig, grid, f"{case}: arms from one basal point")
 
 
 PAPER_FIGURES = {"agreement": agreement_figure, "kinematics": kinematics, "arms": arms}

@@ -6,14 +6,11 @@ pixels (x right, y down); positions are arc-length fractions (0 basal point, 1 t
 """
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..analysis.placement import parse_positions  # noqa: E402
-from .figures import panel_image  # noqa: E402
+from ..analysis.placement import parse_positions
+from .layout import finish, new_figure
+from .panels import panel_image
 
 #: colour, marker and label of each method
 STYLES = {
@@ -92,8 +89,7 @@ def placement_figure(table, gray, curve, case, ks=(3, 5, 10), sensor_positions=N
         Arc-length fractions of the actual sensors (drawn as open diamonds).
     """
     has_nmse = table["nmse"].notna().any()
-    fig = plt.figure(figsize=(12, 8.5), constrained_layout=True)
-    grid = fig.add_gridspec(2, len(ks), height_ratios=[1, 1.25])
+    fig, grid = new_figure(12, [3.6, 4.5], len(ks))
     top = grid[0, :] if not has_nmse else grid[0, : max(1, len(ks) - 1)]
     panel_capacity_vs_k(fig.add_subplot(top), table)
     if has_nmse:
@@ -104,5 +100,4 @@ def placement_figure(table, gray, curve, case, ks=(3, 5, 10), sensor_positions=N
         ax.get_legend().remove()
     for j, k in enumerate(ks):
         panel_positions(fig.add_subplot(grid[1, j]), gray, curve, table, k, sensor_positions)
-    fig.suptitle(f"{case}: where to put k sensors (bias-corrected capacity, held-out evaluation part)")
-    return fig
+    return finish(fig, grid, f"{case}: where to put k sensors (bias-corrected capacity, held-out evaluation part)")

@@ -4,9 +4,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-#: one colour per arm (BGR), the matplotlib tab10 order
-ARM_COLOURS = [(180, 119, 31), (14, 127, 255), (44, 160, 44), (40, 39, 214), (189, 103, 148),
-               (75, 86, 140), (194, 119, 227), (127, 127, 127), (34, 189, 188), (207, 190, 23)]
+from .palette import PALETTE, bgr
+
+#: one colour per arm (BGR): sss.plots.palette.PALETTE, whose first ten are matplotlib's tab10
+ARM_COLOURS = [bgr(c) for c in PALETTE]
 
 
 def draw_skeleton(gray: np.ndarray, result, scale: int = 1) -> np.ndarray:
