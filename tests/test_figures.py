@@ -65,8 +65,8 @@ def cases(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("figures")
     rng = np.random.default_rng(1)
-    body = _skeleton(tmp, "body", shapes.s_shape, 10)
-    star = _skeleton(tmp, "star", shapes.star, 8, arms=5)
+    body = _skeleton(tmp, "body", shapes.s_shape, 10, n_points=200)
+    star = _skeleton(tmp, "star", shapes.star, 8, arms=5, n_points=200)
     arms = 5
     block = 4
     pc = np.corrcoef(rng.normal(size=(arms * block, 30)))
@@ -80,8 +80,8 @@ def cases(tmp_path_factory):
     # the soft arm's analysis tables: an NMSE whose spread over the subsets exceeds its mean at
     # N_select = 10 and 20 (mean - std < 0: the error bars that ran to zero on the log axis)
     sizes = [1, 2, 5, 10, 20, 50]
-    memory = pd.DataFrame([dict(n_select=str(s), trial=t, delay=n, mi_bits=float(np.exp(-n / (1 + (100 if s == "sensors" else s))) * 0.9))
-                           for s in sizes + ["sensors"] for t in range(3) for n in range(8)])
+    memory = pd.DataFrame([dict(n_select=str(s), trial=t, delay=n, mi_bits=0.9 * float(np.exp(-n / (1 + m))))
+                           for s, m in zip(sizes + ["sensors"], sizes + [100]) for t in range(3) for n in range(8)])
     capacity = memory.groupby(["n_select", "trial"], as_index=False)["mi_bits"].sum().rename(
         columns={"mi_bits": "capacity"})
     capacity["capacity_corrected"] = capacity["capacity"] - 0.2

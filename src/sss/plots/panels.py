@@ -20,10 +20,11 @@ from .data import cell_edges, stretches  # noqa: E402
 from .palette import FLAG_COLOUR, FLAG_HATCH, arm_colour, category_style  # noqa: E402
 
 
-def mark_flagged(ax, edges, flagged, bands=None, what="frames"):
+def mark_flagged(ax, edges, flagged, bands=None, what="frames", alpha=0.6):
     """Hatch the flagged stretches of ``flagged`` [T] (or [T, arms] with ``bands`` [(row0, row1)]
-    per arm: each arm's rows only) between time ``edges`` [T + 1]; returns the legend handle
-    ("flagged frames: k of T"), or None when nothing is flagged."""
+    per arm: each arm's rows only) between time ``edges`` [T + 1] (hatch opacity ``alpha``: lower
+    where other curves go on through the stretch); returns the legend handle ("flagged: k of T
+    frames"), or None when nothing is flagged."""
     flagged = np.asarray(flagged, bool)
     if not flagged.any():
         return None
@@ -38,7 +39,7 @@ def mark_flagged(ax, edges, flagged, bands=None, what="frames"):
     for i, j in stretches(per_arm.any(axis=1)):
         top.append(Rectangle((edges[i], 0.97), edges[j] - edges[i], 0.03))
     ax.add_collection(PatchCollection(boxes, facecolor="none", edgecolor=FLAG_COLOUR, hatch=FLAG_HATCH, lw=0,
-                                      alpha=0.6, zorder=3))
+                                      alpha=alpha, zorder=3))
     ax.add_collection(PatchCollection(top, facecolor=FLAG_COLOUR, edgecolor=FLAG_COLOUR, lw=0.5, zorder=4,
                                       transform=blended_transform_factory(ax.transData, ax.transAxes)))
     ax.set_ylim(y0, y1)

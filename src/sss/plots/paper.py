@@ -126,7 +126,8 @@ def arms(inputs, params, case):
             ax_stem.plot(t, their_stem, lw=0.9, ls="--", color="tab:red", label=f"theirs (drawn {stem_name})")
     flagged = ~np.asarray(sk["ok"]).all(axis=1)
     edges = cell_edges(t)
-    marks = [mark_flagged(ax, edges, flagged, what="frames (an arm or more)") for ax in (ax_arm, ax_stem)]
+    marks = [mark_flagged(ax, edges, flagged, what="frames (an arm or more)", alpha=0.2)
+             for ax in (ax_arm, ax_stem)]
     ax_arm.set(xlabel=tl, ylabel="length (px)", title="arm lengths beyond the body column (ok frames; dashed: "
                                                        "the authors' drawn curves)")
     ax_arm.legend(handles=ax_arm.get_legend_handles_labels()[0] + marks[:1] * (marks[0] is not None), fontsize=6,
