@@ -1,7 +1,8 @@
 """Every figure of sss.plots drawn on small data (two short synthetic videos skeletonized here, and
 synthetic tables), then checked for what can be checked without eyes (issue 21):
 
-- no two axes overlap (their bounding boxes, colour bars included);
+- no two axes overlap (their bounding boxes, colour bars included), nor their labels, ticks and
+  titles (their tight boxes);
 - no empty horizontal band taller than ``MAX_BAND`` of the figure between its contents;
 - no two entries of one legend drawn alike (colour, line style, marker, hatch), so a legend past
   ten entries does not repeat a colour;
@@ -177,6 +178,21 @@ def overlapping_axes(fig):
     return out
 
 
+def overlapping_labels(fig):
+    """Pairs of panels (titles) whose boxes with labels, ticks, titles and legends overlap (a panel
+    and its own colour bar excepted)."""
+    r = fig.canvas.get_renderer()
+    axes = [ax for ax in fig.axes if ax.get_visible() and not hasattr(ax, "_colorbar")]
+    out = []
+    for i, a in enumerate(axes):
+        ba = a.get_tightbbox(r)
+        for b in axes[i + 1:]:
+            bb = b.get_tightbbox(r)
+            if min(ba.x1, bb.x1) - max(ba.x0, bb.x0) > 2 and min(ba.y1, bb.y1) - max(ba.y0, bb.y0) > 2:
+                out.append((a.get_title(), b.get_title()))
+    return out
+
+
 def largest_empty_band(fig):
     """Height, as a fraction of the figure, of the tallest horizontal band between the top and the
     bottom of the figure's contents that no axes (with its labels, title, legend) or title covers."""
@@ -220,15 +236,15 @@ def _style(handle):
 def legend_repeats(fig):
     """Legends (by axes title) with two entries drawn alike, and those entries' labels."""
     out = []
-    for ax in fig.axes:
-        legend = ax.get_legend()
+    for legend in [ax.get_legend() for ax in fig.axes] + list(fig.legends):
         if legend is None:
             continue
+        ax = legend.axes if legend.axes is not None else fig
         seen = {}
         for handle, text in zip(legend.legend_handles, legend.get_texts()):
             key = _style(handle)
             if key in seen:
-                out.append((ax.get_title(), seen[key], text.get_text()))
+                out.append((ax.get_title() if ax is not fig else "figure", seen[key], text.get_text()))
             seen[key] = text.get_text()
     return out
 
@@ -277,6 +293,7 @@ def has_flag_legend(fig):
 def check(fig):
     fig.draw_without_rendering()
     assert not overlapping_axes(fig), overlapping_axes(fig)
+    assert not overlapping_labels(fig), overlapping_labels(fig)
     band = largest_empty_band(fig)
     assert band < MAX_BAND, f"an empty band of {band:.0%} of the figure's height"
     assert not legend_repeats(fig), legend_repeats(fig)

@@ -283,6 +283,7 @@ def panel_3d(ax, curves, truth=None, labels=None):
             ax.plot(truth[i][:, 0], truth[i][:, 1], truth[i][:, 2], color=colour, ls="--", lw=0.8)
     ax.set(xlabel="x (px)", ylabel="y (px)", title="3D skeletons (dashed: truth)")
     ax.set_zlabel("z (px, down)", labelpad=8)
+    ax.set_box_aspect(None, zoom=0.82)   # keeps the z label inside the panel (the next panel's y label)
     ax.invert_zaxis()
     if labels is not None:
         ax.legend(fontsize=6)

@@ -16,7 +16,7 @@ def summary_figure(table: pd.DataFrame):
     ``table``: results/summary.csv (columns case, fraction_ok, ms_per_frame, flag_<reason>)."""
     flags = [c for c in table.columns if c.startswith("flag_")]
     y = np.arange(len(table))
-    legend_rows = -(-len(flags) // 4)
+    legend_rows = -(-len(flags) // 6)
     fig, grid = new_figure(13, [1.0 + 0.35 * len(table) + 0.18 * legend_rows], 3)
     axes = [fig.add_subplot(grid[0, 0])]
     axes += [fig.add_subplot(grid[0, k], sharey=axes[0]) for k in (1, 2)]
@@ -30,7 +30,9 @@ def summary_figure(table: pd.DataFrame):
         left += table[flag].to_numpy()
     axes[1].set(xlabel="flagged frame/arms (count)", title="flags by reason")
     if flags:
-        axes[1].legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=4, frameon=False)
+        handles, labels = axes[1].get_legend_handles_labels()
+        fig.legend(handles, labels, fontsize=6, loc="outside lower center", ncol=6, frameon=False,
+                   title="flag reasons", title_fontsize=7)
     else:
         axes[1].text(0.5, 0.5, "no flagged frames", transform=axes[1].transAxes, ha="center", va="center")
     axes[2].barh(y, table["ms_per_frame"], color="tab:blue")
