@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import backtrack as bt
 from ..curve import curve_length, moving_average, resample
+from ..fields import BOUNDARY_D
 
 
 def backtracked_path(D, T, start, source, params):
@@ -37,3 +38,46 @@ def smooth_curve(path_from_basal, offset, params):
         smoothed = np.vstack((smoothed[:-1:step], smoothed[-1:]))
     curve = resample(smoothed, params.n_points) + offset
     return curve, curve_length(curve)
+
+
+def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
+    """``path`` [n, 2] (from a thick end, e.g. a fish's head, towards the body's middle) with its end
+    moved onto the body's axis where the end splits into two lobes (a larva's eyes) and the path ran
+    into one of them: the end is then the point between the lobes on the axis.
+
+    The axis is the line through the path's points at ``far`` and ``near`` of its arc length (the
+    trunk behind the head); along it from the ``near`` point, the last point inside the body
+    (D > BOUNDARY_D). It is a notch between two lobes when, within a body half-width beyond it, there
+    is body on both sides of the axis; then the stretch from the path's end to the ``near`` point is
+    replaced by the straight run along the axis. Any other end is returned as it is.
+    """
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    arc = np.concatenate(([0.0], np.cumsum(steps)))
+    if arc[-1] < 8.0:
+        return path
+    i_near, i_far = (int(np.searchsorted(arc, f * arc[-1])) for f in (near, far))
+    start, axis = path[i_near], path[i_near] - path[i_far]
+    if np.hypot(*axis) < 1e-6:
+        return path
+    axis = axis / np.hypot(*axis)
+    half_width = max(float(bt._bilinear(D, start[0], start[1])), 1.0)
+    inside = lambda q: (0 <= q[0] < D.shape[1] - 1 and 0 <= q[1] < D.shape[0] - 1  # noqa: E731
+                        and bt._bilinear(D, q[0], q[1]) > BOUNDARY_D)
+    run = [start]
+    while inside(run[-1] + 0.5 * axis) and len(run) < 4 * arc[-1]:
+        run.append(run[-1] + 0.5 * axis)
+    if not _lobes_beyond(run[-1], axis, half_width, inside):
+        return path
+    return np.vstack((np.array(run[::-1]), path[i_near + 1:]))
+
+
+def _lobes_beyond(notch, axis, half_width: float, inside) -> bool:
+    """Body on both sides of the axis within a half-width ahead of ``notch``: two lobes round a gap."""
+    normal = np.array([-axis[1], axis[0]])
+    sides = set()
+    for ahead in np.arange(1.0, half_width + 1.0, 1.0):
+        for side in (-1, 1):
+            if any(inside(notch + ahead * axis + side * across * normal)
+                   for across in np.arange(1.0, 2 * half_width + 1.0, 1.0)):
+                sides.add(side)
+    return sides == {-1, 1}

@@ -14,7 +14,7 @@ from ..fields import distance_field, extend_outside, travel_time
 from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
-from .curves import backtracked_path, smooth_curve
+from .curves import backtracked_path, end_on_axis, smooth_curve
 from .result import FrameResult, flagged_result
 
 DEFAULT_EPSILON = SkeletonParams.epsilon
@@ -212,6 +212,7 @@ class Tracker:
                 return self.flagged(why + [failure], seg)
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
+        halves[0] = end_on_axis(halves[0], D)  # the basal end is the thicker one: a head between its eyes
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
         basal, tip = halves[0][0] + offset, halves[1][0] + offset
         if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
