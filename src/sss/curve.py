@@ -6,6 +6,8 @@ hundreds of points, where building a SciPy spline object costs half a millisecon
 """
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -77,8 +79,17 @@ def resample(points: np.ndarray, n_points: int) -> np.ndarray:
 
     The spline is parametrised by the polyline's chord length; its own arc length is then measured
     on a grid four times finer than the knots and inverted, so the output spacing is uniform along
-    the cubic curve itself.
+    the cubic curve itself. Compiled (:func:`_resample_compiled`); :func:`resample_numpy` is the
+    same computation with NumPy, kept as the reference the tests compare with.
     """
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 2 or n_points < 1 or not np.isfinite(points).all():
+        return resample_numpy(points, n_points)
+    return _resample_compiled(points, int(n_points))
+
+
+def resample_numpy(points: np.ndarray, n_points: int) -> np.ndarray:
+    """:func:`resample` with NumPy operations (the reference; about 1.5 ms per 1000-point curve)."""
     s = arc_length(points)
     keep = np.concatenate(([True], np.diff(s) > 1e-9))
     points, s = np.asarray(points, float)[keep], s[keep]
@@ -88,6 +99,120 @@ def resample(points: np.ndarray, n_points: int) -> np.ndarray:
     fine = np.linspace(0, s[-1], max(4 * len(points), 2 * n_points))
     fine_arc = arc_length(cubic(s, points, m, fine))
     return cubic(s, points, m, np.interp(np.linspace(0, fine_arc[-1], n_points), fine_arc, fine))
+
+
+# -- the compiled curve stage: the same operations as resample_numpy, in the same order, so that
+# -- the result agrees to the last bits (NumPy's linspace, searchsorted, interp and power rules)
+
+@numba.njit(cache=True, nogil=True)
+def _linspace(stop, num):
+    """np.linspace(0, stop, num): i * (stop / (num - 1)), the last value exactly ``stop``."""
+    out = np.empty(num)
+    if num == 1:
+        out[0] = 0.0
+        return out
+    step = stop / (num - 1)
+    for i in range(num):
+        out[i] = i * step if step != 0.0 else (i / (num - 1)) * stop
+    out[num - 1] = stop
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _cubic_into(s, y, m, t, out):
+    """:func:`cubic` at ``t`` (sorted) into ``out`` [len(t), 2]."""
+    n = s.shape[0]
+    j = 0  # searchsorted(s, t, "left") - 1, clipped to [0, n - 2]; t is sorted, so walk forwards
+    for k in range(t.shape[0]):
+        tk = t[k]
+        while j < n and s[j] < tk:
+            j += 1
+        i = min(max(j - 1, 0), n - 2)
+        h = s[i + 1] - s[i]
+        a = (s[i + 1] - tk) / h
+        b = 1.0 - a
+        a3 = math.pow(a, 3.0) - a
+        b3 = math.pow(b, 3.0) - b
+        hh = h * h
+        for d in range(2):
+            out[k, d] = a * y[i, d] + b * y[i + 1, d] + ((a3 * m[i, d] + b3 * m[i + 1, d]) * hh) / 6.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _arc_into(points, out):
+    out[0] = 0.0
+    acc = 0.0
+    for i in range(1, points.shape[0]):
+        acc += math.hypot(points[i, 0] - points[i - 1, 0], points[i, 1] - points[i - 1, 1])
+        out[i] = acc
+
+
+@numba.njit(cache=True, nogil=True)
+def _interp(x, xp, fp):
+    """np.interp(x, xp, fp) for sorted ``x`` (NumPy's rules: the last index <= x, exact knots kept)."""
+    n = xp.shape[0]
+    out = np.empty(x.shape[0])
+    for k in range(x.shape[0]):
+        v = x[k]
+        if np.isnan(v):
+            out[k] = v
+            continue
+        lo, hi = 0, n
+        while lo < hi:  # the last j with xp[j] <= v
+            mid = lo + ((hi - lo) >> 1)
+            if v >= xp[mid]:
+                lo = mid + 1
+            else:
+                hi = mid
+        j = lo - 1
+        if j == -1:
+            out[k] = fp[0]
+        elif j >= n - 1:
+            out[k] = fp[n - 1]
+        elif xp[j] == v:
+            out[k] = fp[j]
+        else:
+            slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+            r = slope * (v - xp[j]) + fp[j]
+            if np.isnan(r):
+                r = slope * (v - xp[j + 1]) + fp[j + 1]
+                if np.isnan(r) and fp[j] == fp[j + 1]:
+                    r = fp[j]
+            out[k] = r
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _resample_compiled(points, n_points):
+    n = points.shape[0]
+    s_all = np.empty(max(n, 1))
+    if n > 0:
+        _arc_into(points, s_all)
+    keep = np.zeros(n, np.bool_)
+    count = 0
+    for i in range(n):
+        if i == 0 or s_all[i] - s_all[i - 1] > 1e-9:
+            keep[i] = True
+            count += 1
+    if count < 2:
+        return np.full((n_points, 2), np.nan)
+    p = np.empty((count, 2))
+    s = np.empty(count)
+    c = 0
+    for i in range(n):
+        if keep[i]:
+            p[c, 0], p[c, 1], s[c] = points[i, 0], points[i, 1], s_all[i]
+            c += 1
+    m = _natural_second_derivatives(s, p)
+    fine = _linspace(s[count - 1], max(4 * count, 2 * n_points))
+    fine_xy = np.empty((fine.shape[0], 2))
+    _cubic_into(s, p, m, fine, fine_xy)
+    fine_arc = np.empty(fine.shape[0])
+    _arc_into(fine_xy, fine_arc)
+    t = _interp(_linspace(fine_arc[fine.shape[0] - 1], n_points), fine_arc, fine)
+    out = np.empty((n_points, 2))
+    _cubic_into(s, p, m, t, out)
+    return out
 
 
 def curve_length(points: np.ndarray) -> float:

@@ -8,6 +8,7 @@ the paper mentions; the body boundary then sits where D = 0.5. T solves the eiko
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 import skfmm
 
@@ -28,6 +29,11 @@ def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order:
 
     The source is a disc of one pixel radius around the sub-pixel point ``source_xy`` (x, y in the
     coordinates of ``mask``). Outside the body T is NaN.
+
+    The solve is scikit-fmm's, called with the arrays its ``travel_time`` would build (the flags
+    straight from ``mask``, the speed evaluated on the body only, the masked result turned into
+    NaN in place): the same numbers as ``skfmm.travel_time`` on a masked array, without its
+    masked-array copies.
     """
     h, w = mask.shape
     sx, sy = source_xy
@@ -40,10 +46,38 @@ def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order:
     yy, xx = np.ogrid[r0:r1, c0:c1]
     phi[r0:r1, c0:c1] = np.hypot(xx - sx, yy - sy) - 1.0
     phi[row, col] = min(phi[row, col], -0.25)
-    # capped exponent: beyond e^250 the speed's differences are lost to float64 precision anyway
-    speed = np.exp(np.minimum(alpha * D, MAX_EXPONENT), dtype=np.float64)
-    T = skfmm.travel_time(np.ma.MaskedArray(phi, ~mask), speed, order=order)
+    # capped exponent: beyond e^250 the speed's differences are lost to float64 precision anyway;
+    # outside the body the solver never reads the speed (1 there)
+    body = mask.view(np.bool_) if mask.dtype == np.uint8 else np.asarray(mask, bool)
+    speed = np.ones((h, w))
+    np.exp(np.minimum(alpha * D, MAX_EXPONENT), out=speed, where=body, dtype=np.float64)
+    return _solve(phi, speed, body, order)
+
+
+def _solve(phi, speed, body, order):
+    """scikit-fmm's travel time of ``phi``'s zero contour at ``speed`` on the ``body`` pixels; NaN elsewhere
+    and where the front never arrives."""
+    if _cFastMarcher is not None:
+        flag = np.zeros(phi.shape, np.longlong)
+        flag[~body] = _MASK_FLAG
+        try:
+            T = _cFastMarcher(phi, _DX2, flag, speed, np.zeros(phi.shape, np.longlong), 0, _TRAVEL_TIME,
+                              order, 0.0, 0)
+        except TypeError:  # another scikit-fmm's entry point: its public function below
+            pass
+        else:
+            T[T == _FAR] = np.nan
+            return T
+    T = skfmm.travel_time(np.ma.MaskedArray(phi, ~body), speed, order=order)
     return np.ma.filled(T, np.nan)
+
+
+try:  # scikit-fmm's compiled entry point, with the arguments skfmm.travel_time passes it
+    from skfmm.pfmm import MASK as _MASK_FLAG, TRAVEL_TIME as _TRAVEL_TIME, cFastMarcher as _cFastMarcher
+except ImportError:  # pragma: no cover - another layout of scikit-fmm
+    _cFastMarcher = None
+_DX2 = np.array([1.0, 1.0])
+_FAR = np.finfo(np.float64).max  # what the solver leaves where the front never came
 
 
 def _nearest_body_pixel(mask, x, y):
@@ -64,7 +98,23 @@ def extend_outside(T: np.ndarray, mask: np.ndarray, band: int = 2) -> np.ndarray
     Each outside pixel of the band takes the largest neighbouring value plus one (the slowness of
     the body's rim, where F ~ 1), so the descent direction near the boundary points into the body.
     Farther out the value is the band's maximum. Returns float64 [h, w] without NaN.
+
+    Compiled (:func:`_extend_compiled`, one pass per ring over the pixels next to the last ring);
+    a body pixel without a travel time (NaN, a pixel the front never reached) falls back to
+    :func:`extend_outside_numpy`, whose treatment of NaN follows OpenCV's dilation.
     """
+    T = np.asarray(T)
+    mask = np.asarray(mask)
+    if T.ndim == 2 and T.shape == mask.shape and T.dtype == np.float64 and T.size and band >= 0:
+        out = _extend_compiled(np.ascontiguousarray(T), np.ascontiguousarray(mask).view(np.uint8)
+                               if mask.dtype == bool else np.ascontiguousarray(mask != 0).view(np.uint8), int(band))
+        if out is not None:
+            return out
+    return extend_outside_numpy(T, mask, band)
+
+
+def extend_outside_numpy(T: np.ndarray, mask: np.ndarray, band: int = 2) -> np.ndarray:
+    """:func:`extend_outside` with OpenCV and NumPy (the reference)."""
     filled = np.where(mask, T, -np.inf)
     kernel = np.ones((3, 3), np.uint8)
     for _ in range(band):
@@ -73,6 +123,90 @@ def extend_outside(T: np.ndarray, mask: np.ndarray, band: int = 2) -> np.ndarray
     top = filled[np.isfinite(filled)].max() if np.isfinite(filled).any() else 0.0
     filled[~np.isfinite(filled)] = top + 1.0
     return filled
+
+
+#: what cv2.dilate takes beyond the array's border for float64 (its default border value)
+_DILATE_BORDER = -np.finfo(np.float64).max
+
+
+@numba.njit(cache=True, nogil=True)
+def _extend_compiled(T, mask, band):
+    """:func:`extend_outside_numpy` compiled, visiting only the pixels next to the last ring;
+    None when a body pixel is not finite.
+
+    Exactly as the reference, including OpenCV's border: cv2.dilate reads -DBL_MAX beyond the
+    array's edge, so an outside pixel on the edge that no ring reaches first takes -DBL_MAX (plus
+    one, the same number) and passes it on inwards one pixel per ring, instead of the fill value.
+    """
+    h, w = T.shape
+    out = np.empty((h, w))
+    last = np.empty(h * w, np.int64)  # flat indices of the pixels set by the last ring (at first: the body)
+    n_last = 0
+    top = -np.inf
+    for r in range(h):
+        for c in range(w):
+            if mask[r, c]:
+                v = T[r, c]
+                if not np.isfinite(v):
+                    return None
+                out[r, c] = v
+                top = max(top, v)
+                last[n_last] = r * w + c
+                n_last += 1
+            else:
+                out[r, c] = -np.inf
+    if band > 0:  # the array's edge: its outside pixels take part in the first ring
+        for r in range(h):
+            for c in range(w):
+                if (r == 0 or c == 0 or r == h - 1 or c == w - 1) and not mask[r, c]:
+                    last[n_last] = r * w + c
+                    n_last += 1
+    # each ring: the outside pixels still -inf next to a pixel set by the last ring take the largest
+    # of their 8 neighbours (cv2.dilate, 3x3) plus one, all read before any of the ring is written
+    seen = np.zeros((h, w), np.bool_)
+    new_idx = np.empty(h * w, np.int64)
+    new_val = np.empty(h * w)
+    for k in range(band):
+        n_new = 0
+        for q in range(n_last):
+            r0, c0 = last[q] // w, last[q] % w
+            for dr0 in range(-1, 2):
+                r = r0 + dr0
+                if r < 0 or r >= h:
+                    continue
+                for dc0 in range(-1, 2):
+                    c = c0 + dc0
+                    if c < 0 or c >= w or seen[r, c] or out[r, c] != -np.inf:
+                        continue
+                    best = -np.inf
+                    if r == 0 or c == 0 or r == h - 1 or c == w - 1:
+                        best = _DILATE_BORDER
+                    for dr in range(-1, 2):
+                        rr = r + dr
+                        if rr < 0 or rr >= h:
+                            continue
+                        for dc in range(-1, 2):
+                            cc = c + dc
+                            if 0 <= cc < w and out[rr, cc] > best:
+                                best = out[rr, cc]
+                    if best != -np.inf:
+                        seen[r, c] = True
+                        new_idx[n_new] = r * w + c
+                        new_val[n_new] = best + 1.0
+                        n_new += 1
+        if n_new == 0:
+            break
+        for i in range(n_new):
+            out[new_idx[i] // w, new_idx[i] % w] = new_val[i]
+            top = max(top, new_val[i])
+            last[i] = new_idx[i]
+        n_last = n_new
+    fill = (top if top != -np.inf else 0.0) + 1.0
+    for r in range(h):
+        for c in range(w):
+            if out[r, c] == -np.inf:
+                out[r, c] = fill
+    return out
 
 
 def subpixel_peak(field: np.ndarray, row: int, col: int) -> tuple[float, float]:

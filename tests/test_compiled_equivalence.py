@@ -1,0 +1,64 @@
+"""The compiled per-frame functions give the same numbers as the NumPy / scikit-fmm computations they
+replace (issue 20: faster, the output unchanged)."""
+import numpy as np
+import pytest
+import skfmm
+
+from sss.curve import resample, resample_numpy
+from sss.fields import MAX_EXPONENT, distance_field, extend_outside, extend_outside_numpy, travel_time
+from sss.synth import shapes
+
+
+def _mask(seed=0):
+    rng = np.random.default_rng(seed)
+    arms = shapes.SHAPES["star"](0.3)
+    image = shapes.render(arms, rng, shape=(480, 640))
+    mask = image < 128 if image[240, 320] < 128 else image > 128
+    ys, xs = np.nonzero(mask)
+    return np.ascontiguousarray(mask[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
+
+
+@pytest.mark.parametrize("n_points", [1, 2, 7, 1000])
+def test_resample_compiled_is_numpy(n_points):
+    rng = np.random.default_rng(3)
+    cases = [np.zeros((1, 2)), np.zeros((3, 2)), np.array([[0, 0], [1, 0.]]),
+             np.array([[0, 0], [1, 0.], [1, 0], [2, 1]]), rng.random((50, 2)),
+             np.cumsum(rng.normal(size=(400, 2)), axis=0)]
+    for points in cases:
+        a, b = resample(points, n_points), resample_numpy(points, n_points)
+        assert a.shape == b.shape
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_extend_outside_compiled_is_numpy():
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        h, w = rng.integers(1, 12, 2)
+        mask = rng.random((h, w)) < rng.random()
+        T = rng.random((h, w)) * 10
+        T[~mask] = np.nan
+        for band in (0, 1, 2, 3):
+            # OpenCV's border included: an edge pixel no ring reaches takes -DBL_MAX in both
+            assert np.array_equal(extend_outside(T, mask, band), extend_outside_numpy(T, mask, band))
+    mask = np.ones((3, 3), bool)
+    T = np.ones((3, 3))
+    T[1, 1] = np.nan  # a body pixel the front never reached: the reference handles it
+    assert np.array_equal(extend_outside(T, mask), extend_outside_numpy(T, mask), equal_nan=True)
+
+
+def test_travel_time_is_skfmm_on_a_masked_array():
+    mask = _mask()
+    D = distance_field(mask)
+    row, col = np.unravel_index(np.argmax(D), D.shape)
+    for alpha in (0.0, 0.5, 2.0):
+        T = travel_time(mask, D, (col + 0.3, row - 0.2), alpha)
+        phi = np.ones(mask.shape)
+        sx, sy = col + 0.3, row - 0.2
+        r0, r1, c0, c1 = int(sy) - 3, int(sy) + 5, int(sx) - 3, int(sx) + 5
+        yy, xx = np.ogrid[r0:r1, c0:c1]
+        phi[r0:r1, c0:c1] = np.hypot(xx - sx, yy - sy) - 1.0
+        phi[row, col] = min(phi[row, col], -0.25)
+        speed = np.exp(np.minimum(alpha * D, MAX_EXPONENT), dtype=np.float64)
+        ref = np.ma.filled(skfmm.travel_time(np.ma.MaskedArray(phi, ~mask), speed, order=2), np.nan)
+        assert np.array_equal(T, ref, equal_nan=True)
+        assert np.array_equal(extend_outside(T, mask), extend_outside_numpy(T, mask))
