@@ -4,18 +4,29 @@ and where the time goes per frame.
 1. Writes two 1,500-frame 640x480 mp4 videos with ``benchmarks/make_video.py`` (if missing): a moving
    single tapered arm (``s_shape``) and a moving 5-armed ``star``.
 2. Times the whole command as a subprocess, Python start-up and decoding included
-   (``sss skeletonize VIDEO -o OUT --arms A --n-points 1000 --no-progress``), on both cores and pinned
-   to one (``taskset -c 0``): frames/s = frames / wall time. Also the child's CPU time (user + sys),
-   and the load average, because other processes on the machine lower the wall-clock figure.
+   (``sss skeletonize VIDEO -o OUT --arms A --n-points 1000 --no-progress``): this checkout's
+   ``src/`` and, back to back in the same rounds, the previous release's (``release.PREVIOUS``,
+   extracted with ``release.release_src``), each with the default ``--workers`` and with
+   ``--workers 1``; with ``--pinned`` also this checkout pinned to one core (``taskset -c 0``).
+   frames/s = frames / wall time; the ratio to the decode floor = command wall time / decode time
+   (issue 20's bar: one arm <= 3x, five arms <= 5x on 2 cores). Also the child's CPU time
+   (user + sys) and the load average, because other processes on the machine lower the wall-clock
+   figure. The rounds alternate the settings, so a burst of other work hits them alike.
 3. The decode floor: a subprocess that only reads the file with ``cv2.VideoCapture`` and converts to
-   grey (as ``sss.video`` does), same two CPU settings.
-4. The per-frame breakdown: in-process, frames decoded one by one (no prefetch thread), every stage
+   grey (as ``sss.video`` does), once per round.
+4. Same output: this checkout's skeleton.npz ``points`` against the previous release's, run with the
+   same ``--workers``: the largest difference where both are finite, and the count of values finite
+   in one and NaN in the other.
+5. The per-frame breakdown: in-process, frames decoded one by one (no prefetch thread), every stage
    wrapped with ``time.perf_counter`` (decode, segmentation, distance field, basal point, travel
    time with scikit-fmm's solver inside it, outside extension, tips, backtracking, tip refinement,
    curve, the rest of the tracker, the output writer), frame 0 (automatic start) left out; then the
    top functions of a cProfile run.
 
-    python benchmarks/bench_speed.py [--workdir /tmp/sss_bench_speed] [--repeat 2] [--write-docs]
+    python benchmarks/bench_speed.py [--workdir /tmp/sss_bench_speed] [--repeat 2] [--pinned]
+        [--previous REF] [--write-docs]
+
+The in-process breakdown imports ``sss`` from this checkout's ``src/``.
 """
 from __future__ import annotations
 
@@ -33,9 +44,14 @@ from pathlib import Path
 
 import numpy as np
 
+REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+# the in-process breakdown times this checkout's src/ (or --breakdown-src), whatever is installed
+_src = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--breakdown-src=")), str(REPO / "src"))
+sys.path.insert(0, _src)
 from bench_baseline import update_docs  # noqa: E402
 from make_video import make_video  # noqa: E402
+import release  # noqa: E402
 
 VIDEOS = {1: ("arm1.mp4", "s_shape"), 5: ("star5.mp4", "star")}
 N_FRAMES = 1500
@@ -50,17 +66,17 @@ print(n, time.perf_counter() - t)
 """
 
 
-def sss_command():
-    exe = Path(sys.executable).with_name("sss")
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "sss.cli"]
+def sss_command(src: Path | None = None):
+    """(argv prefix, env) of ``sss`` from ``src`` (None: this checkout's src/)."""
+    return release.sss_command(REPO / "src" if src is None else src)
 
 
-def timed(cmd, pin: bool):
+def timed(cmd, pin: bool, env=None):
     """Run ``cmd`` (pinned to CPU 0 with taskset when ``pin``); returns wall s, CPU s, stdout."""
     cmd = (["taskset", "-c", "0"] if pin else []) + cmd
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(cmd, capture_output=True, text=True)
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode:
@@ -74,44 +90,79 @@ def ok_fraction(outdir) -> float:
         return float(d["ok"].mean())
 
 
-def has_workers_option() -> bool:
-    done = subprocess.run(sss_command() + ["skeletonize", "--help"], capture_output=True, text=True)
+def has_workers_option(argv, env) -> bool:
+    done = subprocess.run(argv + ["skeletonize", "--help"], capture_output=True, text=True, env=env)
     return "--workers" in done.stdout
 
 
-def run_speed(workdir: Path, repeat: int):
-    rows = []
-    settings = [(False, []), (True, [])]
-    if has_workers_option():  # the default is parallel chunks: also time the sequential path
-        settings += [(False, ["--workers", "1"])]
+def same_output(a, b) -> tuple[float, int]:
+    """(largest |difference| of skeleton.npz ``points`` where both are finite, count of values finite
+    in one output and NaN in the other)."""
+    with np.load(Path(a) / "skeleton.npz") as x, np.load(Path(b) / "skeleton.npz") as y:
+        p, q = x["points"], y["points"]
+    if p.shape != q.shape:
+        return float("inf"), -1
+    both = np.isfinite(p) & np.isfinite(q)
+    return (float(np.abs(p - q)[both].max()) if both.any() else 0.0), int((np.isfinite(p) != np.isfinite(q)).sum())
+
+
+def settings(previous: str, pinned: bool):
+    """[(label, code, src, extra argv, pinned), ...]: this checkout and the previous release, default
+    workers and --workers 1 (when the code has the option), this checkout on one core with ``pinned``."""
+    out = []
+    codes = [("this checkout", None), (f"previous release {previous[:7]}", release.release_src(previous))]
+    for code, src in codes:
+        argv, env = sss_command(src)
+        out.append((code, "2", src, [], False))
+        if has_workers_option(argv, env):
+            out.append((code, "2 (--workers 1)", src, ["--workers", "1"], False))
+    if pinned:
+        out.append(("this checkout", "1 (taskset -c 0)", None, [], True))
+    return out
+
+
+def run_speed(workdir: Path, repeat: int, previous: str = release.PREVIOUS, pinned: bool = False):
+    rows, decode = [], []
+    plan = settings(previous, pinned)
     for arms, (name, _) in VIDEOS.items():
         video = workdir / name
-        out = workdir / f"out{arms}"
-        base = sss_command() + ["skeletonize", str(video), "-o", str(out), "--arms", str(arms),
-                                "--n-points", "1000", "--no-progress"]
-        timed(base + ["--frames", "0:5"], False)  # numba's on-disk cache filled, files warm
-        startup, _, _ = timed(base + ["--frames", "0:1"], False)
-        for pin, extra in settings:
-            best = None
-            for _ in range(repeat):
-                load = os.getloadavg()[0]
-                wall, cpu, _ = timed(base + extra, pin)
-                if best is None or wall < best[0]:
-                    best = (wall, cpu, load)
-            wall, cpu, load = best
-            cpus = ("1 (taskset -c 0)" if pin else "2") + (f" ({' '.join(extra)})" if extra else "")
-            rows.append(dict(arms=arms, cpus=cpus, wall=wall, cpu=cpu,
-                             fps=N_FRAMES / wall, cpu_fps=N_FRAMES / cpu, load=load, ok=ok_fraction(out),
-                             startup=startup))
-            print(rows[-1], flush=True)
-    decode = []
-    for arms, (name, _) in VIDEOS.items():
-        for pin in (False, True):
-            wall, cpu, stdout = timed([sys.executable, "-c", DECODE, str(workdir / name)], pin)
+        best: dict = {}
+        decodes = []
+        for k, (code, cpus, src, extra, pin) in enumerate(plan):  # numba's on-disk cache filled, files warm
+            argv, env = sss_command(src)
+            base = argv + ["skeletonize", str(video), "-o", str(workdir / f"out{arms}_{k}"), "--arms", str(arms),
+                           "--n-points", "1000", "--no-progress"]
+            timed(base + ["--frames", "0:5"], False, env)
+            startup, _, _ = timed(base + ["--frames", "0:1"], False, env)
+            best[k] = dict(startup=startup)
+        for _ in range(repeat):
+            wall, _, stdout = timed([sys.executable, "-c", DECODE, str(video)], False)
             n, seconds = stdout.split()
-            decode.append(dict(video=name, cpus="1 (taskset -c 0)" if pin else "2", fps=int(n) / float(seconds),
-                               fps_whole=int(n) / wall, load=os.getloadavg()[0]))
-            print(decode[-1], flush=True)
+            decodes.append(dict(video=name, cpus="2", fps=int(n) / float(seconds), fps_whole=int(n) / wall,
+                                load=os.getloadavg()[0]))
+            print(decodes[-1], flush=True)
+            for k, (code, cpus, src, extra, pin) in enumerate(plan):
+                argv, env = sss_command(src)
+                out = workdir / f"out{arms}_{k}"
+                load = os.getloadavg()[0]
+                wall, cpu, _ = timed(argv + ["skeletonize", str(video), "-o", str(out), "--arms", str(arms),
+                                             "--n-points", "1000", "--no-progress"] + extra, pin, env)
+                print(dict(arms=arms, code=code, cpus=cpus, wall=round(wall, 2), cpu=round(cpu, 2),
+                           load=load), flush=True)
+                if "wall" not in best[k] or wall < best[k]["wall"]:
+                    best[k].update(wall=wall, cpu=cpu, load=load)
+        floor = max(decodes, key=lambda d: d["fps"])
+        decode.append(floor)
+        decode_s = N_FRAMES / floor["fps"]
+        for k, (code, cpus, src, extra, pin) in enumerate(plan):
+            b = best[k]
+            rows.append(dict(arms=arms, code=code, cpus=cpus, wall=b["wall"], cpu=b["cpu"], fps=N_FRAMES / b["wall"],
+                             cpu_fps=N_FRAMES / b["cpu"], load=b["load"], ok=ok_fraction(workdir / f"out{arms}_{k}"),
+                             startup=b["startup"], ratio=b["wall"] / decode_s, decode_fps=floor["fps"]))
+            twin = [j for j, other in enumerate(plan) if other[0] != code and other[1] == cpus and other[4] == pin]
+            if src is None and twin:
+                rows[-1]["same"] = same_output(workdir / f"out{arms}_{k}", workdir / f"out{arms}_{twin[0]}")
+            print(rows[-1], flush=True)
     return rows, decode
 
 
@@ -146,7 +197,10 @@ def stage_breakdown(video: Path, arms: int, frames: int):
     wrap(sk, "distance_field", "distance field D")
     wrap(sk.Tracker, "_basal_source", "basal point")
     wrap(sk, "travel_time", "travel time T (FMM)")
-    wrap(fields.skfmm, "travel_time", "  skfmm.travel_time solver")
+    if hasattr(fields, "_solve"):  # scikit-fmm's solver called directly
+        wrap(fields, "_solve", "  skfmm.travel_time solver")
+    else:
+        wrap(fields.skfmm, "travel_time", "  skfmm.travel_time solver")
     wrap(sk, "extend_outside", "extend T outside")
     wrap(sk, "track_tips", "tips")
     wrap(bt, "descend", "backtrack (RK2 descent)")
@@ -240,27 +294,39 @@ def library_stamp() -> str:
     return f"sources of `sss` hashed {digest}, last changed {latest}"
 
 
-def report(rows, decode, breakdowns, workdir):
+def report(rows, decode, breakdowns, workdir, previous=release.PREVIOUS):
     out = [f"Timed on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {library_stamp()}.", "",
            f"Videos: {N_FRAMES} frames, 640x480, mp4 (mp4v), written by `python benchmarks/make_video.py "
            f"{workdir}/arm1.mp4 --shape s_shape --frames {N_FRAMES}` and `... {workdir}/star5.mp4 --shape star "
            f"--frames {N_FRAMES}`. Command timed: `sss skeletonize VIDEO -o OUT --arms A --n-points 1000 "
-           "--no-progress` (prefixed with `taskset -c 0` for one core; the default `--workers` is the "
-           "number of CPUs the process may use, at most 4, so 2 chunks in parallel on 2 cores and 1 when "
-           "pinned; `--workers 1` is the sequential path); best of the runs. "
+           "--no-progress` (automatic start), from this checkout's `src/` and, in the same rounds, from the "
+           f"previous release's (`{previous[:10]}`, `benchmarks/release.py`); the default `--workers` is the "
+           "number of CPUs the process may use, at most 4, so 2 chunks in parallel on 2 cores for a video of "
+           "800 frames or more; `--workers 1` is the sequential path; best of the rounds. The decode floor "
+           "(OpenCV `VideoCapture.read` + `cvtColor` to grey, nothing else, in-loop rate; in brackets the "
+           "whole subprocess with Python start-up) is measured in the same rounds; x decode = the command's "
+           "wall time / the decode time of the same file (issue 20's bar on 2 cores: 1 arm <= 3, 5 arms <= 5). "
            f"Machine: {os.cpu_count()} cores; the load average (1 min) at the run's start is given, "
-           "as other processes share the cores. frames/CPU-s = frames / (user + sys time of the command).",
+           "as other processes share the cores. frames/CPU-s = frames / (user + sys time of the command). "
+           "same output: the largest difference of skeleton.npz `points` from the previous release's run "
+           "with the same `--workers` (px, where both are finite), and how many values are NaN in one only.",
            "",
-           "| arms | cores | wall s | frames/s | bar | CPU s | frames/CPU-s | ok | load avg | start-up s (1 frame) |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "| arms | code | cores | wall s | frames/s | decode frames/s | x decode | bar | CPU s | frames/CPU-s "
+           "| ok | same output (max px, NaN differ) | load avg | start-up s (1 frame) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        bar = 100 if r["arms"] == 1 else 40
-        verdict = f">= {bar} {'met' if r['fps'] >= bar else 'NOT met'}" if r["cpus"] == "2" else "(reported)"
-        out.append(f"| {r['arms']} | {r['cpus']} | {r['wall']:.1f} | **{r['fps']:.0f}** | {verdict} "
-                   f"| {r['cpu']:.1f} | {r['cpu_fps']:.0f} | "
-                   f"{r['ok']:.1%} | {r['load']:.1f} | {r['startup']:.1f} |")
-    out += ["", "Decode floor (OpenCV `VideoCapture.read` + `cvtColor` to grey, nothing else; in-loop rate, "
-            "and in brackets the whole subprocess with Python start-up):", "",
+        bar = 3 if r["arms"] == 1 else 5
+        ratio = r.get("ratio")
+        verdict = "(reported)"
+        if ratio is not None and r["cpus"] == "2" and r.get("code", "this checkout") == "this checkout":
+            verdict = f"<= {bar}x {'met' if ratio <= bar else 'NOT met'}"
+        same = r.get("same")
+        same = "" if same is None else f"{same[0]:.2g}, {same[1]}"
+        out.append(f"| {r['arms']} | {r.get('code', 'this checkout')} | {r['cpus']} | {r['wall']:.1f} | "
+                   f"**{r['fps']:.0f}** | {r.get('decode_fps', float('nan')):.0f} | "
+                   f"{'' if ratio is None else f'{ratio:.1f}'} | {verdict} | {r['cpu']:.1f} | {r['cpu_fps']:.0f} | "
+                   f"{r['ok']:.1%} | {same} | {r['load']:.1f} | {r['startup']:.1f} |")
+    out += ["", "Decode floor, the best round:", "",
             "| video | cores | decode frames/s | load avg |", "|---|---|---|---|"]
     for d in decode:
         out.append(f"| {d['video']} | {d['cpus']} | {d['fps']:.0f} ({d['fps_whole']:.0f}) | {d['load']:.1f} |")
@@ -282,6 +348,10 @@ def main():
     ap.add_argument("--workdir", default="/tmp/sss_bench_speed")
     ap.add_argument("--repeat", type=int, default=2, help="runs per setting; the fastest is reported")
     ap.add_argument("--profile-frames", type=int, default=600)
+    ap.add_argument("--previous", default=release.PREVIOUS, help="git ref of the release to compare with")
+    ap.add_argument("--pinned", action="store_true", help="also this checkout on one core (taskset -c 0)")
+    ap.add_argument("--breakdown-src", help="=PATH: the per-stage breakdown of the code in PATH (e.g. a "
+                    "release_src folder) instead of this checkout's src/")
     ap.add_argument("--skip-runs", action="store_true",
                     help="only the per-stage breakdown (the command timings from the last full run)")
     ap.add_argument("--write-docs", action="store_true")
@@ -299,15 +369,15 @@ def main():
     elif args.skip_runs:
         rows, decode = [], []
     else:
-        rows, decode = run_speed(workdir, args.repeat)
+        rows, decode = run_speed(workdir, args.repeat, args.previous, args.pinned)
         cache.write_text(json.dumps([rows, decode]))
     breakdowns = {arms: stage_breakdown(workdir / name, arms, args.profile_frames)
                   for arms, (name, _) in VIDEOS.items()}
-    text = report(rows, decode, breakdowns, workdir)
+    text = report(rows, decode, breakdowns, workdir, args.previous)
     print(text)
     if args.write_docs:
         update_docs("speed", f"Command: `python benchmarks/bench_speed.py --workdir {workdir} "
-                    f"--repeat {args.repeat} --write-docs`\n\n{text}")
+                    f"--repeat {args.repeat}{' --pinned' if args.pinned else ''} --write-docs`\n\n{text}")
 
 
 if __name__ == "__main__":

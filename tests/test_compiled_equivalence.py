@@ -62,3 +62,49 @@ def test_travel_time_is_skfmm_on_a_masked_array():
         ref = np.ma.filled(skfmm.travel_time(np.ma.MaskedArray(phi, ~mask), speed, order=2), np.nan)
         assert np.array_equal(T, ref, equal_nan=True)
         assert np.array_equal(extend_outside(T, mask), extend_outside_numpy(T, mask))
+
+
+def _skfmm_reference(mask, D, source, alpha):
+    import sss.fields as fields
+    saved = fields.USE_COMPILED_FMM
+    fields.USE_COMPILED_FMM = False
+    try:
+        return travel_time(mask, D, source, alpha)
+    finally:
+        fields.USE_COMPILED_FMM = saved
+
+
+@pytest.mark.parametrize("case", ["star", "thin", "two_parts", "edge", "blob"])
+def test_compiled_march_is_skfmm_bit_for_bit(case):
+    rng = np.random.default_rng(7)
+    if case == "star":
+        mask = _mask(2)
+    elif case == "thin":  # one pixel wide, diagonal steps: 4-neighbour fronts stop at some corners
+        mask = np.zeros((40, 60), bool)
+        for i in range(55):
+            mask[int(18 + 12 * np.sin(i / 9)), i] = True
+            mask[int(18 + 12 * np.sin(i / 9)) + 1, i] = i % 3 == 0
+    elif case == "two_parts":  # a part the front never reaches stays NaN
+        mask = np.zeros((30, 50), bool)
+        mask[5:25, 3:20] = True
+        mask[5:25, 30:45] = True
+    elif case == "edge":  # the body touches every side; the source on the edge
+        mask = np.ones((25, 35), bool)
+        mask[10:14, 10:30] = False
+    else:
+        mask = rng.random((60, 80)) < 0.75
+    D = distance_field(mask)
+    ys, xs = np.nonzero(mask)
+    for k in range(6):
+        j = rng.integers(len(xs)) if k else int(np.argmax(D[ys, xs]))
+        source = (xs[j] + rng.uniform(-0.4, 0.4), ys[j] + rng.uniform(-0.4, 0.4))
+        if case == "edge" and k == 1:
+            source = (0.0, 0.0)
+        for alpha in (0.0, 0.5, 3.0):
+            try:
+                ref = _skfmm_reference(mask, D, source, alpha)
+            except (ValueError, RuntimeError) as error:
+                with pytest.raises(type(error)):
+                    travel_time(mask, D, source, alpha)
+                continue
+            assert np.array_equal(travel_time(mask, D, source, alpha), ref, equal_nan=True)

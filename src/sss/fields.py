@@ -12,6 +12,11 @@ import numba
 import numpy as np
 import skfmm
 
+from .fmm import travel_time_fmm
+
+#: solve the travel time with :mod:`sss.fmm` (False: scikit-fmm for every frame; the same numbers)
+USE_COMPILED_FMM = True
+
 #: the largest exponent alpha D of the speed exp(alpha D) (float64 overflows past about 709)
 MAX_EXPONENT = 250.0
 
@@ -30,25 +35,37 @@ def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order:
     The source is a disc of one pixel radius around the sub-pixel point ``source_xy`` (x, y in the
     coordinates of ``mask``). Outside the body T is NaN.
 
-    The solve is scikit-fmm's, called with the arrays its ``travel_time`` would build (the flags
-    straight from ``mask``, the speed evaluated on the body only, the masked result turned into
-    NaN in place): the same numbers as ``skfmm.travel_time`` on a masked array, without its
-    masked-array copies.
+    The numbers are scikit-fmm's (``skfmm.travel_time`` on a masked array), bit for bit: the second
+    order is solved by :func:`sss.fmm.travel_time_fmm`, which repeats scikit-fmm's march visiting
+    only the pixels the front reaches (not the whole bounding box); otherwise, or where that march
+    gives up, scikit-fmm's solver is called with the arrays its ``travel_time`` would build,
+    without its masked-array copies.
     """
     h, w = mask.shape
     sx, sy = source_xy
     # the body pixel nearest to the source is inside the front, even on a body one pixel wide
     row, col = _nearest_body_pixel(mask, sx, sy)  # ValueError when the source is off the body
-    # phi: the signed distance to the source disc, needed exactly only near its zero contour
-    phi = np.ones((h, w))
+    # phi: the signed distance to the source disc, needed exactly only near its zero contour; it is
+    # 1 outside a small patch around the source
     r0, r1 = max(int(sy) - 3, 0), min(int(sy) + 5, h)
     c0, c1 = max(int(sx) - 3, 0), min(int(sx) + 5, w)
+    pr0, pr1, pc0, pc1 = min(r0, row), max(r1, row + 1), min(c0, col), max(c1, col + 1)
+    patch = np.ones((pr1 - pr0, pc1 - pc0))
     yy, xx = np.ogrid[r0:r1, c0:c1]
-    phi[r0:r1, c0:c1] = np.hypot(xx - sx, yy - sy) - 1.0
-    phi[row, col] = min(phi[row, col], -0.25)
+    patch[r0 - pr0:r1 - pr0, c0 - pc0:c1 - pc0] = np.hypot(xx - sx, yy - sy) - 1.0
+    patch[row - pr0, col - pc0] = min(patch[row - pr0, col - pc0], -0.25)
+    body = mask.view(np.bool_) if mask.dtype == np.uint8 else np.asarray(mask, bool)
+    if order == 2 and USE_COMPILED_FMM and D.dtype == np.float32 and D.shape == body.shape and \
+            np.minimum(alpha * D[:1, :1], MAX_EXPONENT).dtype == np.float32:
+        # the compiled march (sss.fmm): scikit-fmm's numbers, only the pixels the front reaches visited
+        T = travel_time_fmm(np.ascontiguousarray(D), np.ascontiguousarray(body), alpha, MAX_EXPONENT,
+                            patch, (pr0, pc0))
+        if T is not None:
+            return T
+    phi = np.ones((h, w))
+    phi[pr0:pr1, pc0:pc1] = patch
     # capped exponent: beyond e^250 the speed's differences are lost to float64 precision anyway;
     # outside the body the solver never reads the speed (1 there)
-    body = mask.view(np.bool_) if mask.dtype == np.uint8 else np.asarray(mask, bool)
     speed = np.ones((h, w))
     np.exp(np.minimum(alpha * D, MAX_EXPONENT), out=speed, where=body, dtype=np.float64)
     return _solve(phi, speed, body, order)
