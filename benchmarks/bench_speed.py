@@ -197,8 +197,9 @@ def stage_breakdown(video: Path, arms: int, frames: int):
     wrap(sk, "distance_field", "distance field D")
     wrap(sk.Tracker, "_basal_source", "basal point")
     wrap(sk, "travel_time", "travel time T (FMM)")
-    if hasattr(fields, "_solve"):  # scikit-fmm's solver called directly
-        wrap(fields, "_solve", "  skfmm.travel_time solver")
+    if hasattr(fields, "travel_time_fmm"):  # the compiled march (sss.fmm), scikit-fmm's as a fall-back
+        wrap(fields, "travel_time_fmm", "  solver (compiled march, sss.fmm)")
+        wrap(fields, "_solve", "  solver (scikit-fmm fall-back)")
     else:
         wrap(fields.skfmm, "travel_time", "  skfmm.travel_time solver")
     wrap(sk, "extend_outside", "extend T outside")
@@ -280,6 +281,79 @@ def cprofile_top(video, arms, frames, top=15):
     return "\n".join(lines[start:start + top + 1])
 
 
+def stage_ab(video: Path, arms: int, frames: int = 120, rounds: int = 15):
+    """The replaced per-frame functions against the previous release's computations, interleaved in
+    one process on the same frames' inputs (CPU ms per frame, median over ``rounds``): the travel time
+    (scikit-fmm on a masked array, as before), the outside extension and the curve resampling. The
+    NumPy references are kept in sss.fields / sss.curve; the results are checked to be identical."""
+    import skfmm
+
+    import sss.curve as curve
+    import sss.fields as fields
+    import sss.skeletonize as sk
+    from sss.video import open_frames
+
+    if not hasattr(fields, "extend_outside_numpy"):
+        return None
+    calls = {"tt": [], "rs": []}
+    tt, rs = sk.travel_time, sk.resample
+
+    def spy_tt(mask, D, source, alpha, order=2):
+        calls["tt"].append((mask, D, tuple(source), alpha, order))
+        return tt(mask, D, source, alpha, order)
+
+    def spy_rs(points, n):
+        calls["rs"].append((np.array(points), n))
+        return rs(points, n)
+
+    sk.travel_time, sk.resample = spy_tt, spy_rs
+    try:
+        tracker = sk.Tracker(sk.SkeletonParams(arms=arms, n_points=1000))
+        for index, gray in open_frames(video, frames=(0, frames)):
+            tracker(gray, index)
+    finally:
+        sk.travel_time, sk.resample = tt, rs
+    inputs = calls["tt"][1:]
+    curves = calls["rs"][arms:]
+
+    def old_travel_time(mask, D, source, alpha, order):  # the previous release's body of travel_time
+        h, w = mask.shape
+        sx, sy = source
+        row, col = fields._nearest_body_pixel(mask, sx, sy)
+        phi = np.ones((h, w))
+        r0, r1 = max(int(sy) - 3, 0), min(int(sy) + 5, h)
+        c0, c1 = max(int(sx) - 3, 0), min(int(sx) + 5, w)
+        yy, xx = np.ogrid[r0:r1, c0:c1]
+        phi[r0:r1, c0:c1] = np.hypot(xx - sx, yy - sy) - 1.0
+        phi[row, col] = min(phi[row, col], -0.25)
+        speed = np.exp(np.minimum(alpha * D, fields.MAX_EXPONENT), dtype=np.float64)
+        return np.ma.filled(skfmm.travel_time(np.ma.MaskedArray(phi, ~mask), speed, order=order), np.nan)
+
+    Ts = [(fields.travel_time(*args), args[0]) for args in inputs]
+    same = all(np.array_equal(T, old_travel_time(*args), equal_nan=True) for (T, _), args in zip(Ts, inputs))
+    same &= all(np.array_equal(fields.extend_outside(T, m), fields.extend_outside_numpy(T, m)) for T, m in Ts)
+    same &= all(np.array_equal(curve.resample(p, n), curve.resample_numpy(p, n), equal_nan=True) for p, n in curves)
+    per_frame = len(curves) / max(len(inputs), 1)
+    pairs = {
+        "travel time T": (lambda: [old_travel_time(*a) for a in inputs], lambda: [fields.travel_time(*a) for a in inputs]),
+        "extend T outside": (lambda: [fields.extend_outside_numpy(T, m) for T, m in Ts],
+                             lambda: [fields.extend_outside(T, m) for T, m in Ts]),
+        "curve resampling (cubic)": (lambda: [curve.resample_numpy(p, n) for p, n in curves],
+                                     lambda: [curve.resample(p, n) for p, n in curves]),
+    }
+    out = {}
+    for name, (before, after) in pairs.items():
+        tb, ta = [], []
+        for _ in range(rounds):
+            for fn, acc in ((before, tb), (after, ta)):
+                t = time.process_time()
+                fn()
+                acc.append(time.process_time() - t)
+        n = len(inputs)
+        out[name] = (1e3 * float(np.median(tb)) / n, 1e3 * float(np.median(ta)) / n)
+    return out, same, len(inputs), per_frame
+
+
 # ------------------------------------------------------------------------------------------ report
 
 def library_stamp() -> str:
@@ -294,7 +368,7 @@ def library_stamp() -> str:
     return f"sources of `sss` hashed {digest}, last changed {latest}"
 
 
-def report(rows, decode, breakdowns, workdir, previous=release.PREVIOUS):
+def report(rows, decode, breakdowns, workdir, previous=release.PREVIOUS, ab=None):
     out = [f"Timed on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {library_stamp()}.", "",
            f"Videos: {N_FRAMES} frames, 640x480, mp4 (mp4v), written by `python benchmarks/make_video.py "
            f"{workdir}/arm1.mp4 --shape s_shape --frames {N_FRAMES}` and `... {workdir}/star5.mp4 --shape star "
@@ -340,6 +414,16 @@ def report(rows, decode, breakdowns, workdir, previous=release.PREVIOUS):
             label = name.replace("  ", "&nbsp;&nbsp;- ") if name.startswith("  ") else name
             out.append(f"| {label} | {ms:.2f} | {share:.0f} % | {median:.2f} |")
         out += ["", f"cProfile, {arms} arm(s), tracker only, sorted by own time:", "", "```", profile, "```"]
+    if ab:
+        out += ["", "The replaced functions against the previous release's computations, in one process on the "
+                "same frames' inputs, alternated in rounds (CPU ms per frame, the median round; immune to "
+                "other jobs' bursts between runs):", "",
+                "| video | stage | previous release ms/frame | this checkout ms/frame | speed-up | same numbers |",
+                "|---|---|---|---|---|---|"]
+        for arms, (stages, same, n, _) in ab.items():
+            for name, (before, after) in stages.items():
+                out.append(f"| {VIDEOS[arms][0]} ({n} frames) | {name} | {before:.2f} | {after:.2f} | "
+                           f"{before / after:.1f}x | {'bit for bit' if same else 'NO'} |")
     return "\n".join(out)
 
 
@@ -373,7 +457,9 @@ def main():
         cache.write_text(json.dumps([rows, decode]))
     breakdowns = {arms: stage_breakdown(workdir / name, arms, args.profile_frames)
                   for arms, (name, _) in VIDEOS.items()}
-    text = report(rows, decode, breakdowns, workdir, args.previous)
+    ab = {arms: stage_ab(workdir / name, arms) for arms, (name, _) in VIDEOS.items()}
+    ab = {k: v for k, v in ab.items() if v is not None}
+    text = report(rows, decode, breakdowns, workdir, args.previous, ab)
     print(text)
     if args.write_docs:
         update_docs("speed", f"Command: `python benchmarks/bench_speed.py --workdir {workdir} "

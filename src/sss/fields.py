@@ -7,6 +7,8 @@ the paper mentions; the body boundary then sits where D = 0.5. T solves the eiko
 """
 from __future__ import annotations
 
+import threading
+
 import cv2
 import numba
 import numpy as np
@@ -16,6 +18,20 @@ from .fmm import travel_time_fmm
 
 #: solve the travel time with :mod:`sss.fmm` (False: scikit-fmm for every frame; the same numbers)
 USE_COMPILED_FMM = True
+
+_scratch = threading.local()
+
+
+def scratch(name: str, n: int, dtype) -> np.ndarray:
+    """A work array of ``n`` elements kept from call to call (per thread), so that the compiled
+    per-frame functions do not pay the page faults of fresh large arrays on every frame. Its
+    contents are whatever the last user left."""
+    buf = getattr(_scratch, name, None)
+    if buf is None or buf.size < n or buf.dtype != dtype:
+        buf = np.empty(max(n, 1), dtype)
+        setattr(_scratch, name, buf)
+    return buf[:n]
+
 
 #: the largest exponent alpha D of the speed exp(alpha D) (float64 overflows past about 709)
 MAX_EXPONENT = 250.0
@@ -59,7 +75,7 @@ def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order:
             np.minimum(alpha * D[:1, :1], MAX_EXPONENT).dtype == np.float32:
         # the compiled march (sss.fmm): scikit-fmm's numbers, only the pixels the front reaches visited
         T = travel_time_fmm(np.ascontiguousarray(D), np.ascontiguousarray(body), alpha, MAX_EXPONENT,
-                            patch, (pr0, pc0))
+                            patch, (pr0, pc0), scratch)
         if T is not None:
             return T
     phi = np.ones((h, w))
@@ -123,8 +139,11 @@ def extend_outside(T: np.ndarray, mask: np.ndarray, band: int = 2) -> np.ndarray
     T = np.asarray(T)
     mask = np.asarray(mask)
     if T.ndim == 2 and T.shape == mask.shape and T.dtype == np.float64 and T.size and band >= 0:
+        n = T.size
         out = _extend_compiled(np.ascontiguousarray(T), np.ascontiguousarray(mask).view(np.uint8)
-                               if mask.dtype == bool else np.ascontiguousarray(mask != 0).view(np.uint8), int(band))
+                               if mask.dtype == bool else np.ascontiguousarray(mask != 0).view(np.uint8), int(band),
+                               scratch("ring_a", n, np.int64), scratch("ring_b", n, np.int64),
+                               scratch("ring_v", n, np.float64))
         if out is not None:
             return out
     return extend_outside_numpy(T, mask, band)
@@ -147,7 +166,7 @@ _DILATE_BORDER = -np.finfo(np.float64).max
 
 
 @numba.njit(cache=True, nogil=True)
-def _extend_compiled(T, mask, band):
+def _extend_compiled(T, mask, band, last, new_idx, new_val):
     """:func:`extend_outside_numpy` compiled, visiting only the pixels next to the last ring;
     None when a body pixel is not finite.
 
@@ -157,7 +176,8 @@ def _extend_compiled(T, mask, band):
     """
     h, w = T.shape
     out = np.empty((h, w))
-    last = np.empty(h * w, np.int64)  # flat indices of the pixels set by the last ring (at first: the body)
+    # last: flat indices of the pixels set by the last ring (at first: the body); new_idx, new_val:
+    # the ring being found (work arrays of h * w entries, reused from call to call, see scratch)
     n_last = 0
     top = -np.inf
     for r in range(h):
@@ -216,7 +236,7 @@ def _extend_compiled(T, mask, band):
         for i in range(n_new):
             out[new_idx[i] // w, new_idx[i] % w] = new_val[i]
             top = max(top, new_val[i])
-            last[i] = new_idx[i]
+        last, new_idx = new_idx, last
         n_last = n_new
     fill = (top if top != -np.inf else 0.0) + 1.0
     for r in range(h):

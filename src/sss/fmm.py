@@ -182,14 +182,14 @@ def _set(heap_val, heap_idx, pos, size, k, value):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _march(D, body2, alpha, cap, patch, pr, pc):
+def _march(D, body2, alpha, cap, patch, pr, pc, flag, speed, pos, heap_val, heap_idx, to_freeze):
+    # flag, speed, pos, heap_val, heap_idx, to_freeze: work arrays of h * w entries whatever their
+    # contents (each element is written before it is read: speed and pos only where read)
     h, w = D.shape
-    flag = np.empty(h * w, np.int8)
     body = body2.reshape(h * w)
     Df = D.reshape(h * w)
     out = np.full((h, w), np.nan)
     dist = out.reshape(h * w)  # a view: the tentative and final times; read only where frozen
-    speed = np.empty(h * w)    # set on the body only, the only place it is read
     n_body = 0
     for i in range(h * w):
         if body[i]:
@@ -253,10 +253,7 @@ def _march(D, body2, alpha, cap, patch, pr, pc):
     for k in range(n_frozen):  # travelTimeMarcher::initalizeFrozen: distance to time
         i = frozen[k]
         dist[i] = abs(dist[i] / speed[i])
-    heap_val = np.empty(n_body)
-    heap_idx = np.empty(n_body, np.int64)
-    pos = np.empty(h * w, np.int32)  # heap position of each narrow point (read only there)
-    size = 0
+    size = 0  # pos: the heap position of each narrow point (read only there)
     # initalizeNarrow: far points next to a frozen one (the values do not depend on the order)
     for k in range(n_frozen):
         f = frozen[k]
@@ -273,7 +270,6 @@ def _march(D, body2, alpha, cap, patch, pr, pc):
                 flag[i] = _NARROW
                 dist[i] = d
                 size = _push(heap_val, heap_idx, pos, size, i, abs(d))
-    to_freeze = np.empty(n_body, np.int64)
     while size > 0:
         addr, value, size = _pop(heap_val, heap_idx, pos, size)
         flag[addr] = _FROZEN
@@ -321,14 +317,20 @@ def _march(D, body2, alpha, cap, patch, pr, pc):
     return out, 0
 
 
-def travel_time_fmm(D, body, alpha, cap, patch, corner):
+def travel_time_fmm(D, body, alpha, cap, patch, corner, work=None):
     """Second-order travel time (scikit-fmm's, bit for bit) over the bool ``body`` [h, w] at the speed
     exp(min(alpha D, cap)) (``D`` float32 [h, w]) from the zero contour of phi, which is ``patch``
     (float64, its corner at (row, column) ``corner``) there and 1 elsewhere. NaN off the body and
     where the front never comes. Returns None where scikit-fmm's own arithmetic breaks down (the
     caller asks scikit-fmm); raises ValueError when phi has no zero contour on the body, as
-    scikit-fmm does."""
-    T, status = _march(D, body, np.float32(alpha), np.float32(cap), patch, int(corner[0]), int(corner[1]))
+    scikit-fmm does. ``work``: a function (name, n, dtype) -> a reusable array (sss.fields.scratch).
+    """
+    n = D.size
+    work = work or (lambda name, size, dtype: np.empty(size, dtype))
+    T, status = _march(D, body, np.float32(alpha), np.float32(cap), patch, int(corner[0]), int(corner[1]),
+                       work("fmm_flag", n, np.int8), work("fmm_speed", n, np.float64), work("fmm_pos", n, np.int32),
+                       work("fmm_heap_val", n, np.float64), work("fmm_heap_idx", n, np.int64),
+                       work("fmm_to_freeze", n, np.int64))
     if status == 2:
         raise ValueError("the array phi contains no zero contour (no zero level set)")
     return T if status == 0 else None

@@ -1,0 +1,82 @@
+"""This checkout's curves against the previous release's on the speed videos and the shared recordings.
+
+Runs ``sss skeletonize`` from this checkout's ``src/`` and from ``release.PREVIOUS`` (``--workers 1``
+and, with ``--parallel``, the default workers too) and compares skeleton.npz ``points``: the largest
+|difference| where both are finite, and how many values are finite in one and NaN in the other.
+(A general tool, ``benchmarks/check_same_output.py``, is being written on another branch; this one
+is the speed branch's own check.)
+
+    python benchmarks/same_output_speed.py [--workdir /tmp/sss_same] [--parallel] [--quick]
+"""
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import release  # noqa: E402
+from bench_speed import REPO, same_output  # noqa: E402
+
+REAL = REPO.parent / "shared" / "realdata"
+if not REAL.exists():
+    REAL = Path("/work/shared/realdata")
+
+#: (name, input, extra options), the settings tests/test_real_references.py uses
+CASES = [
+    ("arm1 (1500 frames)", "{workdir}/arm1.mp4", []),
+    ("star5 (1500 frames, 5 arms)", "{workdir}/star5.mp4", ["--arms", "5"]),
+    ("trackter trout", str(REAL / "trackter" / "trout.avi"), []),
+    ("trackter sunfish", str(REAL / "trackter" / "sunfish_pect.avi"), []),
+    ("zebrafish larva", str(REAL / "zebrafish_larva"), ["--threshold", "adaptive", "--presmooth", "1.5",
+                                                          "--noise-sigmas", "1.5"]),
+    ("tierpsy worm", str(REAL / "tierpsy" / "test.avi"), []),
+    ("wormtracer (300 frames)", str(REAL / "wormtracer" / "WT_grayscale.avi"), ["--frames", "0:300"]),
+    ("paper dead trout (GIF)", str(REAL / "inoue" / "dead_trout.gif"),
+     ["--roi", "0", "130", "480", "225", "--remove-colour", "40", "80", "60", "85", "255", "255",
+      "--exclude", "0", "0", "125", "225", "--polarity", "dark"]),
+]
+
+
+def run(src, video, out, extra):
+    argv, env = release.sss_command(src)
+    t = time.perf_counter()
+    done = subprocess.run(argv + ["skeletonize", video, "-o", str(out), "--no-progress"] + extra,
+                          capture_output=True, text=True, env=env)
+    if done.returncode:
+        raise RuntimeError(done.stderr[-800:])
+    return time.perf_counter() - t
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workdir", default="/tmp/sss_speed_wt")
+    ap.add_argument("--previous", default=release.PREVIOUS)
+    ap.add_argument("--parallel", action="store_true", help="also the default --workers")
+    ap.add_argument("--only", nargs="*", help="case names containing these words")
+    args = ap.parse_args()
+    work = Path(args.workdir) / "same"
+    old = release.release_src(args.previous)
+    print(f"| input | workers | max abs diff px | values NaN in one only | frames | this s | previous s |")
+    print("|---|---|---|---|---|---|---|")
+    for name, video, extra in CASES:
+        if args.only and not any(w in name for w in args.only):
+            continue
+        video = video.format(workdir=args.workdir)
+        for workers in (["--workers", "1"], []) if args.parallel else (["--workers", "1"],):
+            tag = name.split()[0] + name.split()[1] + ("_w1" if workers else "_wd")
+            a, b = work / f"{tag}_this", work / f"{tag}_prev"
+            ta = run(REPO / "src", video, a, extra + workers)
+            tb = run(old, video, b, extra + workers)
+            diff, nan = same_output(a, b)
+            import numpy as np
+            with np.load(a / "skeleton.npz") as d:
+                frames = d["points"].shape[0]
+            print(f"| {name} | {'1' if workers else 'default'} | {diff:.3g} | {nan} | {frames} | {ta:.1f} | {tb:.1f} |",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()
