@@ -6,7 +6,7 @@ and, with ``--parallel``, the default workers too) and compares skeleton.npz ``p
 (A general tool, ``benchmarks/check_same_output.py``, is being written on another branch; this one
 is the speed branch's own check.)
 
-    python benchmarks/same_output_speed.py [--workdir /tmp/sss_same] [--parallel] [--quick]
+    python benchmarks/same_output_speed.py [--workdir /tmp/sss_same] [--parallel] [--twice] [--only WORD ...]
 """
 from __future__ import annotations
 
@@ -56,10 +56,13 @@ def main():
     ap.add_argument("--previous", default=release.PREVIOUS)
     ap.add_argument("--parallel", action="store_true", help="also the default --workers")
     ap.add_argument("--only", nargs="*", help="case names containing these words")
+    ap.add_argument("--twice", action="store_true", help="run the previous release a second time: its own "
+                    "run-to-run differences (some recordings do not give the same curves twice)")
     args = ap.parse_args()
     work = Path(args.workdir) / "same"
     old = release.release_src(args.previous)
-    print(f"| input | workers | max abs diff px | values NaN in one only | frames | this s | previous s |")
+    print("| input | workers | this vs previous: max abs diff px, values NaN in one only | previous vs previous "
+          "(a second run) | frames | this s | previous s |")
     print("|---|---|---|---|---|---|---|")
     for name, video, extra in CASES:
         if args.only and not any(w in name for w in args.only):
@@ -67,15 +70,21 @@ def main():
         video = video.format(workdir=args.workdir)
         for workers in (["--workers", "1"], []) if args.parallel else (["--workers", "1"],):
             tag = name.split()[0] + name.split()[1] + ("_w1" if workers else "_wd")
-            a, b = work / f"{tag}_this", work / f"{tag}_prev"
+            a, b, c = work / f"{tag}_this", work / f"{tag}_prev", work / f"{tag}_prev2"
             ta = run(REPO / "src", video, a, extra + workers)
             tb = run(old, video, b, extra + workers)
             diff, nan = same_output(a, b)
+            again = ""
+            if args.twice:  # the previous release against itself: its own run-to-run spread
+                run(old, video, c, extra + workers)
+                d2, n2 = same_output(c, b)
+                d3, n3 = same_output(a, c)
+                again = f"{d2:.3g}, {n2} (this vs that run: {d3:.3g}, {n3})"
             import numpy as np
             with np.load(a / "skeleton.npz") as d:
                 frames = d["points"].shape[0]
-            print(f"| {name} | {'1' if workers else 'default'} | {diff:.3g} | {nan} | {frames} | {ta:.1f} | {tb:.1f} |",
-                  flush=True)
+            print(f"| {name} | {'1' if workers else 'default'} | {diff:.3g}, {nan} | {again} | {frames} | {ta:.1f} | "
+                  f"{tb:.1f} |", flush=True)
 
 
 if __name__ == "__main__":
