@@ -44,9 +44,11 @@ from .io.tracks import read_track
 from .io.video import open_frames
 from .params import SkeletonParams
 from .plots.preview import draw_skeleton
+from .run.animals import find_run_arena, within_arena
 from .run.choice import resolve_threshold
 from .run.sequential import background_model, frame_channel
 from .segment import METHODS
+from .segment.arena import draw_arena
 from .segment.choose import candidates, chooses
 from .track import FrameResult, Tracker
 
@@ -358,6 +360,8 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
     track = read_track(params.basal_track, params.track_point, params.track_min_confidence) \
         if params.resolved_mode() == "track" else None
     masks = {i: read_frame(params.masks, i, params, "gray") for i, _ in sampled} if params.masks else {}
+    arena = find_run_arena(params, source, frames) if params.several_animals() else None
+    params = params if arena is None else within_arena(params, arena)  # the bodies inside the arena
     rows = inspect_rows(params, count, thresholds)
     cells: dict[str, list[Cell]] = {}
     for row in rows:
@@ -370,8 +374,9 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
         recommend(cells, rows)
     crops = [zoom_box(column, frame.shape) if zoom else None
              for (_, frame), column in zip(sampled, zip(*cells.values()))]
-    tiles = [[draw_cell(frame, cell, cell_size, crop) for (_, frame), cell, crop in
-              zip(sampled, cells[row.label], crops)] for row in rows]
+    shown = [frame if arena is None else draw_arena(frame, arena) for _, frame in sampled]
+    tiles = [[draw_cell(frame, cell, cell_size, crop) for frame, cell, crop in
+              zip(shown, cells[row.label], crops)] for row in rows]
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     png, table = outdir / "inspect.png", outdir / "inspect.csv"

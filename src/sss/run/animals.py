@@ -44,6 +44,12 @@ def find_run_arena(params, source, frames):
     return find_arena_in(sample)
 
 
+def within_arena(params, arena):
+    """``params`` whose include regions are the arena's (where the bodies are: the threshold is
+    chosen from them, and nothing outside is body), or ``params`` when the arena is the whole frame."""
+    return replace(params, include=[r.outline.tolist() for r in arena.regions]) if arena.kind != "frame" else params
+
+
 def first_frames(source, params, frames, count=COUNT_FRAMES):
     stop = min(frames.start + count, frames.start + max(len(frames), 1))
     return [gray for _, gray in open_frames(source, params.roi, (frames.start, stop), frame_channel(params))]
@@ -67,8 +73,7 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     arena = find_run_arena(params, source, frames)
     # threshold auto: decided on the bodies inside the arena (its rim and the dark outside are no body)
-    within = replace(params, include=[r.outline.tolist() for r in arena.regions]) if arena.kind != "frame" else params
-    chosen, notes = resolve_threshold(source, within, background)
+    chosen, notes = resolve_threshold(source, within_arena(params, arena), background)
     params = replace(chosen, include=params.include)
     count = params.animals if params.animals != "auto" else \
         count_animals(first_frames(source, params, frames), params, arena, background)
