@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..segment.choose import candidates, chooses
 from ..segment.regions import region_mask
 from ..segment.windows import Body, WindowSegmenter, body_of, find_bodies, masks_touch
 from .result import FrameResult, flagged_result
@@ -72,6 +73,8 @@ class AnimalTracker:
     returns one :class:`FrameResult` per animal, in the animals' order."""
 
     def __init__(self, params, arena, count: int, background=None):
+        if chooses(params):  # the driver resolves threshold auto on the video's first frames
+            params = candidates(params)["hysteresis"]  # used alone: the strict candidate
         self.p, self.arena, self.background = params, arena, background
         colour = params.colour_range is not None or params.remove_colour is not None
         self.presmooth = 0.0 if colour else params.presmooth  # blurred once per frame, not per animal
