@@ -25,8 +25,7 @@ def resolve_threshold(source, params: SkeletonParams, background=None) -> tuple[
     """(params with ``threshold: auto`` resolved, notes for the written params) by the rule of
     :mod:`sss.segment.choose`, on the first DECISION_FRAMES frames with a body among every
     DECISION_STEP-th of the first DECISION_WINDOW frames of the range (frames that do not decode are
-    skipped). Other thresholds
-    are returned as they are, with no notes. The choice is logged and recorded with its evidence
+    skipped). Other thresholds are returned as they are, with no notes. The choice is logged and recorded with its evidence
     under ``segmentation`` (and ``threshold_requested: auto``)."""
     if not chooses(params):
         return params, {}

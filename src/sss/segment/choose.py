@@ -73,7 +73,7 @@ class Evidence:
 
 def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Evidence | None:
     """The evidence of one frame (grey or BGR), or None when the strict segmentation finds no body
-    that stands out (a blank frame, a speck)."""
+    that stands out or none longer than epsilon (a blank frame, a speck, a body coming into view)."""
     cands = candidates(params)
     strict_seg = Segmenter(cands["hysteresis"], background)
     gray, bgr = strict_seg.grey(frame)
@@ -81,16 +81,16 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     if strict is None or strict.low_contrast:
         return None
     S = _in_frame(strict, gray.shape)
-    D = distance_field(S)
-    deepest = argmax_in(D, S)
+    length, end_a, end_b = _longest_path(S)
+    if length < params.epsilon:
+        return None
     sensitive_seg = Segmenter(cands["adaptive"], background)
     smooth, sbgr = sensitive_seg.grey(frame)
-    sensitive = sensitive_seg.segment(smooth, sbgr, seed=deepest)
+    sensitive = sensitive_seg.segment(smooth, sbgr, seed=argmax_in(distance_field(S), S))
     if sensitive is None:
-        return Evidence(index, _longest_path(S)[0], 0.0, 0.0, 0.0, False)
+        return Evidence(index, length, 0.0, 0.0, 0.0, False)
     A = _in_frame(sensitive, gray.shape) | S
     contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
-    length, end_a, end_b = _longest_path(S)
     reach = _reach_beyond(A, end_a, end_b)
     sigmas = _extension_sigmas(smooth, S, A, strict_seg.polarity)
     misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
