@@ -13,7 +13,7 @@ rule skeletonize:
     params:
         overrides=case_param("skeletonize"),
         search=[str(p) for p in SEARCH],
-        corrections=lambda w: None if isinstance(CASES[w.case].get("corrections"), str) or w.view
+        corrections=lambda w: None if isinstance(CASES[w.case].get("corrections"), str) or getattr(w, "view", "")
         else _sorted(CASES[w.case].get("corrections")),
     wildcard_constraints:
         case=_alt([c for c in CASES if c not in TEMP]),
