@@ -43,7 +43,8 @@ REASONS = {
                        "hysteresis, whose mask already holds it",
     "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
                     "itself (a coiled worm)",
-    "touches_border": "the body reaches the frame's edge, so an end may be cut off",
+    "touches_border": "the body reaches the frame's edge, so an end may be cut off (several arms: only the arms "
+                      "whose own curve reaches it)",
     "partial_body": "with a background model: the frame itself shows a body over 1.5 times the mask "
                     "around it (the median image holds part of the body)",
     "backtrack_stalled": "the descent along grad T stopped making progress",
@@ -51,6 +52,8 @@ REASONS = {
     "end_unrefined": "the walk along the ridge to the end's extreme point failed, so the end would be the "
                      "raw maximum of T, anywhere on a round cap's rim",
     "arms_share_tip": "two arms ended on one tip (tentacles touching)",
+    "arms_share_path": "an arm lies along another arm's curve (most of its points within 2 px of it): it took "
+                       "the other's tentacle where two touch; the worse match is searched for afresh",
     "travel_time_failed": "no fast-marching front could start at the source (it fell off the body)",
     "start_failed": "`sss inspect` only: the tracker refused to start on this frame (no body, a point off it)",
     "animals_touch": "several animals: this animal's body touches or crosses another's (their masks merge), "
@@ -80,11 +83,23 @@ def mask_flags(seg, recent_areas, max_area_change: float) -> list[str]:
     area_change (its area against the median of ``recent_areas``, the good frames' areas)."""
     why = [name for name, bad in (("touches_border", seg.touches_border), ("self_contact", seg.self_contact),
                                   ("low_contrast", seg.low_contrast), ("partial_body", seg.partial)) if bad]
-    if recent_areas:
-        reference = float(statistics.median(recent_areas))
-        if abs(seg.area - reference) > max_area_change * reference:
-            why.append("area_change")
+    if recent_areas and changed(seg.area, recent_areas, max_area_change):
+        why.append("area_change")
     return why
+
+
+#: the recent good frames (of the longer memory the tracker keeps) a sudden change is judged against
+RECENT = 9
+
+
+def changed(value: float, good, max_change: float) -> bool:
+    """``value`` differs by more than the fraction ``max_change`` both from the median of the last
+    :data:`RECENT` of the ``good`` frames' values and from the median of all of them (the tracker keeps
+    the good frames of a long stretch of the run): a sudden change. Slow growth follows the recent
+    median; a run of odd frames that passed cannot drag both references away from the body's own."""
+    recent = list(good)[-RECENT:]
+    return all(abs(value - ref) > max_change * ref
+               for ref in (float(statistics.median(recent)), float(statistics.median(good))))
 
 
 def moved_farther(point, previous, limit: float) -> bool:
@@ -99,12 +114,9 @@ def jumps(basal, tip, last_basal, last_tip, limit: float) -> list[str]:
 
 
 def length_changed(length: float, recent, max_change: float) -> bool:
-    """length_change: ``length`` differs from the median of ``recent`` good lengths (3 or more) by
-    more than the fraction ``max_change`` (a sudden change: an end lost or a coil)."""
-    if len(recent) < 3:
-        return False
-    reference = float(statistics.median(recent))
-    return abs(length - reference) > max_change * reference
+    """length_change: ``length`` differs from the good lengths ``recent`` (3 or more) by more than the
+    fraction ``max_change`` (:func:`changed`; a sudden change: an end lost or a coil)."""
+    return len(recent) >= 3 and changed(length, recent, max_change)
 
 
 def at_search_edge(end, previous, epsilon: float) -> bool:
@@ -135,7 +147,7 @@ def folded(basal, tip, length: float, recent_lengths, area: float, D) -> bool:
     """folded: both ends found on the same end of the body: they lie within a few px (a tenth of the
     recent length), or the curve is under half the recent length or half the body's length estimated
     from its mask (area over its greatest width: a lower bound for a tapered body)."""
-    reference = float(statistics.median(recent_lengths)) if recent_lengths else length
+    reference = float(statistics.median(list(recent_lengths)[-RECENT:])) if recent_lengths else length
     return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference
                 or length < 0.5 * body_length(area, D))
 
@@ -148,6 +160,39 @@ def share_tips(tips, reasons, distance: float) -> None:
             for arm in (a, b):
                 if "arms_share_tip" not in reasons[arm]:
                     reasons[arm].append("arms_share_tip")
+
+
+def share_paths(points, reasons, tol: float = 2.0, fraction: float = 0.6, stride: int = 10) -> None:
+    """arms_share_path: add it to every arm whose curve (every ``stride``-th point) lies within ``tol``
+    px of one other arm's curve along more than ``fraction`` of it (an arm on another's tentacle; a
+    hydra's tentacles share about 0.4 of their curves up the body column)."""
+    good = [a for a in range(len(points)) if np.isfinite(points[a]).all()]
+    for a in good:
+        probe = points[a][::stride]
+        for b in good:
+            if b != a and (segment_distances(probe, points[b]) < tol).mean() > fraction:
+                if "arms_share_path" not in reasons[a]:
+                    reasons[a].append("arms_share_path")
+                break
+
+
+def segment_distances(probe, polyline) -> np.ndarray:
+    """float [k]: each point of ``probe`` [k, 2] to the nearest segment of ``polyline`` [m, 2]."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    t = np.clip(((probe[:, None] - a[None]) * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0, 1)
+    return np.hypot(*(probe[:, None] - (a[None] + t[..., None] * ab[None])).transpose(2, 0, 1)).min(1)
+
+
+def border_arms(reasons, points, frame_shape, margin: float = 2.0) -> None:
+    """Several arms: ``touches_border`` stays only on the arms whose own curve comes within ``margin``
+    px of the frame's edge (the arm that may be cut off), not on every arm of the body."""
+    h, w = frame_shape[:2]
+    for arm, why in enumerate(reasons):
+        if "touches_border" in why and np.isfinite(points[arm]).all():
+            x, y = points[arm][:, 0], points[arm][:, 1]
+            if min(x.min(), y.min(), w - 1 - x.max(), h - 1 - y.max()) > margin:
+                why.remove("touches_border")
 
 
 def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise_sigmas: float) -> None:

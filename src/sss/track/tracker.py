@@ -15,11 +15,14 @@ from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, end_on_axis, smooth_curve
+from .recovery import Recovery
 from .result import FrameResult, flagged_result
 
 DEFAULT_EPSILON = SkeletonParams.epsilon
 #: frames in a row with a body shorter than the user's epsilon before that is an error
 TOO_SHORT_FRAMES = 3
+#: good frames whose lengths and areas are kept as the reference of length_change / area_change
+GOOD_MEMORY = 75
 from .start import first_points, restart_ends
 
 
@@ -38,8 +41,9 @@ class Tracker:
         self.basal = None if params.basal is None else np.asarray(params.basal, float)
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
         self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
-        self.recent_lengths = [deque(maxlen=9) for _ in range(params.arms)]
-        self.recent_areas = deque(maxlen=9)
+        self.recent_lengths = [deque(maxlen=GOOD_MEMORY) for _ in range(params.arms)]
+        self.recent_areas = deque(maxlen=GOOD_MEMORY)
+        self.recovery = Recovery(params)  # several arms: lost arms searched for afresh
         self.start_points = None
         self.last_curve = None  # mode "end": the previous frame's curve, when it was good
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
@@ -94,8 +98,10 @@ class Tracker:
                                       if r not in result.reasons[0]]
             ends = [(0, -1)]  # both ends of the one curve
         else:
-            tips = track_tips(T_raw, mask, self.tips - offset, p.epsilon)
-            result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset)
+            tips = self.recovery.tips(T_raw, mask, track_tips(T_raw, mask, self.tips - offset, p.epsilon), offset,
+                                      source + offset)
+            self.tips[list(self.recovery.recovered)] = tips[list(self.recovery.recovered)] + offset
+            result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset, gray.shape)
             ends = [(-1,)] * p.arms
         if not (self.segmenter.p.threshold == "hysteresis" and self.segmenter.uses_image_threshold()):
             # a hysteresis of the frame itself already holds what the lenient reference connects
@@ -168,7 +174,7 @@ class Tracker:
             else []
         return why + (["tip_jump"] if flags.moved_farther(tip, self.tips[arm], self._jump) else [])
 
-    def _arm_curves(self, D, T, source, tips, seg, offset):
+    def _arm_curves(self, D, T, source, tips, seg, offset, frame_shape):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
         p = self.p
         points = np.full((p.arms, p.n_points, 2), np.nan)
@@ -189,7 +195,9 @@ class Tracker:
             if flags.at_search_edge(out_tips[arm], self.tips[arm], p.epsilon):
                 why.append("tip_at_search_edge")
             reasons.append(why + self._arm_flags(arm, lengths[arm], out_tips[arm]))
-        flags.share_tips(out_tips, reasons, max(2.0, p.stop_distance))
+        flags.share_tips(out_tips, reasons, max(5.0, p.stop_distance))
+        flags.share_paths(points, reasons)
+        flags.border_arms(reasons, points, frame_shape)
         return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area, mask=seg.mask, box=seg.box)
 
     def _end_to_end(self, D, T_raw, mask, source, seg, offset):
@@ -251,6 +259,8 @@ class Tracker:
                 self.pending.pop(("tip", arm), None)
             if not why:
                 self.recent_lengths[arm].append(result.lengths[arm])
+        if self.mode != "end":
+            self.recovery.update(result, self.tips)
         good = not any(result.reasons)
         if good:
             self.recent_areas.append(result.mask_area)

@@ -1,0 +1,111 @@
+"""Recovery of lost arms (several-armed bodies): an arm that was lost, jumped, or shared a tip or a
+path with another arm is searched for again on every frame, wider than epsilon, among the
+well-separated maxima of T that no held arm has taken; identity by assignment against the arms'
+last good tips and directions (from the basal point). The tracker holds one :class:`Recovery`."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import maximum_filter
+from scipy.optimize import linear_sum_assignment
+
+from ..fields import subpixel_peak
+from . import flags
+
+#: reasons after which an arm is searched for afresh on the next frame
+RESEARCH = flags.LOST | {"arms_share_tip", "arms_share_path"}
+#: a candidate farther than this many times max(max_tip_jump, epsilon) from the last good tip is not that arm
+REACH = 2.0
+#: the weight of a pi/4 turn of the arm's direction, in units of the reach
+TURN = 0.5
+
+
+def candidates(T, mask, size: float) -> np.ndarray:
+    """float [k, 2] (x, y, sub-pixel): the maxima of T on the body that are the maximum of their own
+    ``size`` x ``size`` square (well separated: one per tentacle, not the bumps along its side)."""
+    filled = np.where(mask, T, -np.inf)
+    k = max(3, int(size) | 1)
+    peaks = (filled == maximum_filter(filled, size=k, mode="constant", cval=-np.inf)) & mask & np.isfinite(filled)
+    rows, cols = np.nonzero(peaks)
+    field = np.where(mask, T, np.nan)
+    return np.array([subpixel_peak(field, r, c) for r, c in zip(rows, cols)], float).reshape(-1, 2)
+
+
+def _angle(a, b) -> np.ndarray:
+    """Absolute angle (rad) between the vectors a [..., 2] and b [..., 2]."""
+    cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return np.abs(np.arctan2(cross, (a * b).sum(-1)))
+
+
+def assign(cands, searched, good_tips, good_dirs, basal, held_tips, reach: float, separation: float):
+    """{arm: candidate (x, y)} for the ``searched`` arms: candidates within ``separation`` of a held
+    arm's tip are taken; the rest go by one linear assignment on the distance to each arm's last
+    good tip (at most ``reach``) plus its turn about the basal point since then."""
+    if not len(cands) or not searched:
+        return {}
+    held = np.asarray(held_tips, float).reshape(-1, 2)
+    if len(held):
+        free = np.hypot(*(cands[:, None] - held[None]).transpose(2, 0, 1)).min(1) >= separation
+        cands = cands[free]
+    if not len(cands):
+        return {}
+    arms = list(searched)
+    dist = np.hypot(*(cands[None] - good_tips[arms][:, None]).transpose(2, 0, 1))
+    turn = _angle(cands[None] - basal, good_dirs[arms][:, None])
+    cost = dist / reach + TURN * turn / (np.pi / 4)
+    cost = np.where(dist <= reach, cost, 1e6)
+    rows, cols = linear_sum_assignment(cost)
+    return {arms[r]: cands[c] for r, c in zip(rows, cols) if cost[r, c] < 1e6}
+
+
+class Recovery:
+    """The arms' last good tips and directions, and which arms are searched for on the next frame."""
+
+    def __init__(self, params):
+        self.p = params
+        self.good_tips = None   # [arms, 2] frame coordinates
+        self.good_dirs = None   # [arms, 2] tip - basal at that frame
+        self.search = set()
+        self.recovered = set()  # arms placed by the search on this frame
+
+    @property
+    def reach(self) -> float:
+        return REACH * max(self.p.max_tip_jump or 0.0, self.p.epsilon)
+
+    def tips(self, T, mask, tips, offset, basal) -> np.ndarray:
+        """``tips`` (box coordinates, from the epsilon search) with the searched arms placed afresh;
+        also the arms whose tips coincide (within 5 px): the one farther from its last good tip is
+        searched for. An arm searched for and not found keeps its epsilon tip."""
+        self.recovered = set()
+        if self.good_tips is None:
+            return tips
+        tips = tips.copy()
+        search = set(self.search)
+        for a, b in zip(*np.triu_indices(len(tips), 1)):
+            if np.hypot(*(tips[a] - tips[b])) < 5.0:
+                far = [np.hypot(*(tips[k] + offset - self.good_tips[k])) for k in (a, b)]
+                search.add(int((a, b)[int(np.argmax(far))]))
+        if not search:
+            return tips
+        held = [tips[k] for k in range(len(tips)) if k not in search and np.isfinite(tips[k]).all()]
+        found = assign(candidates(T, mask, self.p.epsilon), sorted(search), self.good_tips - offset,
+                       self.good_dirs, basal - offset, held, self.reach, max(4.0, self.p.epsilon / 2))
+        for arm, xy in found.items():
+            tips[arm] = xy
+            self.recovered.add(arm)
+        return tips
+
+    def update(self, result, start_tips) -> None:
+        """Record the good arms of ``result`` and choose the arms to search for on the next frame
+        (``start_tips``: the tips before the first good frame)."""
+        arms = len(result.reasons)
+        if self.good_tips is None:
+            self.good_tips = np.array(start_tips, float)
+            self.good_dirs = self.good_tips - result.basal
+        self.search = set()
+        for arm, why in enumerate(result.reasons):
+            if not why and np.isfinite(result.tips[arm]).all():
+                self.good_tips[arm] = result.tips[arm]
+                self.good_dirs[arm] = result.tips[arm] - result.basal
+            elif RESEARCH & set(why) or not np.isfinite(result.tips[arm]).all():
+                self.search.add(arm)
+        assert len(self.good_tips) == arms
