@@ -11,10 +11,12 @@ from scipy.optimize import linear_sum_assignment
 from ..fields import subpixel_peak
 from . import flags
 
-#: reasons after which an arm is searched for afresh on the next frame
-RESEARCH = flags.LOST | {"arms_share_tip", "arms_share_path"}
-#: a candidate farther than this many times max(max_tip_jump, epsilon) from the last good tip is not that arm
-REACH = 2.0
+#: reasons of the mask or its surroundings, after which an arm is tracked on as it was; after any
+#: other reason (a lost or jumped tip, a length change, a shared tip or path) it is searched afresh
+KEEP = {"touches_border", "self_contact", "low_contrast", "partial_body", "area_change", "faint_extension"}
+#: a candidate farther than this many times max(max_tip_jump, epsilon) from the last good tip is not
+#: that arm; the reach grows by epsilon per frame since that good frame, up to MAX_REACH times
+REACH, MAX_REACH = 2.0, 4.0
 #: the weight of a pi/4 turn of the arm's direction, in units of the reach
 TURN = 0.5
 
@@ -39,7 +41,7 @@ def _angle(a, b) -> np.ndarray:
 def assign(cands, searched, good_tips, good_dirs, basal, held_tips, reach: float, separation: float):
     """{arm: candidate (x, y)} for the ``searched`` arms: candidates within ``separation`` of a held
     arm's tip are taken; the rest go by one linear assignment on the distance to each arm's last
-    good tip (at most ``reach``) plus its turn about the basal point since then."""
+    good tip (at most ``reach``, per arm) plus its turn about the basal point since then."""
     if not len(cands) or not searched:
         return {}
     held = np.asarray(held_tips, float).reshape(-1, 2)
@@ -52,7 +54,7 @@ def assign(cands, searched, good_tips, good_dirs, basal, held_tips, reach: float
     dist = np.hypot(*(cands[None] - good_tips[arms][:, None]).transpose(2, 0, 1))
     turn = _angle(cands[None] - basal, good_dirs[arms][:, None])
     cost = dist / reach + TURN * turn / (np.pi / 4)
-    cost = np.where(dist <= reach, cost, 1e6)
+    cost = np.where(dist <= np.asarray(reach, float).reshape(-1, 1), cost, 1e6)
     rows, cols = linear_sum_assignment(cost)
     return {arms[r]: cands[c] for r, c in zip(rows, cols) if cost[r, c] < 1e6}
 
@@ -64,12 +66,14 @@ class Recovery:
         self.p = params
         self.good_tips = None   # [arms, 2] frame coordinates
         self.good_dirs = None   # [arms, 2] tip - basal at that frame
+        self.good_basal = None
         self.search = set()
+        self.since = None       # [arms] frames since each arm's last good frame
         self.recovered = set()  # arms placed by the search on this frame
 
-    @property
-    def reach(self) -> float:
-        return REACH * max(self.p.max_tip_jump or 0.0, self.p.epsilon)
+    def reach(self, arms) -> np.ndarray:
+        step = max(self.p.max_tip_jump or 0.0, self.p.epsilon)
+        return np.minimum(REACH * step + self.p.epsilon * (self.since[arms] - 1), MAX_REACH * step)
 
     def tips(self, T, mask, tips, offset, basal) -> np.ndarray:
         """``tips`` (box coordinates, from the epsilon search) with the searched arms placed afresh;
@@ -88,24 +92,40 @@ class Recovery:
             return tips
         held = [tips[k] for k in range(len(tips)) if k not in search and np.isfinite(tips[k]).all()]
         found = assign(candidates(T, mask, self.p.epsilon), sorted(search), self.good_tips - offset,
-                       self.good_dirs, basal - offset, held, self.reach, max(4.0, self.p.epsilon / 2))
+                       self.good_dirs, basal - offset, held, self.reach(sorted(search)), max(4.0, self.p.epsilon / 2))
         for arm, xy in found.items():
             tips[arm] = xy
             self.recovered.add(arm)
         return tips
 
-    def update(self, result, start_tips) -> None:
+    def moved(self, point, previous, arm, limit: float) -> bool:
+        """tip_jump / basal_jump (``arm`` "basal"): ``point`` moved farther than ``limit`` from the
+        previous frame's ``previous`` and from the last good frame's (an end back where it was before
+        a few frames that cut it short has not jumped)."""
+        good = self.good_basal if arm == "basal" else None if self.good_tips is None else self.good_tips[arm]
+        return flags.moved_farther(point, previous, limit) and (good is None or flags.moved_farther(point, good, limit))
+
+    def jumps(self, result, before, limit: float) -> list[str]:
+        """Mode "end", after a restart: basal_jump / tip_jump against the ends ``before`` it and the last good ones."""
+        (basal, tips), tip = before, result.tips[0]
+        return [name for name, hit in (("basal_jump", self.moved(result.basal, basal, "basal", limit)),
+                                       ("tip_jump", self.moved(tip, tips[0], 0, limit))) if hit]
+
+    def update(self, result, start_tips, start_basal) -> None:
         """Record the good arms of ``result`` and choose the arms to search for on the next frame
-        (``start_tips``: the tips before the first good frame)."""
-        arms = len(result.reasons)
+        (``start_tips``, ``start_basal``: the ends before the first good frame)."""
         if self.good_tips is None:
-            self.good_tips = np.array(start_tips, float)
-            self.good_dirs = self.good_tips - result.basal
+            self.good_tips, self.good_basal = np.array(start_tips, float), np.array(start_basal, float)
+            self.good_dirs = self.good_tips - self.good_basal
+            self.since = np.zeros(len(self.good_tips), int)
+        self.since += 1
         self.search = set()
+        if not any(result.reasons) and np.isfinite(result.basal).all():
+            self.good_basal = np.array(result.basal, float)
         for arm, why in enumerate(result.reasons):
             if not why and np.isfinite(result.tips[arm]).all():
                 self.good_tips[arm] = result.tips[arm]
                 self.good_dirs[arm] = result.tips[arm] - result.basal
-            elif RESEARCH & set(why) or not np.isfinite(result.tips[arm]).all():
+                self.since[arm] = 0
+            elif set(why) - KEEP or not np.isfinite(result.tips[arm]).all():
                 self.search.add(arm)
-        assert len(self.good_tips) == arms

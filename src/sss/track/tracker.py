@@ -94,7 +94,7 @@ class Tracker:
                 if T_raw is not None:
                     result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
-                result.reasons[0] += [r for r in flags.jumps(result.basal, result.tips[0], *before, self._jump)
+                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self._jump)
                                       if r not in result.reasons[0]]
             ends = [(0, -1)]  # both ends of the one curve
         else:
@@ -172,7 +172,7 @@ class Tracker:
     def _arm_flags(self, arm, length, tip) -> list[str]:
         why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change) \
             else []
-        return why + (["tip_jump"] if flags.moved_farther(tip, self.tips[arm], self._jump) else [])
+        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self._jump) else [])
 
     def _arm_curves(self, D, T, source, tips, seg, offset, frame_shape):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
@@ -226,7 +226,7 @@ class Tracker:
         if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
             why.append("tip_at_search_edge")
         why += self._arm_flags(0, length, tip)
-        if flags.moved_farther(basal, self.basal, self._jump) or flags.basal_hops(curve, self.last_curve):
+        if self.recovery.moved(basal, self.basal, "basal", self._jump) or flags.basal_hops(curve, self.last_curve):
             why.append("basal_jump")
         if flags.folded(basal, tip, length, self.recent_lengths[0], seg.area, D):
             why.append("folded")
@@ -259,8 +259,7 @@ class Tracker:
                 self.pending.pop(("tip", arm), None)
             if not why:
                 self.recent_lengths[arm].append(result.lengths[arm])
-        if self.mode != "end":
-            self.recovery.update(result, self.tips)
+        self.recovery.update(result, self.tips, self.basal)
         good = not any(result.reasons)
         if good:
             self.recent_areas.append(result.mask_area)
