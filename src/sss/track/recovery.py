@@ -53,8 +53,8 @@ def assign(cands, searched, good_tips, good_dirs, basal, held_tips, reach: float
     arms = list(searched)
     dist = np.hypot(*(cands[None] - good_tips[arms][:, None]).transpose(2, 0, 1))
     turn = _angle(cands[None] - basal, good_dirs[arms][:, None])
-    cost = dist / reach + TURN * turn / (np.pi / 4)
-    cost = np.where(dist <= np.asarray(reach, float).reshape(-1, 1), cost, 1e6)
+    reach = np.broadcast_to(np.asarray(reach, float), (len(arms),))[:, None]
+    cost = np.where(dist <= reach, dist / reach + TURN * turn / (np.pi / 4), 1e6)
     rows, cols = linear_sum_assignment(cost)
     return {arms[r]: cands[c] for r, c in zip(rows, cols) if cost[r, c] < 1e6}
 
