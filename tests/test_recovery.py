@@ -110,3 +110,36 @@ def test_whole_frames_after_a_tail_cut_are_ok(rng):
         ends = sorted([result.basal, result.tips[0]], key=lambda p: p[0])
         truth = sorted([arms[0][0][0], shapes.extreme_point(*arms[0])], key=lambda p: p[0])
         assert np.hypot(*(ends[1] - truth[1])) <= 2.0, i  # the tail end is the whole tail again
+
+
+def teleported(i: int, thin: float = 2.0):
+    """A straight tube (thick end first) that, from frame 6 on, lies across the frame elsewhere,
+    turned by 90 degrees: its new ends are as near to the last head as to the last tail, so the
+    positions cannot orient it."""
+    s = np.linspace(0, 1, shapes.M)
+    if i < 6:
+        xy = np.column_stack([170 + 300 * s, np.full_like(s, 120.0 + i)])
+    else:
+        xy = np.column_stack([np.full_like(s, 320.0 + i), 90 + 300 * s])
+    return [(xy, 10.0 + (thin - 10.0) * s)]
+
+
+@pytest.mark.parametrize("thin", [2.0, 10.0], ids=["tapered", "even-width"])
+def test_orientation_after_a_restart_is_decided_over_a_stretch(rng, thin):
+    """Tapered: after the jump, the first frames are orientation_unsure, then ok with the thick end
+    basal. Even width: nothing tells the ends apart, so no frame after the jump is ok."""
+    tracker = Tracker(SkeletonParams(max_tip_jump=400.0))
+    oks = []
+    for i in range(14):
+        arms = teleported(i, thin)
+        result = tracker(shapes.render(arms, rng), i)
+        if i < 6:
+            assert result.ok.all(), (i, result.reasons)
+            continue
+        oks.append(bool(result.ok[0]))
+        if result.ok[0]:
+            assert np.hypot(*(result.basal - arms[0][0][0])) < 12, (i, result.basal)  # the thick end
+    if thin < 10:
+        assert not oks[0] and all(oks[4:]), oks
+    else:
+        assert not any(oks), oks

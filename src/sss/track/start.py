@@ -98,8 +98,8 @@ def first_points(mask, D, offset, frame_shape, params, mode, basal, tips, guesse
 
 
 def restart_ends(mask, D, offset, alpha, last_basal, last_tip):
-    """Mode "end", middle lost: both ends found afresh, (basal [2], tip [2]) in frame pixels and the
-    anchor [2] in the coordinates of ``mask``, or None. The last frame's orientation is kept where
+    """Mode "end", middle lost: both ends found afresh, (basal [2], tip [2]) in frame pixels, the
+    anchor [2] in the coordinates of ``mask`` and whether the last ends told the orientation, or None. The last frame's orientation is kept where
     it tells (one assignment of the new ends to the last ones nearer by 10 %), else the automatic
     start's own (the thicker end basal, as on the first frame)."""
     try:
@@ -109,8 +109,7 @@ def restart_ends(mask, D, offset, alpha, last_basal, last_tip):
     basal, tip = basal + offset, tips[0] + offset
     straight = np.hypot(*(basal - last_basal)) + np.hypot(*(tip - last_tip))
     swapped = np.hypot(*(tip - last_basal)) + np.hypot(*(basal - last_tip))
-    if abs(swapped - straight) < 0.1 * max(straight, swapped, 1.0):
-        pass  # no telling by position: the thicker end is basal, as on the first frame
-    elif swapped < straight:
-        basal, tip = tip, basal
-    return basal, tip, anchor
+    told = abs(swapped - straight) >= 0.1 * max(straight, swapped, 1.0)
+    if told and swapped < straight:  # else no telling by position: the thicker end is basal, as on the
+        basal, tip = tip, basal      # first frame, to be confirmed over the next frames (sss.track.orientation)
+    return basal, tip, anchor, told

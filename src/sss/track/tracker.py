@@ -15,6 +15,7 @@ from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, end_on_axis, smooth_curve
+from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
 
@@ -44,10 +45,12 @@ class Tracker:
         self.recent_lengths = [deque(maxlen=GOOD_MEMORY) for _ in range(params.arms)]
         self.recent_areas = deque(maxlen=GOOD_MEMORY)
         self.recovery = Recovery(params)  # several arms: lost arms searched for afresh
+        self.orientation = Orientation()  # mode "end": decided over a stretch after a restart
         self.start_points = None
         self.last_curve = None  # mode "end": the previous frame's curve, when it was good
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
         self.too_short = 0      # frames with a body shorter than epsilon before the start
+        self.last_folded = False
 
     @property
     def polarity(self) -> str:
@@ -96,6 +99,7 @@ class Tracker:
             if restarted:  # judge the jump against the last good ends, not the restarted ones
                 result.reasons[0] += [r for r in self.recovery.jumps(result, before, self._jump)
                                       if r not in result.reasons[0]]
+            self.orientation.judge(result, D, offset)
             ends = [(0, -1)]  # both ends of the one curve
         else:
             tips = self.recovery.tips(T_raw, mask, track_tips(T_raw, mask, self.tips - offset, p.epsilon), offset,
@@ -144,7 +148,8 @@ class Tracker:
         found = restart_ends(mask, D, offset, self.p.alpha, self.basal, self.tips[0])
         if found is None:
             return None
-        self.basal, tip, anchor = found
+        self.basal, tip, anchor, told = found
+        self.orientation.restarted(told, self.last_folded)
         self.tips, self.anchor = tip[None], anchor + offset
         return anchor
 
@@ -265,6 +270,7 @@ class Tracker:
             self.recent_areas.append(result.mask_area)
         if self.mode == "end":
             self.last_curve = result.points[0].copy() if good else None
+            self.last_folded = "folded" in result.reasons[0]
 
     def _confirmed(self, key, point) -> bool:
         """``point`` lies within epsilon / 2 of where the same end jumped to on the frame before."""
