@@ -75,10 +75,12 @@ class Recovery:
         step = max(self.p.max_tip_jump or 0.0, self.p.epsilon)
         return np.minimum(REACH * step + self.p.epsilon * (self.since[arms] - 1), MAX_REACH * step)
 
-    def tips(self, T, mask, tips, offset, basal) -> np.ndarray:
+    def tips(self, T, mask, tips, offset, basal, references) -> np.ndarray:
         """``tips`` (box coordinates, from the epsilon search) with the searched arms placed afresh;
         also the arms whose tips coincide (within 5 px): the one farther from its last good tip is
-        searched for. An arm searched for and not found keeps its epsilon tip."""
+        searched for. An arm searched for and not found keeps its epsilon tip. A recovered arm's tip
+        (frame coordinates) is written into ``references``, the tracker's previous tips, against
+        which the search-edge and jump checks then judge it (its assignment was the check)."""
         self.recovered = set()
         if self.good_tips is None:
             return tips
@@ -95,6 +97,7 @@ class Recovery:
                        self.good_dirs, basal - offset, held, self.reach(sorted(search)), max(4.0, self.p.epsilon / 2))
         for arm, xy in found.items():
             tips[arm] = xy
+            references[arm] = xy + offset
             self.recovered.add(arm)
         return tips
 

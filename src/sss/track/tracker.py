@@ -49,8 +49,7 @@ class Tracker:
         self.start_points = None
         self.last_curve = None  # mode "end": the previous frame's curve, when it was good
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
-        self.too_short = 0      # frames with a body shorter than epsilon before the start
-        self.last_folded = False
+        self.too_short, self.last_folded = 0, False  # frames shorter than epsilon before the start; mode "end"
 
     @property
     def polarity(self) -> str:
@@ -103,8 +102,7 @@ class Tracker:
             ends = [(0, -1)]  # both ends of the one curve
         else:
             tips = self.recovery.tips(T_raw, mask, track_tips(T_raw, mask, self.tips - offset, p.epsilon), offset,
-                                      source + offset)
-            self.tips[list(self.recovery.recovered)] = tips[list(self.recovery.recovered)] + offset
+                                      source + offset, self.tips)  # a recovered arm's tip is its reference
             result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset, gray.shape)
             ends = [(-1,)] * p.arms
         if not (self.segmenter.p.threshold == "hysteresis" and self.segmenter.uses_image_threshold()):
