@@ -9,6 +9,7 @@ from __future__ import annotations
 import statistics
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..curve import curve_length
 from ..segment import faint_extension
@@ -167,23 +168,17 @@ def share_tips(tips, reasons, distance: float) -> None:
 def share_paths(points, reasons, tol: float = 2.0, fraction: float = 0.6, stride: int = 10) -> None:
     """arms_share_path: add it to every arm whose curve (every ``stride``-th point) lies within ``tol``
     px of one other arm's curve along more than ``fraction`` of it (an arm on another's tentacle; a
-    hydra's tentacles share about 0.4 of their curves up the body column)."""
+    hydra's tentacles share about 0.4 of their curves up the body column). The distance to a curve is
+    to its nearest point (the curves are densely resampled: N points)."""
     good = [a for a in range(len(points)) if np.isfinite(points[a]).all()]
+    trees = {a: cKDTree(points[a]) for a in good}
     for a in good:
         probe = points[a][::stride]
         for b in good:
-            if b != a and (segment_distances(probe, points[b]) < tol).mean() > fraction:
+            if b != a and (trees[b].query(probe, distance_upper_bound=tol)[0] < tol).mean() > fraction:
                 if "arms_share_path" not in reasons[a]:
                     reasons[a].append("arms_share_path")
                 break
-
-
-def segment_distances(probe, polyline) -> np.ndarray:
-    """float [k]: each point of ``probe`` [k, 2] to the nearest segment of ``polyline`` [m, 2]."""
-    a, b = polyline[:-1], polyline[1:]
-    ab = b - a
-    t = np.clip(((probe[:, None] - a[None]) * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0, 1)
-    return np.hypot(*(probe[:, None] - (a[None] + t[..., None] * ab[None])).transpose(2, 0, 1)).min(1)
 
 
 def border_arms(reasons, points, frame_shape, margin: float = 2.0) -> None:
