@@ -211,9 +211,6 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
 
 
 def reasons_table() -> str:
-    """:data:`REASONS` as the README's markdown table (``python -m sss.track.flags`` prints it)."""
+    """:data:`REASONS` as the README's markdown table (tests/test_layout.py keeps the README in step)."""
     return "\n".join(["| reason | meaning |", "|---|---|"] + [f"| `{k}` | {v} |" for k, v in REASONS.items()])
 
-
-if __name__ == "__main__":
-    print(reasons_table())
