@@ -127,7 +127,8 @@ def teleported(i: int, thin: float = 2.0):
 @pytest.mark.parametrize("thin", [2.0, 10.0], ids=["tapered", "even-width"])
 def test_orientation_after_a_restart_is_decided_over_a_stretch(rng, thin):
     """Tapered: after the jump, the first frames are orientation_unsure, then ok with the thick end
-    basal. Even width: nothing tells the ends apart, so no frame after the jump is ok."""
+    basal. Even width: the body has no thick end, so no head to get wrong: the frames after the jump
+    are ok again with the ends the positions give (as a worm's first frame)."""
     tracker = Tracker(SkeletonParams(max_tip_jump=400.0))
     oks = []
     for i in range(14):
@@ -137,9 +138,9 @@ def test_orientation_after_a_restart_is_decided_over_a_stretch(rng, thin):
             assert result.ok.all(), (i, result.reasons)
             continue
         oks.append(bool(result.ok[0]))
-        if result.ok[0]:
+        if result.ok[0] and thin < 10:
             assert np.hypot(*(result.basal - arms[0][0][0])) < 12, (i, result.basal)  # the thick end
     if thin < 10:
         assert not oks[0] and all(oks[4:]), oks
     else:
-        assert not any(oks), oks
+        assert all(oks[2:]), oks

@@ -2,7 +2,9 @@
 positions could not tell apart (or a restart out of a fold), which end is basal is decided over the
 next frames, not by one: the thicker end (as the automatic start) must be the same end on
 :data:`FRAMES` frames in a row. Until then every frame is flagged ``orientation_unsure``; a decision
-for the other end turns that frame's curve round."""
+for the other end turns that frame's curve round. Only a body with a thick end has a head to get
+wrong: its first FRAMES good frames must all vote for one end; a body whose ends do not differ so
+(a worm) keeps the orientation the positions give, unflagged, as on its first frame."""
 from __future__ import annotations
 
 import numpy as np
@@ -43,18 +45,26 @@ class Orientation:
 
     def __init__(self):
         self.votes = None  # None: decided
+        self.first = []    # the votes of the first good frames, until the body is known
+        self.thick_end = None  # the body has a thick end (None: not known yet)
 
     def restarted(self, told_by_position: bool, after_fold: bool) -> None:
-        if not told_by_position or after_fold:
+        if self.thick_end and (not told_by_position or after_fold):
             self.votes = []
 
     def judge(self, result, D, offset) -> None:
         """During a stretch: this frame's vote; decided (and the curve turned round when the votes
         are for the tip end) once FRAMES votes in a row agree, else ``orientation_unsure``."""
-        if self.votes is None or not np.isfinite(result.points[0]).all():
+        if not np.isfinite(result.points[0]).all():
             return
-        self.votes = (self.votes + [vote(result.points[0], D, offset)])[-FRAMES:]
-        last = self.votes
+        if self.thick_end is None and not result.reasons[0]:
+            self.first.append(vote(result.points[0], D, offset))
+            if len(self.first) == FRAMES:
+                self.thick_end = self.first[0] != 0 and len(set(self.first)) == 1
+        if self.votes is None:
+            return
+        self.votes.append(vote(result.points[0], D, offset))
+        last = self.votes[-FRAMES:]
         if len(last) == FRAMES and last[0] != 0 and all(v == last[0] for v in last):
             if last[0] < 0:
                 turned_round(result)
