@@ -37,6 +37,8 @@ CASES = {
     "start point outside the frame": (("cases", "tierpsy_worm", "skeletonize", "basal"), [500, 20],
                                       ["cases.tierpsy_worm.skeletonize.basal", "[500, 20]", "outside the frame",
                                        "128 x 96"]),
+    "several animals": (("cases", "tierpsy_worm", "skeletonize", "animals"), 3,
+                        ["cases.tierpsy_worm.skeletonize.animals = 3", "one body per case", "--animals N"]),
 }
 
 

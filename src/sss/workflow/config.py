@@ -212,6 +212,11 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
     if "fig2b" in figures and used is not None and used < MIN_FIG2B_FRAMES:
         out.append(f"{key}.figures: fig2b correlates speeds over frames and needs at least {MIN_FIG2B_FRAMES}; "
                    f"this case has {used}")
+    if params is not None and params.several_animals():
+        out.append(f"{key}.skeletonize.animals = {params.animals!r}: the workflow's figures, overlay and review take "
+                   "one body per case so far; run several animals with `sss skeletonize VIDEO -o OUT --animals N` "
+                   "(skeleton.npz with an animal axis, exports per animal), or one case per animal with its "
+                   "`include` region")
     if case.get("export") and source.get("synth") == "stereo_arm":
         out.append(f"{key}.export: a two-camera case has two skeletons; export each view with sss export")
     return out
