@@ -13,8 +13,8 @@ part of the body when
    standard deviations of that background's noise, on the sensitive candidate's own blurred frame
    (a tail, not a halo of noise).
 
-The sensitive segmentation is chosen when the strict mask misses part of the body on a quarter of the
-decision frames (and on two of them); else the strict one. The
+The sensitive segmentation is chosen when the strict mask misses part of the body on half the decision
+frames (and on two of them); else the strict one. The
 choice depends only on what the masks say about the body, never on how many frames end up flagged,
 and ``sss inspect`` marks the row this rule picks, so the sheet and the run never disagree.
 """
@@ -42,9 +42,11 @@ DECISION_FRAMES = 8
 DECISION_STEP = 5
 DECISION_WINDOW = 80
 #: the sensitive candidate is chosen when the strict mask misses part of the body on at least this
-#: fraction of the decision frames, and on two of them (one for a single image): a tail that a strict
-#: threshold keeps on some frames and loses on others is a tail it cannot be trusted with
-MIN_MISSING = 0.25
+#: fraction of the decision frames, and on two of them (one for a single image). A quarter chose the
+#: adaptive threshold for the paper's trout GIF on 2 of 8 frames (its inpainted line and the
+#: cylinder's wake), which then flags a third of the video faint_extension; the larvae miss on 6 and
+#: 8 of 8
+MIN_MISSING = 0.5
 
 
 def candidates(params) -> dict:
