@@ -40,7 +40,6 @@ import argparse
 import csv
 import json
 import math
-import os
 import shlex
 import subprocess
 import sys
