@@ -30,8 +30,8 @@ Inputs:
 Releases up to a9b0238 do not reproduce themselves bit for bit: OpenCV 5.1's ``distanceTransform``
 (DIST_L2, DIST_MASK_PRECISE) gives values ~5e-7 px apart from one call to the next, and a flipped tie
 can move a curve by up to a pixel on some real recordings. ``sss.fields.distance_field`` rounds the
-squared distance since; compare against branch ``prev-deterministic`` (a9b0238 with that one fix)
-to check the restructuring of issue 16 at 1e-6 px. ``--repeat-ref`` runs the reference twice and
+squared distance since; ``--deterministic-ref`` gives an older reference that one fix, to check a
+change against it at 1e-6 px (the restructuring of issue 16: ``--deterministic-ref --src bb46932``). ``--repeat-ref`` runs the reference twice and
 shows its own floor next to each input (docs/benchmarks.md).
 """
 from __future__ import annotations
@@ -41,6 +41,7 @@ import csv
 import json
 import math
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -264,6 +265,25 @@ def _fmt_frames(frames: list) -> str:
 
 # ---------------------------------------------------------------- main
 
+#: the distance field of releases up to a9b0238, and issue 16's deterministic one
+OLD_D = "    return cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)\n"
+NEW_D = ("    D = cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)\n"
+         "    return np.sqrt(np.rint(D * D, out=D), out=D)\n")
+
+
+def deterministic_copy(src: Path) -> Path:
+    """A copy of the release ``src`` whose distance field is the same on every run (the fix of issue
+    16, the only change); ``src`` itself when it has the fix already."""
+    fields = (src / "sss" / "fields.py").read_text()
+    if OLD_D not in fields:
+        return src
+    copy = src.parent.with_name(src.parent.name + "-deterministic") / "src"
+    if not copy.is_dir():
+        shutil.copytree(src, copy)
+        (copy / "sss" / "fields.py").write_text(fields.replace(OLD_D, NEW_D))
+    return copy
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ref", default=PREVIOUS, help="the release to compare with (git ref; default release.PREVIOUS)")
@@ -277,12 +297,17 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat-ref", action="store_true",
                     help="also run the reference a second time and show its own run-to-run difference "
                          "(the noise floor; OpenCV's distanceTransform is not bit-reproducible)")
+    ap.add_argument("--deterministic-ref", action="store_true",
+                    help="give the reference the distance field of issue 16 (rounded squared distance), so a "
+                         "release older than that fix reproduces itself and can be checked at 1e-6 px")
     ap.add_argument("--list", action="store_true", help="list the inputs and exit")
     args = ap.parse_args(argv)
 
     ref_sha = subprocess.run(["git", "-C", str(REPO), "rev-parse", args.ref], check=True, capture_output=True,
                              text=True).stdout.strip()
     ref_src = release_src(ref_sha)
+    if args.deterministic_ref:
+        ref_src = deterministic_copy(ref_src)
     if args.src is None:
         new_src, new_label = REPO / "src", f"this checkout ({REPO / 'src'})"
     elif Path(args.src).is_dir():
@@ -362,7 +387,7 @@ def main(argv=None) -> int:
              "--src", str(args.src if args.src and not Path(args.src).is_dir() else new_src),
              "--workdir", str(workdir), "--jobs", str(args.jobs), "--tolerance", f"{args.tolerance:g}",
              "--synth-frames", str(args.synth_frames)] + (["--only", *args.only] if args.only else []) \
-        + (["--repeat-ref"] if args.repeat_ref else [])
+        + (["--repeat-ref"] if args.repeat_ref else []) + (["--deterministic-ref"] if args.deterministic_ref else [])
     print("reproduce:", shlex.join(again))
     return 1 if failed else 0
 
