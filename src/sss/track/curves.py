@@ -61,23 +61,34 @@ def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
         return path
     axis = axis / np.hypot(*axis)
     half_width = max(float(bt._bilinear(D, start[0], start[1])), 1.0)
-    inside = lambda q: (0 <= q[0] < D.shape[1] - 1 and 0 <= q[1] < D.shape[0] - 1  # noqa: E731
-                        and bt._bilinear(D, q[0], q[1]) > BOUNDARY_D)
-    run = [start]
-    while inside(run[-1] + 0.5 * axis) and len(run) < 4 * arc[-1]:
-        run.append(run[-1] + 0.5 * axis)
-    if not _lobes_beyond(run[-1], axis, half_width, inside):
+    # the run along the axis: start, then steps of 0.5 px (summed one after another) while inside
+    n_steps = max(int(np.ceil(4 * arc[-1])) - 1, 0)
+    run = np.cumsum(np.vstack((start, np.tile(0.5 * axis, (n_steps, 1)))), axis=0)
+    outside = np.flatnonzero(~_inside(D, run[1:]))
+    run = run[:1 + (outside[0] if len(outside) else n_steps)]
+    if not _lobes_beyond(run[-1], axis, half_width, D):
         return path
-    return np.vstack((np.array(run[::-1]), path[i_near + 1:]))
+    return np.vstack((run[::-1], path[i_near + 1:]))
 
 
-def _lobes_beyond(notch, axis, half_width: float, inside) -> bool:
+def _inside(D, points) -> np.ndarray:
+    """bool [n]: the points [n, 2] (x, y) lie inside the box and on the body (bilinear D > BOUNDARY_D,
+    as :func:`sss.backtrack._bilinear` interpolates it)."""
+    h, w = D.shape
+    x, y = points[:, 0], points[:, 1]
+    within = (x >= 0) & (x < w - 1) & (y >= 0) & (y < h - 1)
+    xc, yc = np.clip(x, 0.0, w - 1.000001), np.clip(y, 0.0, h - 1.000001)
+    c, r = xc.astype(int), yc.astype(int)
+    fx, fy = xc - c, yc - r
+    r1, c1 = np.minimum(r + 1, h - 1), np.minimum(c + 1, w - 1)
+    value = ((1 - fy) * ((1 - fx) * D[r, c] + fx * D[r, c1]) + fy * ((1 - fx) * D[r1, c] + fx * D[r1, c1]))
+    return within & (value > BOUNDARY_D)
+
+
+def _lobes_beyond(notch, axis, half_width: float, D) -> bool:
     """Body on both sides of the axis within a half-width ahead of ``notch``: two lobes round a gap."""
     normal = np.array([-axis[1], axis[0]])
-    sides = set()
-    for ahead in np.arange(1.0, half_width + 1.0, 1.0):
-        for side in (-1, 1):
-            if any(inside(notch + ahead * axis + side * across * normal)
-                   for across in np.arange(1.0, 2 * half_width + 1.0, 1.0)):
-                sides.add(side)
-    return sides == {-1, 1}
+    ahead = np.arange(1.0, half_width + 1.0, 1.0)
+    across = np.arange(1.0, 2 * half_width + 1.0, 1.0)
+    return all(_inside(D, (notch + ahead[:, None, None] * axis + side * across[None, :, None] * normal)
+                       .reshape(-1, 2)).any() for side in (-1, 1))
