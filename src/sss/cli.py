@@ -230,10 +230,16 @@ def _summary(path) -> None:
     print(f"{path}: {ok.shape[0]} frames x {animals}, {ok.mean():.1%} ok "
           f"(flagged frames and reasons in frames.csv){_decode_note(frame, params)}")
     choice = params.get("segmentation")
-    if choice:
+    if choice and not choice["evidence"]:
+        print(f"threshold auto: {choice['chosen']} (no frame with a body among the first frames to decide on)")
+    elif choice:
         said = sum(e["misses_body"] for e in choice["evidence"])
         print(f"threshold auto: {choice['chosen']} (the sensitive mask continues the body beyond the strict one "
               f"on {said} of {len(choice['evidence'])} first frames with a body; params.segmentation has the evidence)")
+    if ok.size and not ok.any() and params.get("animals", 1) == 1:
+        print("no frame is ok (frames.csv says why). If the animals live in a dish or a plate, whose dark rim and "
+              "outside are larger than they are: --animals N (or auto) finds the arena and each animal, "
+              "--include X Y W H keeps one")
 
 
 def _decode_note(frame, params) -> str:
