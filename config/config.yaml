@@ -65,6 +65,14 @@ cases:
     source: {synth: stereo_arm, seed: 0}
     figures: [3d, generic]   # 3D curves and coordinates over time
 
+  swimmers:                   # several animals: three tapered bodies, two cross (100 frames, ground truth)
+    source: {synth: swimmers, seed: 0}
+    skeletonize:
+      animals: 3              # skeletonized together (identities over time, animals_touch where they
+                              # touch); each animal is then a case of its own: results/swimmers/animal1/ ..
+    figures: [generic]        # per animal: results/figures/generic_swimmers/animal1.png ..
+    export: [dlc]             # one file, the animals as individuals
+
   tierpsy_worm:               # a real C. elegans recording (MIT, ver228/tierpsy-tracker; data/tierpsy/LICENSE)
     source:
       video: data/tierpsy/test.avi   # any video OpenCV reads, an image folder or a multi-page TIFF

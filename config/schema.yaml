@@ -70,7 +70,7 @@ $defs:
     properties:
       synth:
         type: string
-        enum: [dead_trout, brittle_star, hydra, soft_arm, stereo_arm]
+        enum: [dead_trout, brittle_star, hydra, soft_arm, stereo_arm, swimmers]
         description: synthetic case study generator (sss.synth)
       seed: {type: integer, default: 0, description: generator seed}
       n_frames:

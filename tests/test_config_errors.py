@@ -37,8 +37,12 @@ CASES = {
     "start point outside the frame": (("cases", "tierpsy_worm", "skeletonize", "basal"), [500, 20],
                                       ["cases.tierpsy_worm.skeletonize.basal", "[500, 20]", "outside the frame",
                                        "128 x 96"]),
-    "several animals": (("cases", "tierpsy_worm", "skeletonize", "animals"), 3,
-                        ["cases.tierpsy_worm.skeletonize.animals = 3", "one body per case", "--animals N"]),
+    "animals counted when it runs": (("cases", "tierpsy_worm", "skeletonize", "animals"), "auto",
+                                     ["cases.tierpsy_worm.skeletonize.animals = 'auto'", "needs their number",
+                                      "--animals auto"]),
+    "several animals with two cameras": (("cases", "stereo_arm", "skeletonize", "animals"), 2,
+                                         ["cases.stereo_arm: source.synth: stereo_arm takes one body",
+                                          "animals = 2"]),
 }
 
 

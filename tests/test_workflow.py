@@ -38,10 +38,34 @@ def test_every_figure_and_overlay(run):
     names = {"fig4": ["fig4a", "fig4b"]}
     for case, entry in config["cases"].items():
         assert (res / case / "overlay.mp4").stat().st_size > 1000
-        for fig in entry["figures"]:
-            for name in names.get(fig, [fig]):
-                for ext in ("pdf", "png"):
-                    assert (res / "figures" / f"{name}_{case}.{ext}").stat().st_size > 5000, (name, case)
+        for one in [f"{case}/animal{k}" for k in (1, 2, 3)] if case == "swimmers" else [case]:
+            for fig in entry["figures"]:
+                for name in names.get(fig, [fig]):
+                    for ext in ("pdf", "png"):
+                        assert (res / "figures" / f"{name}_{one}.{ext}").stat().st_size > 5000, (name, one)
+
+
+def test_several_animals_each_a_case_of_its_own(run):
+    """swimmers (3 animals): one skeleton with an animal axis and one DLC export for all; per animal a
+    single-body skeleton cut from it, its frames.csv, review sheets and a summary row."""
+    _, res = run
+    with np.load(res / "swimmers" / "skeleton" / "skeleton.npz") as d:
+        points, ok = d["points"], d["ok"]
+    assert points.shape[:3] == (40, 3, 1)
+    whole = pd.read_csv(res / "swimmers" / "skeleton" / "frames.csv")
+    for k in (1, 2, 3):
+        with np.load(res / "swimmers" / f"animal{k}" / "skeleton" / "skeleton.npz") as d:
+            np.testing.assert_array_equal(d["points"], points[:, k - 1])
+            np.testing.assert_array_equal(d["ok"], ok[:, k - 1])
+        rows = pd.read_csv(res / "swimmers" / f"animal{k}" / "skeleton" / "frames.csv")
+        assert rows["status"].tolist() == whole[whole["animal"] == k]["status"].tolist()
+        assert (res / "swimmers" / f"animal{k}" / "review" / "index.md").exists()
+    assert ok[:, 2].all()                                   # the animal that never touches another
+    header = pd.read_csv(res / "swimmers" / "export" / "swimmers.csv", header=[0, 1, 2, 3], nrows=1).columns
+    assert {c[1] for c in header[1:]} == {"animal1", "animal2", "animal3"}
+    summary = pd.read_csv(res / "summary.csv").set_index("case")
+    assert {"swimmers", "swimmers/animal1", "swimmers/animal3"} <= set(summary.index)
+    assert summary.loc["swimmers/animal3", "fraction_ok"] == 1.0
 
 
 def test_skeletons_are_sane(run):

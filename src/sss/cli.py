@@ -78,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
                          "[[x, y], ...]}, drop: [a, b] (README, Correcting a run; sss review writes them)")
 
     sy = sub.add_parser("synth", help="generate a synthetic case study with ground truth")
-    sy.add_argument("case", help="dead_trout, brittle_star, hydra, soft_arm or stereo_arm")
+    sy.add_argument("case", help="dead_trout, brittle_star, hydra, soft_arm, stereo_arm or swimmers")
     sy.add_argument("-o", "--outdir", required=True)
     sy.add_argument("--frames", type=int, help="number of frames (default: the paper's)")
     sy.add_argument("--seed", type=int, default=0)

@@ -111,14 +111,19 @@ def _runs(flags: np.ndarray, gap: int, dropped: np.ndarray) -> list[tuple[int, i
 def _swapped(run: Run, good: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) rows of the stretches of a one-arm run whose orientation is the minority's:
     between consecutive good frames the orientation changes when the basal point lies nearer the
-    other frame's tip than its basal point (the sum over both ends)."""
+    other frame's tip than its basal point (the sum over both ends). Across a gap in which the body
+    moved about its own length that test means nothing (a swimmer's head comes to lie where its tail
+    was), so there the basal-to-tip direction decides: it turned by more than 90 degrees."""
     rows = np.flatnonzero(good)
     if len(rows) < 2:
         return []
     b, t = run.basal[rows], run.tips[rows, 0]
     keep = np.hypot(*(b[1:] - b[:-1]).T) + np.hypot(*(t[1:] - t[:-1]).T)
     swap = np.hypot(*(b[1:] - t[:-1]).T) + np.hypot(*(t[1:] - b[:-1]).T)
-    label = np.concatenate([[0], np.cumsum(swap < keep) % 2])
+    chord = t - b
+    moved_far = np.minimum(keep, swap) > np.hypot(*chord[:-1].T)
+    turned = np.sum(chord[1:] * chord[:-1], axis=1) < 0
+    label = np.concatenate([[0], np.cumsum(np.where(moved_far, turned, swap < keep)) % 2])
     reference = int(np.sum(label == 1) > np.sum(label == 0))
     out = []
     for k, lab in enumerate(label):

@@ -32,3 +32,7 @@ cases:
     source: {video: data/tierpsy/test.avi}
     skeletonize: {threshold: triangle, frames: [0, 60]}
     figures: [generic]
+  swimmers:                  # three animals (the generator says so): figures and review per animal
+    source: {synth: swimmers, quick: true, n_frames: 40}
+    figures: [generic]
+    export: [dlc]

@@ -5,7 +5,7 @@ from pathlib import Path
 from snakemake.utils import validate
 
 from sss.io.export import SUFFIXES
-from sss.workflow.config import check_config, schema_errors, yaml_duplicate_keys
+from sss.workflow.config import case_animals, check_config, schema_errors, yaml_duplicate_keys
 from sss.workflow.samples import merge_sheet_cases
 
 
@@ -38,6 +38,16 @@ SYNTH = [c for c, e in CASES.items() if "synth" in e["source"]]
 STEREO = [c for c, e in CASES.items() if e["source"].get("synth") == "stereo_arm"]
 TEMP = [c for c, e in CASES.items() if e["temp_skeleton"]]
 MEMORY = [c for c, e in CASES.items() if "memory" in e]
+# A case with several animals (skeletonize.animals: N) is skeletonized once, all animals together; each
+# animal is then a case of its own, "<case>/animal<k>" (results/<case>/animal<k>/), whose skeleton is cut
+# from the whole (rule animal_skeleton) and which gets the case's figures and review sheets.
+PARENT = {}  # "<case>/animal<k>" -> (case, k)
+for _c, _e in list(CASES.items()):
+    _n = case_animals(_e)  # an int: check_config refused "auto"
+    for _k in range(1, _n + 1) if _n > 1 else ():
+        CASES[f"{_c}/animal{_k}"] = {**_e, "export": []}
+        PARENT[f"{_c}/animal{_k}"] = (_c, _k)
+SEVERAL = sorted({c for c, _ in PARENT.values()})
 for _c in config["table1_cases"]:
     if _c not in CASES or _c not in SYNTH or _c in STEREO:
         raise WorkflowError(f"table1_cases: {_c!r} is not a single-view synthetic case of cases:")
@@ -59,8 +69,9 @@ def views(case):
 
 
 def data_dir(case, view=""):
-    """Directory a synthetic case is generated into (a view's subfolder for the two-camera arm)."""
-    return str(Path(R, case, "data", view[1:]))
+    """Directory a synthetic case is generated into (a view's subfolder for the two-camera arm; an
+    animal's case reads its video's)."""
+    return str(Path(R, PARENT.get(case, (case,))[0], "data", view[1:]))
 
 
 def source_input(case, view=""):
@@ -111,9 +122,11 @@ def all_outputs():
     if config["table1_cases"]:
         out += list(multiext(f"{R}/figures/table1", ".csv", ".md"))
     for case in CASES:
-        out += [f"{R}/{case}/overlay.mp4"] + case_figures(case)
         out += [f"{R}/{case}/skeleton{v}/frames.csv" for v in views(case)]
-        out += [review_of(case, v) for v in views(case)]  # the review sheets (skeleton.smk)
+        if case not in PARENT:  # one overlay of all animals
+            out.append(f"{R}/{case}/overlay.mp4")
+        if case not in SEVERAL:  # figures and review sheets per animal
+            out += case_figures(case) + [review_of(case, v) for v in views(case)]  # (skeleton.smk)
         if case in STEREO:
             out.append(f"{R}/{case}/stereo/error.csv")
         if CASES[case].get("agreement"):  # workflow/rules/paper.smk

@@ -16,7 +16,7 @@ rule skeletonize:
         corrections=lambda w: None if isinstance(CASES[w.case].get("corrections"), str) or getattr(w, "view", "")
         else _sorted(CASES[w.case].get("corrections")),
     wildcard_constraints:
-        case=_alt([c for c in CASES if c not in TEMP]),
+        case=_alt([c for c in CASES if c not in TEMP and c not in PARENT]),
     threads: lambda w: CASES[w.case]["threads"]
     log:
         f"{R}/logs/skeletonize/{{case}}{{view}}.log",
@@ -43,6 +43,26 @@ use rule skeletonize as skeletonize_full with:
         f"{R}/logs/skeletonize/{{case}}.log",
     benchmark:
         f"{R}/benchmarks/skeletonize/{{case}}.tsv"
+
+
+# One animal of a several-animal case as a single body's skeleton.npz and frames.csv (docs/formats.md).
+rule animal_skeleton:
+    input:
+        npz=lambda w: skeleton_of(PARENT[w.case][0]),
+        csv=lambda w: f"{R}/{PARENT[w.case][0]}/skeleton/frames.csv",
+    output:
+        npz=f"{R}/{{case}}/skeleton/skeleton.npz",
+        csv=f"{R}/{{case}}/skeleton/frames.csv",
+    params:
+        animal=lambda w: PARENT[w.case][1],
+    wildcard_constraints:
+        case=_alt(PARENT),
+    log:
+        f"{R}/logs/animal_skeleton/{{case}}.log",
+    benchmark:
+        f"{R}/benchmarks/animal_skeleton/{{case}}.tsv"
+    script:
+        "../scripts/animal_skeleton.py"
 
 
 rule browse_skeleton:

@@ -78,3 +78,29 @@ class AnimalWriter:
         _write_npz(path, arrays, ("points", self.raw_path, (n, a, r, self.n_points, 2)))
         self.raw_path.unlink()
         return path
+
+
+def write_animal(npz, frames_csv, animal: int, outdir) -> Path:
+    """Write one animal of a multi-animal run as a single body's files into ``outdir``: skeleton.npz
+    (``points`` [frames, arms, N, 2], params with ``animal`` = its number) and frames.csv (the animal's
+    rows, without the ``animal`` column), so everything that reads one body reads it. ``animal``
+    counts from 1, as in frames.csv; returns the skeleton.npz path."""
+    import pandas as pd
+
+    from .output import CSV_COLUMNS as BODY_COLUMNS
+    from .skeleton_file import load_animals, save_skeleton
+
+    data = load_animals(npz)
+    count = data["points"].shape[1]
+    if not 1 <= animal <= count:
+        raise ValueError(f"{npz} holds animals 1..{count}, not {animal}")
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    rows = pd.read_csv(frames_csv, keep_default_na=False)
+    rows[rows["animal"] == animal][BODY_COLUMNS].to_csv(outdir / "frames.csv", index=False)
+    params = {**data["params"], "animals": 1, "animal": int(animal), "animals_in_video": int(count)}
+    k = animal - 1
+    path = outdir / "skeleton.npz"
+    save_skeleton(path, data["points"][:, k], data["basal"][:, k], data["tips"][:, k], data["ok"][:, k],
+                  data["frame"], data["fps"], params)
+    return path

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..io.video import open_frames
 from ..track import FrameResult
+from .animals import draw_animals
 from .preview import draw_skeleton
 
 
@@ -19,7 +20,8 @@ def frame_result(skeleton: dict, k: int) -> FrameResult:
 
 
 def overlay_frames(video, skeleton: dict, max_frames: int | None = None, scale: int = 2):
-    """Yield BGR frames of ``video`` with the skeleton rows of ``skeleton`` drawn (flagged arms dimmed)."""
+    """Yield BGR frames of ``video`` with the skeleton rows of ``skeleton`` drawn (flagged arms dimmed;
+    several animals each in its colour and numbered)."""
     rows = {int(f): k for k, f in enumerate(skeleton["frame"])}
     if not rows:
         return
@@ -30,9 +32,13 @@ def overlay_frames(video, skeleton: dict, max_frames: int | None = None, scale: 
     for index, gray in open_frames(video, roi, (first, stop), channel):
         if index not in rows:
             continue
-        result = frame_result(skeleton, rows[index])
-        image = draw_skeleton(gray, result, scale)
-        if not result.ok.all():
+        k = rows[index]
+        if skeleton["points"].ndim == 5:  # several animals: each in its colour with its number
+            image, ok = draw_animals(gray, None, skeleton["points"][k], skeleton["ok"][k], scale), skeleton["ok"][k]
+        else:
+            result = frame_result(skeleton, k)
+            image, ok = draw_skeleton(gray, result, scale), result.ok
+        if not ok.all():
             cv2.putText(image, "flagged", (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 255), 1, cv2.LINE_AA)
         cv2.putText(image, str(index), (4, image.shape[0] - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
                     (255, 255, 255), 1, cv2.LINE_AA)

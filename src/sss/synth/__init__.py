@@ -12,9 +12,9 @@ from numbers import Integral
 
 from ..errors import InputError
 
-CASES = ("dead_trout", "brittle_star", "hydra", "soft_arm", "stereo_arm")
+CASES = ("dead_trout", "brittle_star", "hydra", "soft_arm", "stereo_arm", "swimmers")
 _MODULES = {"dead_trout": "trout", "brittle_star": "brittle_star", "hydra": "hydra",
-            "soft_arm": "soft_arm", "stereo_arm": "stereo_arm"}
+            "soft_arm": "soft_arm", "stereo_arm": "stereo_arm", "swimmers": "several"}
 
 
 def generate(case: str, outdir, n_frames: int | None = None, seed: int = 0, quick: bool = False) -> dict:

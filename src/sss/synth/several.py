@@ -126,3 +126,43 @@ def leaving_pair(frames: int = 100):
         tubes.append([first, body(out[1], t)])
         who.append([0, 1])
     return tubes, who
+
+
+# -- the workflow's case study (config/config.yaml: swimmers) --------------------------------------
+
+N_FRAMES = 100
+QUICK_FRAMES = 100
+ARMS = 1
+ANIMALS = 3  # what the case suggests (sss.workflow.config reads it when the config leaves it out)
+
+
+def school(frames: int, width: int, height: int):
+    """Three swimmers scaled to a ``width`` x ``height`` frame: two whose straight paths (one level,
+    one at 45 degrees) cross in the frame's centre half-way through the ``frames``, so they touch for
+    about a quarter of them, and a smaller one circling in a corner clear of both."""
+    scale = width / 640
+    speed = 0.62 * width / frames
+    centre = np.array([0.5 * width, 0.5 * height])
+    size = dict(length=100 * scale, thick=7 * scale, thin=2 * scale, wave=8 * scale)
+    level, diagonal = np.array([1.0, 0.0]), np.array([1.0, 1.0]) / np.sqrt(2)
+    return [Swimmer(tuple(centre - 0.5 * frames * speed * level), tuple(speed * level), phase=0.0, **size),
+            Swimmer(tuple(centre - 0.5 * frames * speed * diagonal), tuple(speed * diagonal), phase=1.0, **size),
+            Swimmer((0.8 * width, 0.12 * height), (-2.0 * scale, 0.0), turn=-0.05, length=70 * scale,
+                    thick=6 * scale, thin=2 * scale, wave=6 * scale, phase=2.0)]
+
+
+def generate(outdir, n_frames: int | None = None, seed: int = 0, quick: bool = False) -> dict:
+    """Write the swimmers case (video, truth, meta) into ``outdir``: three tapered bodies, two of which
+    cross (:func:`school`). ``truth.npz`` holds one curve per animal on its arm axis
+    (``centerlines`` [frames, animals, M, 2], head first); ``meta["animals"]`` says so."""
+    from .render import case_setup, write_case
+
+    width, height, n, _ = case_setup(quick, n_frames, N_FRAMES, QUICK_FRAMES, seed)
+    tubes = swimmers(school(n, width, height), n)
+    centrelines = np.array([[c for c, _ in frame] for frame in tubes])
+    radius = np.array([[r for _, r in frame] for frame in tubes])
+    meta = {"case": "swimmers", "quick": bool(quick), "animals": ANIMALS,
+            "truth_axis": "animals: one curve per animal, head first",
+            "skeletonize": {"animals": ANIMALS, "arms": ARMS, "polarity": "dark", "n_points": 1000}}
+    return write_case(outdir, "swimmers", centrelines, radius, centrelines[:, 0, 0], (height, width), STYLE,
+                      25.0, seed, meta)

@@ -176,14 +176,23 @@ def frame_count(source: dict, search_dirs) -> int | None:
     return int(frames.n_frames) if frames.count_known else None
 
 
+def case_animals(case: dict):
+    """Animals of a config case: its ``skeletonize.animals``, else what its generator suggests, else 1."""
+    given = (case.get("skeletonize") or {}).get("animals")
+    if given is not None:
+        return given
+    return _synth_stub(case["source"]["synth"])["animals"] if "synth" in case["source"] else 1
+
+
 def _synth_stub(synth: str) -> dict:
-    """What a generator's suggested parameters fix before the overrides apply: its number of arms,
-    and for the trout its annotated head track (written with the video)."""
+    """What a generator's suggested parameters fix before the overrides apply: its number of arms and
+    of animals, and for the trout its annotated head track (written with the video)."""
     from importlib import import_module
 
     from ..synth import _MODULES
 
-    stub = {"arms": int(getattr(import_module(f"sss.synth.{_MODULES[synth]}"), "ARMS", 1))}
+    module = import_module(f"sss.synth.{_MODULES[synth]}")
+    stub = {"arms": int(getattr(module, "ARMS", 1)), "animals": int(getattr(module, "ANIMALS", 1))}
     if synth == "dead_trout":
         stub.update(basal_mode="track", basal_track="basal_track.csv")
     return stub
@@ -212,11 +221,15 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
     if "fig2b" in figures and used is not None and used < MIN_FIG2B_FRAMES:
         out.append(f"{key}.figures: fig2b correlates speeds over frames and needs at least {MIN_FIG2B_FRAMES}; "
                    f"this case has {used}")
-    if params is not None and params.several_animals():
-        out.append(f"{key}.skeletonize.animals = {params.animals!r}: the workflow's figures, overlay and review take "
-                   "one body per case so far; run several animals with `sss skeletonize VIDEO -o OUT --animals N` "
-                   "(skeleton.npz with an animal axis, exports per animal), or one case per animal with its "
-                   "`include` region")
+    if params is not None and params.animals == "auto":
+        out.append(f"{key}.skeletonize.animals = 'auto': the workflow makes each animal's figures and needs their "
+                   "number before it runs; count them once (`sss skeletonize VIDEO -o OUT --animals auto` prints it) "
+                   "and give it here")
+    elif params is not None and params.several_animals():
+        for what, problem in (("agreement", case.get("agreement")), ("temp_skeleton", case.get("temp_skeleton")),
+                              ("memory", "memory" in case), ("source.synth: stereo_arm", source.get("synth") == "stereo_arm")):
+            if problem:
+                out.append(f"{key}: {what} takes one body; this case has animals = {params.animals}")
     if case.get("export") and source.get("synth") == "stereo_arm":
         out.append(f"{key}.export: a two-camera case has two skeletons; export each view with sss export")
     return out

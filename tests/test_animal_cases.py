@@ -1,0 +1,74 @@
+"""The workflow's several-animal case study (sss.synth.several.generate, config case ``swimmers``)
+against its ground truth, and one animal cut from a multi-animal run as a single body's files
+(sss.io.animal_output.write_animal: what rule animal_skeleton writes for results/<case>/animal<k>/)."""
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.spatial import cKDTree
+
+from sss.io.animal_output import write_animal
+from sss.io.skeleton_file import load_animals, load_skeleton, params_from_skeleton
+from sss.params import SkeletonParams
+from sss.run import skeletonize_video
+from sss.synth import generate, shapes
+
+
+@pytest.fixture(scope="module")
+def swimmers(tmp_path_factory):
+    work = tmp_path_factory.mktemp("swimmers")
+    meta = generate("swimmers", work / "data")
+    npz = skeletonize_video(work / "data" / meta["video"], work / "run", SkeletonParams(animals=3), progress=False)
+    with np.load(work / "data" / "truth.npz") as truth:
+        return work, meta, npz, {k: truth[k] for k in truth.files}
+
+
+def edge_gaps(truth) -> np.ndarray:
+    """Per frame, the least distance between the true silhouettes of animals 1 and 2 (< 0: overlap)."""
+    out = []
+    for centrelines, radii in zip(truth["centerlines"], truth["radius"]):
+        distance, nearest = cKDTree(centrelines[0]).query(centrelines[1])
+        out.append((distance - radii[0][nearest] - radii[1]).min())
+    return np.array(out)
+
+
+def test_generator_suggests_three_animals_and_keeps_them_apart_but_the_crossing(swimmers):
+    _, meta, _, truth = swimmers
+    assert meta["animals"] == meta["skeletonize"]["animals"] == 3
+    assert truth["centerlines"].shape == (100, 3, 600, 2)
+    apart = np.array([[cKDTree(frame[a]).query(frame[b])[0].min() for a, b in ((0, 2), (1, 2))]
+                      for frame in truth["centerlines"]])
+    assert 15 <= (edge_gaps(truth) < 0).sum() <= 40 and (apart > 40).all()
+
+
+def test_each_animal_is_accurate_with_its_identity_and_the_crossing_flagged(swimmers):
+    _, _, npz, truth = swimmers
+    data = load_animals(npz)
+    ok = data["ok"].all(axis=2)
+    assert not ok[edge_gaps(truth) < 0, :2].any()           # bodies overlapping: both flagged
+    assert ok[:, 2].all() and ok[:, :2].mean() >= 0.6
+    for animal in range(3):
+        errors = []
+        for k in np.flatnonzero(ok[:, animal]):
+            curve, centreline, radius = data["points"][k, animal, 0], truth["centerlines"][k, animal], \
+                truth["radius"][k, animal]
+            assert np.hypot(*(curve[0] - centreline[0])) < np.hypot(*(curve[0] - centreline[-1]))  # head first
+            errors.append(shapes.curve_errors(curve, centreline, radius, exclude_start=radius[0] + 1))
+        assert np.concatenate(errors).mean() <= 0.15, animal
+
+
+def test_one_animal_cut_out_is_a_single_body_file(swimmers, tmp_path):
+    work, _, npz, _ = swimmers
+    whole, rows = load_animals(npz), pd.read_csv(work / "run" / "frames.csv", keep_default_na=False)
+    for animal in (1, 3):
+        path = write_animal(npz, work / "run" / "frames.csv", animal, tmp_path / f"animal{animal}")
+        one = load_skeleton(path)
+        assert one["points"].shape == (100, 1, 1000, 2)
+        np.testing.assert_array_equal(one["points"], whole["points"][:, animal - 1])
+        np.testing.assert_array_equal(one["ok"], whole["ok"][:, animal - 1])
+        assert one["params"]["animal"] == animal and params_from_skeleton(path).animals == 1
+        table = pd.read_csv(path.parent / "frames.csv", keep_default_na=False)
+        assert "animal" not in table and len(table) == 100
+        assert (table["status"] == "ok").tolist() == one["ok"][:, 0].tolist()
+        assert table["reason"].tolist() == rows[rows["animal"] == animal]["reason"].tolist()
+    with pytest.raises(ValueError, match="animals 1..3, not 4"):
+        write_animal(npz, work / "run" / "frames.csv", 4, tmp_path / "animal4")
