@@ -72,3 +72,14 @@ def test_one_animal_cut_out_is_a_single_body_file(swimmers, tmp_path):
         assert table["reason"].tolist() == rows[rows["animal"] == animal]["reason"].tolist()
     with pytest.raises(ValueError, match="animals 1..3, not 4"):
         write_animal(npz, work / "run" / "frames.csv", 4, tmp_path / "animal4")
+
+
+def test_corrections_of_a_several_animal_run_are_refused_up_front(tmp_path):
+    from sss.errors import InputError
+    from sss.run import skeletonize_corrected
+    from sss.track.corrections import load_corrections
+
+    corrections = load_corrections({"drop": [[3, 5]]}, origin="fixes.yaml")
+    with pytest.raises(InputError, match="fixes.yaml: corrections apply to one body's run; this run has animals = 3"):
+        skeletonize_corrected(tmp_path / "video.mp4", tmp_path / "out", SkeletonParams(animals=3), corrections)
+    assert not (tmp_path / "out").exists()

@@ -204,11 +204,15 @@ def _write_index(reviewdir: Path, outdir: Path, run: Run, stretches, images) -> 
             table.writerow([k, s.kind, s.start, s.stop, s.frames, ";".join(s.reasons), lines[0], lines[1],
                             images.get(k, "")])
     n, flagged = len(run.frame), int((~run.ok.all(axis=1)).sum())
+    how = ("Copy a fix into a corrections file (corrections.yaml here holds them all, commented out) and run "
+           "`sss skeletonize ... --corrections FILE` again (README, Correcting a run).")
+    if "animal" in run.params:  # one animal cut from a run of several (sss.io.animal_output.write_animal)
+        how = (f"This is animal {run.params['animal']} of a run with {run.params.get('animals_in_video')} animals; "
+               "corrections apply to a one-body run: run this animal alone (`--include` a box around it) "
+               "with the fixes below.")
     md = [f"# Review of {outdir}", "",
           f"{n} frames, {flagged} with a flagged arm; {len(stretches)} stretch(es) to look at "
-          f"({len(images)} drawn, the longest). Copy a fix into a corrections file (corrections.yaml here "
-          "holds them all, commented out) and run `sss skeletonize ... --corrections FILE` again "
-          "(README, Correcting a run).", "",
+          f"({len(images)} drawn, the longest). {how}", "",
           "| # | kind | frames | reasons | fix | sheet |", "|---|---|---|---|---|---|"]
     for k, s in enumerate(stretches, 1):
         sheet = f"[{images[k]}]({images[k]})" if k in images else "(not drawn)"

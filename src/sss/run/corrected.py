@@ -31,6 +31,9 @@ def skeletonize_corrected(source, outdir, params: SkeletonParams | None, correct
     (``complete: false``), then the exception is raised again, as in an uncorrected run.
     """
     params = params or SkeletonParams()
+    if params.several_animals():
+        raise InputError(f"{corrections.origin}: corrections apply to one body's run; this run has animals = "
+                         f"{params.animals} (correct an animal by running it alone with --include around it)")
     frames = open_frames(source, params.roi, params.frames, params.channel)
     stop = frames.start + len(frames) if frames.count_known else None
     corrections.check_run(params.arms, frames.start, stop, (frames.shape[1], frames.shape[0]))

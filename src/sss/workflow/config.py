@@ -227,7 +227,8 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
                    "and give it here")
     elif params is not None and params.several_animals():
         for what, problem in (("agreement", case.get("agreement")), ("temp_skeleton", case.get("temp_skeleton")),
-                              ("memory", "memory" in case), ("source.synth: stereo_arm", source.get("synth") == "stereo_arm")):
+                              ("memory", "memory" in case), ("corrections", case.get("corrections")),
+                              ("source.synth: stereo_arm", source.get("synth") == "stereo_arm")):
             if problem:
                 out.append(f"{key}: {what} takes one body; this case has animals = {params.animals}")
     if case.get("export") and source.get("synth") == "stereo_arm":
