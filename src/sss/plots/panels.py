@@ -122,7 +122,9 @@ def panel_snapshots(ax, frames, results, scale=2, title="snapshots", margin=20):
 
 
 def panel_curve_overlay(ax, points, times, tlabel, shape=None, title="skeletons over time"):
-    """Every curve of points [frames, N, 2] drawn in one panel, coloured by time."""
+    """Every curve of points [frames, N, 2] drawn in one panel, coloured by time; on the frame of
+    ``shape`` (H, W), or on the part of it the curves cover when that is under half of it (a small
+    animal in a large dish)."""
     cmap = plt.get_cmap("viridis")
     span = (times[-1] - times[0]) or 1
     for c, t in zip(points, times):
@@ -130,7 +132,12 @@ def panel_curve_overlay(ax, points, times, tlabel, shape=None, title="skeletons 
             ax.plot(c[:, 0], c[:, 1], color=cmap((t - times[0]) / span), lw=0.6, alpha=0.8)
     ax.set(xlabel="x (px)", ylabel="y (px)", title=title, aspect="equal")
     if shape is not None:
-        ax.set(xlim=(0, shape[1] - 1), ylim=(shape[0] - 1, 0))
+        lo, hi = np.zeros(2), np.array([shape[1] - 1, shape[0] - 1], float)
+        drawn = points[np.isfinite(points).all(axis=(1, 2))]
+        if len(drawn) and (np.ptp(drawn, axis=(0, 1)) < 0.5 * hi).all():
+            pad = 0.15 * np.ptp(drawn, axis=(0, 1)).max() + 5
+            lo, hi = np.maximum(lo, drawn.min(axis=(0, 1)) - pad), np.minimum(hi, drawn.max(axis=(0, 1)) + pad)
+        ax.set(xlim=(lo[0], hi[0]), ylim=(hi[1], lo[1]))
     else:
         ax.invert_yaxis()
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(times[0], times[-1]))
