@@ -74,12 +74,53 @@ def test_one_animal_cut_out_is_a_single_body_file(swimmers, tmp_path):
         write_animal(npz, work / "run" / "frames.csv", 4, tmp_path / "animal4")
 
 
-def test_corrections_of_a_several_animal_run_are_refused_up_front(tmp_path):
+def test_corrections_name_their_animal_and_apply_to_it_alone(swimmers, tmp_path):
+    from sss.run.corrected import write_animals_corrected
+    from sss.track.corrections import DROPPED, load_corrections
+
+    work, _, npz, _ = swimmers
+    fixes = load_corrections([{"flip": [0, 99], "animal": 1}, {"drop": [10, 12], "animal": 3}], origin="fixes.yaml")
+    path = write_animals_corrected(work / "run", tmp_path, fixes)
+    before, after = load_animals(npz), load_animals(path)
+    np.testing.assert_array_equal(after["points"][:, 0, 0], before["points"][:, 0, 0, ::-1])   # animal 1 flipped
+    np.testing.assert_array_equal(after["points"][:, 1], before["points"][:, 1])               # animal 2 as it was
+    assert np.isnan(after["points"][10:13, 2]).all() and not after["ok"][10:13, 2].any()
+    np.testing.assert_array_equal(after["ok"][:, :2], before["ok"][:, :2])
+    rows = pd.read_csv(tmp_path / "frames.csv", keep_default_na=False)
+    assert (rows[(rows.animal == 3) & rows.frame.between(10, 12)]["reason"] == DROPPED).all()
+    assert after["params"]["corrections"] == fixes.entries()
+    one = load_skeleton(write_animal(path, tmp_path / "frames.csv", 3, tmp_path / "animal3"))
+    assert one["params"]["corrections"] == [{"drop": [10, 12]}]          # this animal's, as one body's
+
+
+@pytest.mark.parametrize("entries, animals, message", [
+    ([{"drop": [3, 5]}], 3, "fixes.yaml: drop: [3, 5]: this run has 3 animals; say which one"),
+    ([{"drop": [3, 5], "animal": 4}], 3, "fixes.yaml: animal: 4: this run has 3 animal"),
+    ([{"drop": [3, 5], "animal": 2}], 1, "leave animal out for a one-body run"),
+])
+def test_corrections_that_do_not_fit_the_animals_are_refused(entries, animals, message):
     from sss.errors import InputError
-    from sss.run import skeletonize_corrected
     from sss.track.corrections import load_corrections
 
-    corrections = load_corrections({"drop": [[3, 5]]}, origin="fixes.yaml")
-    with pytest.raises(InputError, match="fixes.yaml: corrections apply to one body's run; this run has animals = 3"):
-        skeletonize_corrected(tmp_path / "video.mp4", tmp_path / "out", SkeletonParams(animals=3), corrections)
-    assert not (tmp_path / "out").exists()
+    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_corrections(entries, origin="fixes.yaml").check_animals(animals)
+
+
+def test_a_restart_cannot_name_an_animal():
+    from sss.errors import InputError
+    from sss.track.corrections import load_corrections
+
+    with pytest.raises(InputError, match="a restart cannot name an animal"):
+        load_corrections([{"restart": {"frame": 3, "basal": [1, 2], "tips": [[5, 6]]}, "animal": 1}])
+
+
+def test_an_animals_review_offers_fixes_that_name_it(swimmers, tmp_path):
+    from sss.review import review
+
+    work, meta, npz, _ = swimmers
+    write_animal(npz, work / "run" / "frames.csv", 2, tmp_path / "animal2")
+    index = review(tmp_path / "animal2", video=work / "data" / meta["video"])
+    table = pd.read_csv(index.parent / "index.csv", keep_default_na=False)
+    contact = table[table.kind == "contact"]
+    assert len(contact) == 1 and contact.fix.iloc[0].startswith("{drop: [") and contact.fix.iloc[0].endswith("animal: 2}")
+    assert "restart" not in " ".join(table.fix) + " ".join(table.alternative)

@@ -8,8 +8,8 @@ The stretches (frame numbers included at both ends, as a corrections file takes 
 - ``jump``: flagged with ``basal_jump``, ``tip_jump`` or ``folded``, then ok again (the tracker
   restarted: is it on the body again?); fix ``restart`` at the first frame with the points found right
   after the stretch;
-- ``contact``: flagged with a contact (``arms_share_tip``, ``arms_share_path``, ``self_contact``); fix
-  ``drop``, or a restart after the contact from each arm's last good points;
+- ``contact``: flagged with a contact (``arms_share_tip``, ``arms_share_path``, ``self_contact``,
+  ``animals_touch``); fix ``drop``, or a restart after the contact from each arm's last good points;
 - ``orientation``: one-arm runs, a stretch of ok frames whose head and tail are swapped against the
   orientation most of the run has (or flagged ``orientation_unsure``); fix ``flip: [a, b]``.
 
@@ -27,7 +27,7 @@ from .io.skeleton_file import load_skeleton
 from .track.corrections import DROPPED, format_entry
 
 JUMP = {"basal_jump", "tip_jump", "folded"}
-CONTACT = {"arms_share_tip", "arms_share_path", "self_contact"}
+CONTACT = {"arms_share_tip", "arms_share_path", "self_contact", "animals_touch"}
 ORIENTATION = {"orientation_unsure"}
 #: stretches drawn per run (the longest; the index lists every stretch)
 LIMIT = 20
@@ -166,6 +166,8 @@ def _stretch(run: Run, kind, first, last, why, good, after) -> Stretch:
     else:
         s.fixes = [drop] + ([{"restart": {"frame": start, **before}}]
                             if before is not None and last == len(run.frame) - 1 else [])
+    if "animal" in run.params:  # one animal of several: its fixes name it, and none can restart it
+        s.fixes = [{**f, "animal": run.params["animal"]} for f in s.fixes if "restart" not in f]
     return s
 
 
@@ -207,9 +209,9 @@ def _write_index(reviewdir: Path, outdir: Path, run: Run, stretches, images) -> 
     how = ("Copy a fix into a corrections file (corrections.yaml here holds them all, commented out) and run "
            "`sss skeletonize ... --corrections FILE` again (README, Correcting a run).")
     if "animal" in run.params:  # one animal cut from a run of several (sss.io.animal_output.write_animal)
-        how = (f"This is animal {run.params['animal']} of a run with {run.params.get('animals_in_video')} animals; "
-               "corrections apply to a one-body run: run this animal alone (`--include` a box around it) "
-               "with the fixes below.")
+        how = (f"This is animal {run.params['animal']} of a run with {run.params.get('animals_in_video')} animals: "
+               "its fixes name it (`animal:`) and go into the corrections of the whole run (a restart is not "
+               "possible there: run the animal alone with `--include` around it to restart it).")
     md = [f"# Review of {outdir}", "",
           f"{n} frames, {flagged} with a flagged arm; {len(stretches)} stretch(es) to look at "
           f"({len(images)} drawn, the longest). {how}", "",

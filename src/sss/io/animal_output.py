@@ -99,6 +99,9 @@ def write_animal(npz, frames_csv, animal: int, outdir) -> Path:
     rows = pd.read_csv(frames_csv, keep_default_na=False)
     rows[rows["animal"] == animal][BODY_COLUMNS].to_csv(outdir / "frames.csv", index=False)
     params = {**data["params"], "animals": 1, "animal": int(animal), "animals_in_video": int(count)}
+    if "corrections" in params:  # this animal's, as a one-body run's
+        params["corrections"] = [{k: v for k, v in e.items() if k != "animal"} for e in params["corrections"]
+                                 if e.get("animal") == animal]
     k = animal - 1
     path = outdir / "skeleton.npz"
     save_skeleton(path, data["points"][:, k], data["basal"][:, k], data["tips"][:, k], data["ok"][:, k],

@@ -6,6 +6,7 @@ copied into ``params`` (``corrections: [...]``)."""
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 import tempfile
 from dataclasses import asdict
@@ -32,8 +33,8 @@ def skeletonize_corrected(source, outdir, params: SkeletonParams | None, correct
     """
     params = params or SkeletonParams()
     if params.several_animals():
-        raise InputError(f"{corrections.origin}: corrections apply to one body's run; this run has animals = "
-                         f"{params.animals} (correct an animal by running it alone with --include around it)")
+        return _skeletonize_animals_corrected(source, outdir, params, corrections, progress, preview)
+    corrections.check_animals(1)
     frames = open_frames(source, params.roi, params.frames, params.channel)
     stop = frames.start + len(frames) if frames.count_known else None
     corrections.check_run(params.arms, frames.start, stop, (frames.shape[1], frames.shape[0]))
@@ -68,6 +69,59 @@ def skeletonize_corrected(source, outdir, params: SkeletonParams | None, correct
     if failure is not None:
         raise failure
     return path
+
+
+def _skeletonize_animals_corrected(source, outdir, params, corrections: Corrections, progress, preview) -> Path:
+    """A run of several animals, then each animal's flips and drops applied (they name their animal;
+    a restart cannot, the animals being tracked together)."""
+    if isinstance(params.animals, int):
+        corrections.check_animals(params.animals)
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix="animals-", dir=outdir))
+    try:
+        skeletonize_video(source, work, params, progress=progress, preview=preview)
+        path = write_animals_corrected(work, outdir, corrections)
+        if preview and (work / "preview.png").exists():
+            shutil.move(work / "preview.png", outdir / "preview.png")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return path
+
+
+def write_animals_corrected(run, outdir, corrections: Corrections, chunk: int = 256) -> Path:
+    """Write the several-animal run in folder ``run`` into ``outdir`` with each animal's flips and
+    drops (``corrections.of_animal(k)``) applied; the curves are streamed ``chunk`` frames at a time."""
+    from ..io.animal_output import AnimalWriter
+
+    run, outdir = Path(run), Path(outdir)
+    points = open_points(run / "skeleton.npz")
+    with np.load(run / "skeleton.npz") as d:
+        basal, tips, frame, fps = d["basal"], d["tips"], d["frame"], float(d["fps"])
+        used = json.loads(str(d["params"]))
+    animals, arms, n_points = points.shape[1], points.shape[2], points.shape[3]
+    corrections.check_animals(animals)
+    if len(frame):
+        for k in range(1, animals + 1):
+            corrections.of_animal(k).check_run(arms, int(frame[0]), int(frame[-1]) + 1)
+    staging = Path(tempfile.mkdtemp(prefix="corrected-", dir=outdir))
+    try:
+        writer = AnimalWriter(staging, animals, arms, n_points)
+        rows = _csv_rows(run / "frames.csv", arms, animals)
+        for start in range(0, len(frame), chunk):
+            for i, curves in enumerate(np.asarray(points[start:start + chunk]), start):
+                index = int(frame[i])
+                results = [corrections.of_animal(k + 1).apply(index, FrameResult(
+                    curves[k], basal[i, k], tips[i, k], reasons, lengths, area, ms))
+                    for k, (reasons, lengths, area, ms) in enumerate(next(rows))]
+                writer.add(index, results)
+        used["corrections"] = corrections.entries()
+        writer.close(fps, used)
+        for name in ("skeleton.npz", "frames.csv"):
+            (staging / name).replace(outdir / name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return outdir / "skeleton.npz"
 
 
 def write_corrected(parts, outdir, corrections: Corrections, complete: bool = True, chunk: int = 256) -> Path:
@@ -112,14 +166,18 @@ def write_corrected(parts, outdir, corrections: Corrections, complete: bool = Tr
     return outdir / "skeleton.npz"
 
 
-def _csv_rows(path: Path, arms: int):
-    """(reasons per arm, lengths [arms], mask area, ms) of each frame of a frames.csv, in order."""
+def _csv_rows(path: Path, arms: int, animals: int | None = None):
+    """(reasons per arm, lengths [arms], mask area, ms) of each frame of a frames.csv, in order; with
+    ``animals``, a list of those, one per animal (frames.csv of several animals)."""
+    per_frame = arms * (animals or 1)
     with open(path, newline="") as f:
         table = csv.DictReader(f)
         while True:
-            rows = [row for _, row in zip(range(arms), table)]
-            if len(rows) < arms:
+            rows = [row for _, row in zip(range(per_frame), table)]
+            if len(rows) < per_frame:
                 return
-            yield ([[r for r in row["reason"].split(";") if r] for row in rows],
-                   np.array([float(row["length_px"]) for row in rows]), int(rows[0]["mask_area_px"]),
-                   float(rows[0]["ms"]))
+            bodies = [(  # rows of one body
+                [[r for r in row["reason"].split(";") if r] for row in body],
+                np.array([float(row["length_px"]) for row in body]), int(body[0]["mask_area_px"]),
+                float(body[0]["ms"])) for body in (rows[a:a + arms] for a in range(0, per_frame, arms))]
+            yield bodies if animals else bodies[0]

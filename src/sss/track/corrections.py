@@ -11,7 +11,9 @@ A corrections file (YAML) is a list of entries, each one of
   their curves are NaN.
 
 A mapping ``{flip: ..., restart: ..., drop: ...}`` whose values are one entry or a list of them is
-read the same way. Frame numbers are the video's (those of frames.csv). Every problem is an
+read the same way. In a run of several animals a flip or a drop names its animal (1-based, as in
+frames.csv): ``{drop: [64, 79], animal: 3}``; a restart there is not possible (the animals are
+tracked together). Frame numbers are the video's (those of frames.csv). Every problem is an
 :class:`sss.errors.InputError` that names the entry and what is wrong with it.
 """
 from __future__ import annotations
@@ -49,16 +51,36 @@ class Corrections:
     restarts: tuple[Restart, ...] = ()
     drops: tuple[tuple[int, int], ...] = ()
     origin: str = field(default="corrections", compare=False)
+    #: (animal, its corrections) for the entries that name an animal, by animal
+    animals: tuple[tuple[int, "Corrections"], ...] = ()
 
     def __bool__(self) -> bool:
-        return bool(self.flips or self.restarts or self.drops)
+        return bool(self.flips or self.restarts or self.drops or self.animals)
 
     def entries(self) -> list[dict]:
         """The canonical list of entries (what a corrections file holds; copied into ``params``)."""
         out = [{"flip": list(r)} for r in self.flips]
         out += [{"restart": {"frame": r.frame, "basal": list(r.basal), "tips": [list(t) for t in r.tips]}}
                 for r in self.restarts]
-        return out + [{"drop": list(r)} for r in self.drops]
+        out += [{"drop": list(r)} for r in self.drops]
+        return out + [{**e, "animal": k} for k, c in self.animals for e in c.entries()]
+
+    def of_animal(self, animal: int) -> "Corrections":
+        """The corrections of one animal of a several-animal run (empty if it has none)."""
+        return dict(self.animals).get(animal, Corrections(origin=self.origin))
+
+    def check_animals(self, animals: int) -> None:
+        """Raise InputError when the entries do not fit a run of ``animals`` animals: an entry without an
+        animal in a run of several, or one naming an animal the run does not have (or several
+        animals' entries for a one-body run)."""
+        if animals > 1 and (self.flips or self.restarts or self.drops):
+            kind, value = next(iter(self.entries()[0].items()))
+            raise InputError(f"{self.origin}: {kind}: {value!r}: this run has {animals} animals; say which one "
+                             f"(e.g. {{{kind}: {value!r}, animal: 1}})")
+        for k, _ in self.animals:
+            if animals == 1 or k > animals:
+                raise InputError(f"{self.origin}: animal: {k}: this run has {animals} animal(s)"
+                                 + (" (leave animal out for a one-body run)" if animals == 1 else ""))
 
     def flipped(self, index: int) -> bool:
         return any(a <= index <= b for a, b in self.flips)
@@ -152,13 +174,31 @@ def parse_corrections(entries, origin: str = "corrections") -> Corrections:
     if not isinstance(entries, list):
         raise InputError(f"{origin}: expected a list of entries (- flip: [a, b], - restart: {{...}}, "
                          f"- drop: [a, b]), got {entries!r}")
-    flips, restarts, drops = [], [], []
+    by_animal: dict[int | None, list] = {}
     for k, entry in enumerate(entries, 1):
         where = f"{origin}, entry {k}"
-        if not isinstance(entry, dict) or len(entry) != 1 or next(iter(entry)) not in KINDS:
-            raise InputError(f"{where} ({entry!r}): each entry has exactly one key, one of {', '.join(KINDS)}")
-        kind, value = next(iter(entry.items()))
+        animal = entry.get("animal") if isinstance(entry, dict) else None
+        kinds = [key for key in entry if key != "animal"] if isinstance(entry, dict) else []
+        if len(kinds) != 1 or kinds[0] not in KINDS:
+            raise InputError(f"{where} ({entry!r}): each entry has exactly one key, one of {', '.join(KINDS)} "
+                             "(and animal: N in a run of several animals)")
+        kind, value = kinds[0], entry[kinds[0]]
         where = f"{where} ({kind}: {value!r})"
+        if animal is not None and (not _integer(animal) or animal < 1):
+            raise InputError(f"{where}: animal = {animal!r} is not an animal's number (1, 2, ..)")
+        if animal is not None and kind == "restart":
+            raise InputError(f"{where}: a restart cannot name an animal (the animals are tracked together); "
+                             "drop the stretch, or run that animal alone with --include around it")
+        by_animal.setdefault(None if animal is None else int(animal), []).append((where, kind, value))
+    own = _validated(by_animal.pop(None, []), origin)
+    animals = tuple((k, _validated(v, f"{origin}, animal {k}")) for k, v in sorted(by_animal.items()))
+    return Corrections(own.flips, own.restarts, own.drops, origin, animals)
+
+
+def _validated(entries: list[tuple], origin: str) -> Corrections:
+    """Corrections of one body from its entries, (where, kind, value) each."""
+    flips, restarts, drops = [], [], []
+    for where, kind, value in entries:
         if kind == "restart":
             restarts.append(_restart(value, where))
         else:
@@ -223,8 +263,11 @@ def _restart(value, where) -> Restart:
 
 
 def format_entry(entry: dict) -> str:
-    """One entry as the YAML flow line a corrections file takes (``restart: {frame: 136, ...}``)."""
-    kind, value = next(iter(entry.items()))
+    """One entry as the YAML flow line a corrections file takes (``restart: {frame: 136, ...}``;
+    ``{drop: [64, 79], animal: 3}`` for one animal of several)."""
+    kind, value = next((k, v) for k, v in entry.items() if k != "animal")
+    if "animal" in entry:
+        return f"{{{kind}: [{value[0]}, {value[1]}], animal: {entry['animal']}}}"
     if kind != "restart":
         return f"{kind}: [{value[0]}, {value[1]}]"
 

@@ -227,8 +227,7 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
                    "and give it here")
     elif params is not None and params.several_animals():
         for what, problem in (("agreement", case.get("agreement")), ("temp_skeleton", case.get("temp_skeleton")),
-                              ("memory", "memory" in case), ("corrections", case.get("corrections")),
-                              ("source.synth: stereo_arm", source.get("synth") == "stereo_arm")):
+                              ("memory", "memory" in case), ("source.synth: stereo_arm", source.get("synth") == "stereo_arm")):
             if problem:
                 out.append(f"{key}: {what} takes one body; this case has animals = {params.animals}")
     if case.get("export") and source.get("synth") == "stereo_arm":
@@ -255,7 +254,10 @@ def corrections_errors(key: str, case: dict, params: SkeletonParams, n_frames: i
         corrections = load_corrections(given, origin=f"{key}.corrections")
         start, stop = params.frames or (None, None)
         stop = n_frames if stop is None else (stop if n_frames is None else min(stop, n_frames))
-        corrections.check_run(params.arms, start or 0, stop)
+        if params.animals != "auto":  # "auto" is refused on its own (_case_rule_errors)
+            corrections.check_animals(params.animals)
+        for body in [corrections] + [c for _, c in corrections.animals]:
+            body.check_run(params.arms, start or 0, stop)
     except InputError as exc:
         return [str(exc)]
     return []
