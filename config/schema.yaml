@@ -208,10 +208,11 @@ $defs:
           (the skeleton reruns when it changes), or the entries inline - a list of flip: [a, b]
           (swap head and tail on frames a..b, one arm), restart: {frame: N, basal: [x, y],
           tips: [[x, y], ...]} (track on from these points from frame N), drop: [a, b] (frames a..b
-          flagged dropped_by_user); results/<case>/review/corrections.yaml proposes them
+          flagged dropped_by_user), each with animal: k in a case of several animals (flip and drop
+          only); results/<case>/review/corrections.yaml proposes them
         anyOf:
           - {type: string}
-          - {type: array, items: {type: object, minProperties: 1, maxProperties: 1}}
+          - {type: array, items: {type: object, minProperties: 1, maxProperties: 2}}
           - {type: object}
           - {type: "null"}
       threads:

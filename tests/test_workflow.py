@@ -47,7 +47,8 @@ def test_every_figure_and_overlay(run):
 
 def test_several_animals_each_a_case_of_its_own(run):
     """swimmers (3 animals): one skeleton with an animal axis and one DLC export for all; per animal a
-    single-body skeleton cut from it, its frames.csv, review sheets and a summary row."""
+    single-body skeleton cut from it, its frames.csv, review sheets and a summary row; the case's
+    correction (a drop naming animal 3) applied to that animal alone."""
     _, res = run
     with np.load(res / "swimmers" / "skeleton" / "skeleton.npz") as d:
         points, ok = d["points"], d["ok"]
@@ -60,12 +61,12 @@ def test_several_animals_each_a_case_of_its_own(run):
         rows = pd.read_csv(res / "swimmers" / f"animal{k}" / "skeleton" / "frames.csv")
         assert rows["status"].tolist() == whole[whole["animal"] == k]["status"].tolist()
         assert (res / "swimmers" / f"animal{k}" / "review" / "index.md").exists()
-    assert ok[:, 2].all()                                   # the animal that never touches another
+    assert not ok[5:7, 2].any() and ok[:5, 2].all() and ok[7:, 2].all()   # never touches; 5-6 dropped
     header = pd.read_csv(res / "swimmers" / "export" / "swimmers.csv", header=[0, 1, 2, 3], nrows=1).columns
     assert {c[1] for c in header[1:]} == {"animal1", "animal2", "animal3"}
     summary = pd.read_csv(res / "summary.csv").set_index("case")
     assert {"swimmers", "swimmers/animal1", "swimmers/animal3"} <= set(summary.index)
-    assert summary.loc["swimmers/animal3", "fraction_ok"] == 1.0
+    assert summary.loc["swimmers/animal3", "fraction_ok"] == 38 / 40
 
 
 def test_skeletons_are_sane(run):

@@ -36,3 +36,4 @@ cases:
     source: {synth: swimmers, quick: true, n_frames: 40}
     figures: [generic]
     export: [dlc]
+    corrections: [{drop: [5, 6], animal: 3}]
