@@ -10,6 +10,7 @@ It runs with the defaults (``threshold: auto`` chooses the segmentation that hol
 from __future__ import annotations
 
 import argparse
+import ast
 import tempfile
 import time
 from pathlib import Path
@@ -96,9 +97,11 @@ def main():
     ap.add_argument("--animals", default="3")
     ap.add_argument("--sheet", default="/tmp/dish_sheet.png")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="parameters other than the defaults (a Python literal each), e.g. background='median'")
     args = ap.parse_args()
     animals = args.animals if args.animals == "auto" else int(args.animals)
-    params = SkeletonParams(animals=animals)
+    params = SkeletonParams(animals=animals, **{k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)})
     out = Path(args.out or tempfile.mkdtemp(prefix="dish_"))
     tick = time.perf_counter()
     npz = skeletonize_video(DISH, out, params, progress=False)
@@ -107,6 +110,10 @@ def main():
     n = data["points"].shape[1]
     ok = data["ok"].all(axis=2)
     print(f"animals: {n} ({args.animals}); {seconds:.1f} s for {len(ok)} frames")
+    used = data.get("params") or {}
+    if "segmentation" in used:
+        print(f"  segmentation: {used['segmentation']['chosen']} (threshold {used.get('threshold')}, "
+              f"background {used.get('background')}, presmooth {used.get('presmooth')})")
     for a in range(n):
         print(f"  animal {a + 1}: {ok[:, a].mean():.1%} ok")
     print(f"  all animal-frames: {ok.mean():.1%} ok; identity jumps between ok frames: {identity_over_time(data)}")

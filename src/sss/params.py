@@ -54,7 +54,9 @@ class SkeletonParams:
         a dithered or grainy faint part, e.g. a GIF's thin tentacles); 0 = off.
     polarity : "auto", "dark" (body darker than background) or "bright".
     background : "none", "median" (median image of frames spread over the video), "mog2" (OpenCV's
-        adaptive mixture model, primed on those frames) or the path of a background image file.
+        adaptive mixture model, primed on those frames), "temporal" (the floor seen through animals
+        that rest: a percentile over time on the floor's side; what ``threshold: auto`` may choose)
+        or the path of a background image file.
     colour_range : {"lower": [h, s, v], "upper": [h, s, v]}: the body is the pixels in this OpenCV HSV
         range (H 0-179) instead of a grey threshold; lower H > upper H wraps round red.
     remove_colour : {"lower": [h, s, v], "upper": [h, s, v]}: pixels in this HSV range (e.g. an overlay
@@ -151,9 +153,9 @@ class SkeletonParams:
         need(_is_int(self.arms) and 1 <= self.arms <= 64, "arms", "must be an integer in [1, 64]")
         need(self.basal_mode in BASAL_MODES, "basal_mode", f"must be one of {', '.join(BASAL_MODES)}")
         need(self.polarity in ("auto", "dark", "bright"), "polarity", "must be auto, dark or bright")
-        need(self.background in ("none", "median", "mog2") or (isinstance(self.background, str) and
+        need(self.background in ("none", "median", "mog2", "temporal") or (isinstance(self.background, str) and
              Path(self.background).suffix.lower() in IMAGE_SUFFIXES), "background",
-             "must be none, median, mog2 or the path of a background image (png, tif, jpg, bmp)")
+             "must be none, median, mog2, temporal or the path of a background image (png, tif, jpg, bmp)")
         need(self.threshold in THRESHOLDS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
              "threshold", f"must be {', '.join(repr(m) for m in THRESHOLDS)} or a grey level in [0, 255]")
         # bounds: beyond them the method is meaningless or the numbers overflow (exp(alpha D))

@@ -21,7 +21,7 @@ from ..segment.arena import arena_from_include, find_arena_in
 from ..segment.arena_regions import frame_arena
 from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
-from .choice import resolve_threshold
+from .choice import resolve
 from .sequential import frame_channel, prefetch
 
 #: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
@@ -73,7 +73,7 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     arena = find_run_arena(params, source, frames)
     # threshold auto: decided on the bodies inside the arena (its rim and the dark outside are no body)
-    chosen, notes = resolve_threshold(source, within_arena(params, arena), background)
+    chosen, notes, background = resolve(source, within_arena(params, arena), background)
     params = replace(chosen, include=params.include)
     count = params.animals if params.animals != "auto" else \
         count_animals(first_frames(source, params, frames), params, arena, background)

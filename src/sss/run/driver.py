@@ -7,7 +7,7 @@ from pathlib import Path
 from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
-from .choice import resolve_threshold
+from .choice import resolve
 from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
 
@@ -35,7 +35,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
         from .animals import track_animals
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
-    params, notes = resolve_threshold(source, params, background)
+    params, notes, background = resolve(source, params, background)
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
         return track_range(source, params, frames.start, frames.stop, outdir, background,

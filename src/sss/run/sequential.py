@@ -15,10 +15,14 @@ from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment import MedianBackground, Mog2Background
+from ..segment.background import OFFSET
 from ..track import Tracker
+from .temporal import temporal_background
 
 #: frames a median or MOG2 background is made from
 BACKGROUND_SAMPLE = 50
+#: thresholds whose levels come from the floor's noise (a background's difference is offset for them)
+NOISE_THRESHOLDS = ("hysteresis", "adaptive", "auto")
 
 
 def track_range(source, params, start, stop, outdir, background, progress=True, preview=True,
@@ -122,9 +126,13 @@ def background_model(params: SkeletonParams, source):
     the sample is taken from the frames it does hold."""
     if params.background == "none":
         return None
+    if params.background == "temporal":
+        return temporal_background(params, source)
     frames = open_frames(source, params.roi, params.frames, params.channel)
+    # blurred as the frames are; offset for the thresholds that measure the floor's noise
+    match = {"presmooth": params.presmooth, "offset": OFFSET if params.threshold in NOISE_THRESHOLDS else 0}
     if params.background not in ("median", "mog2"):
-        return MedianBackground.from_file(params.background, frames.shape)
+        return MedianBackground.from_file(params.background, frames.shape, **match)
     count = min(len(frames), 10**6)
     picks = np.unique(np.linspace(frames.start, frames.start + count - 1, BACKGROUND_SAMPLE).astype(int))
     sample = [gray for pick in picks for gray in _decoded(source, params, pick)]
@@ -133,7 +141,7 @@ def background_model(params: SkeletonParams, source):
         sample = [gray for k, (_, gray) in enumerate(frames) if k % step == 0][:BACKGROUND_SAMPLE]
     if not sample:
         raise InputError(f"no frame of {source} decodes, so no {params.background} background can be made")
-    return MedianBackground(sample) if params.background == "median" else Mog2Background(sample)
+    return MedianBackground(sample, **match) if params.background == "median" else Mog2Background(sample)
 
 
 def _decoded(source, params, index) -> list:

@@ -1,6 +1,15 @@
 """Background models: the body is where a frame differs from a background image (a median of frames,
-a user's image) or from OpenCV's adaptive mixture model (MOG2)."""
+a user's image, the floor seen through resting animals) or from OpenCV's adaptive mixture model (MOG2).
+
+The difference images of :class:`MedianBackground` and :class:`TemporalBackground` can be offset
+(``offset`` grey levels, the body above it): the floor's residual noise then lies on both sides of
+its level, as in a grey frame, so the thresholds that measure the noise (hysteresis, adaptive) read
+it right. Clipped at 0, half of the floor would be 0 and its spread would read as none, which makes
+the noise itself body.
+"""
 from __future__ import annotations
+
+import copy
 
 import cv2
 import numpy as np
@@ -17,16 +26,24 @@ class MedianBackground:
     than the background there) is not taken for the body. Calling gives uint8 with the body bright.
     """
 
-    def __init__(self, frames: list[np.ndarray]):
-        if not frames:
-            raise InputError("the median background needs at least one frame")
-        shapes = {f.shape for f in frames}
-        if len(shapes) > 1:
-            raise InputError(f"the median background needs frames of one size; the video has {sorted(shapes)}")
-        self.image = np.median(np.stack(frames), axis=0).astype(np.int16)
+    offset = 0
+
+    def __init__(self, frames: list[np.ndarray], presmooth: float = 0.0, offset: int = 0):
+        _check(frames, "median")
+        self.raw = np.round(np.median(np.stack(frames), axis=0)).astype(np.int16)
+        self.presmooth, self.image, self.offset = presmooth, smoothed(self.raw, presmooth), int(offset)
+
+    def for_presmooth(self, presmooth: float) -> "MedianBackground":
+        """This background for frames blurred by ``presmooth`` px (its image blurred so: a Gaussian blur
+        of the static floor is the floor of the blurred frames)."""
+        if presmooth == self.presmooth:
+            return self
+        other = copy.copy(self)
+        other.presmooth, other.image = presmooth, smoothed(self.raw, presmooth)
+        return other
 
     @classmethod
-    def from_file(cls, path, shape) -> "MedianBackground":
+    def from_file(cls, path, shape, **kwargs) -> "MedianBackground":
         """The background image in file ``path`` (grey, or converted to grey), of frame ``shape`` (H, W)."""
         image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         if image is None:
@@ -34,7 +51,7 @@ class MedianBackground:
         if image.shape != tuple(shape):
             raise InputError(f"the background image {path} is {image.shape[1]}x{image.shape[0]} px but the frames "
                              f"(after the ROI) are {shape[1]}x{shape[0]}; crop it the same way")
-        return cls([image])
+        return cls([image], **kwargs)
 
     def polarity(self, gray: np.ndarray) -> str:
         """"dark" when the frame's strong differences from the background are mostly darker, else "bright"."""
@@ -51,8 +68,42 @@ class MedianBackground:
         if polarity == "dark":
             difference = -difference
         elif polarity != "bright":
-            difference = np.abs(difference)
-        return np.clip(difference, 0, 255).astype(np.uint8)
+            return np.clip(np.abs(difference), 0, 255).astype(np.uint8)
+        return np.clip(difference + self.offset, 0, 255).astype(np.uint8)
+
+
+class TemporalBackground(MedianBackground):
+    """The floor seen through animals that rest: per pixel, a percentile over time of frames spread
+    over the video, on the floor's side of the body's polarity (for a dark body on a bright floor the
+    FLOOR_PERCENTILE-th percentile of brightness, so a pixel is floor when an animal leaves it for a
+    tenth of the video; a median needs half, and the dish's larvae rest for two thirds of it). The
+    floor's static structure (a dish's grain, scratches, uneven light) is then subtracted, and what
+    remains is the body and the camera's noise.
+
+    Each frame is shifted to the sample's median level first (the lamp's flicker moves the whole
+    frame); the percentile is taken a band of rows at a time (float copies of a band, not of the
+    whole sample) on the frames as read, then blurred by ``presmooth`` as the run blurs its frames (a
+    blur of the static floor is the floor of the blurred frames; :meth:`for_presmooth` gives the
+    same background for another blur). The difference is offset by OFFSET grey levels (the module)."""
+
+    def __init__(self, frames: list[np.ndarray], polarity: str, presmooth: float = 0.0, offset: int | None = None):
+        _check(frames, "temporal")
+        if polarity not in ("dark", "bright"):
+            raise InputError(f"a temporal background needs the body's polarity (dark or bright), got {polarity!r}")
+        levels = [float(np.median(f[::4, ::4])) for f in frames]
+        target = float(np.median(levels))
+        stack = np.stack([np.clip(f.astype(np.int16) + int(round(target - level)), 0, 255).astype(np.uint8)
+                          for f, level in zip(frames, levels)])
+        q = FLOOR_PERCENTILE if polarity == "dark" else 100 - FLOOR_PERCENTILE
+        self.raw = np.empty(stack.shape[1:], np.int16)
+        for r in range(0, stack.shape[1], 64):
+            self.raw[r:r + 64] = np.round(np.percentile(stack[:, r:r + 64], q, axis=0))
+        self.fixed_polarity, self.presmooth = polarity, presmooth
+        self.image = smoothed(self.raw, presmooth)
+        self.offset = OFFSET if offset is None else int(offset)
+
+    def polarity(self, gray: np.ndarray) -> str:
+        return self.fixed_polarity
 
 
 class Mog2Background:
@@ -70,3 +121,24 @@ class Mog2Background:
 
     def __call__(self, gray: np.ndarray, polarity: str = "auto") -> np.ndarray:
         return self.model.apply(gray)
+
+
+#: grey level the floor of an offset difference image lies at (the body above it, the noise around it)
+OFFSET = 64
+#: TemporalBackground: the percentile over time, on the floor's side, that is the floor
+FLOOR_PERCENTILE = 90
+
+
+def smoothed(image: np.ndarray, presmooth: float) -> np.ndarray:
+    """``image`` blurred as a frame is before segmentation (rounded to int16: a background image)."""
+    if presmooth:
+        image = cv2.GaussianBlur(image.astype(np.float32), (0, 0), presmooth)
+    return np.round(image).astype(np.int16)
+
+
+def _check(frames, what):
+    if not frames:
+        raise InputError(f"the {what} background needs at least one frame")
+    shapes = {f.shape for f in frames}
+    if len(shapes) > 1:
+        raise InputError(f"the {what} background needs frames of one size; the video has {sorted(shapes)}")

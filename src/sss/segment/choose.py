@@ -51,9 +51,11 @@ MIN_MISSING = 0.5
 
 def candidates(params) -> dict:
     """{name: SkeletonParams} of the two candidates for ``params`` (whose threshold is "auto")."""
+    # on frames less their static floor the grain is gone: the local threshold needs no lower level
+    sigmas = params.noise_sigmas if params.background == "temporal" else params.noise_sigmas / 2
     return {"hysteresis": replace(params, threshold="hysteresis"),
             "adaptive": replace(params, threshold="adaptive", presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH),
-                                noise_sigmas=params.noise_sigmas / 2)}
+                                noise_sigmas=sigmas)}
 
 
 @dataclass
@@ -77,7 +79,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     """The evidence of one frame (grey or BGR), or None when the strict segmentation finds no body
     that stands out or none longer than epsilon (a blank frame, a speck, a body coming into view)."""
     cands = candidates(params)
-    strict_seg = Segmenter(cands["hysteresis"], background)
+    strict_seg = Segmenter(cands["hysteresis"], matched(background, cands["hysteresis"]))
     gray, bgr = strict_seg.grey(frame)
     strict = strict_seg.segment(gray, bgr)
     if strict is None or strict.low_contrast:
@@ -86,7 +88,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     length, end_a, end_b = _longest_path(S)
     if length < params.epsilon:
         return None
-    sensitive_seg = Segmenter(cands["adaptive"], background)
+    sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     smooth, sbgr = sensitive_seg.grey(frame)
     sensitive = sensitive_seg.segment(smooth, sbgr, seed=argmax_in(distance_field(S), S))
     if sensitive is None:
@@ -94,9 +96,17 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     A = _in_frame(sensitive, gray.shape) | S
     contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
     reach = _reach_beyond(A, end_a, end_b)
-    sigmas = _extension_sigmas(smooth, S, A, strict_seg.polarity)
+    if sensitive_seg.background is not None:  # the contrast the sensitive threshold saw
+        smooth = sensitive_seg.background(smooth, sensitive_seg.polarity)
+    sigmas = _extension_sigmas(smooth, S, A, "bright" if sensitive_seg.background is not None else strict_seg.polarity)
     misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
     return Evidence(index, length, reach, contained, sigmas, bool(misses))
+
+
+def matched(background, params):
+    """``background`` for frames blurred as ``params`` blurs them (a temporal background follows the
+    blur; the others are made for one)."""
+    return background.for_presmooth(params.presmooth) if hasattr(background, "for_presmooth") else background
 
 
 def choose(params, evidence: list[Evidence]) -> tuple:
