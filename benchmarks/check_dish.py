@@ -92,6 +92,31 @@ def draw_sheet(data, arena, path, cells=9, crop=None):
     cv2.imwrite(str(path), sheet(images, 3))
 
 
+def draw_references(data, table, path, half=72, zoom=2):
+    """A sheet of crops, one per reference row: the reference midline (green, its tail end a dot) and
+    the run's curve of that larva (red when ok, yellow when flagged), on the frame itself."""
+    frame = list(data["frame"])
+    tiles = []
+    for r in table.itertuples():
+        k = frame.index(int(r.frame))
+        gray = next(iter(open_frames(DISH, None, (int(r.frame), int(r.frame) + 1))))[1]
+        cx, cy = int((r.head_x + r.tail_x) / 2), int((r.head_y + r.tail_y) / 2)
+        x0, y0 = max(cx - half, 0), max(cy - half, 0)
+        tile = cv2.cvtColor(gray[y0:y0 + 2 * half, x0:x0 + 2 * half], cv2.COLOR_GRAY2BGR)
+        tile = cv2.resize(tile, None, fx=zoom, fy=zoom, interpolation=cv2.INTER_CUBIC)
+        to_px = lambda pts: np.round((np.asarray(pts, float) - [x0, y0]) * zoom).astype(np.int32)  # noqa: E731
+        ref = [tuple(map(float, p.split())) for p in r.midline.split(";")]
+        cv2.polylines(tile, [to_px(ref)], False, (0, 200, 0), 1, cv2.LINE_AA)
+        cv2.circle(tile, tuple(int(v) for v in to_px([[r.tail_x, r.tail_y]])[0]), 3, (0, 200, 0), -1)
+        curve = data["points"][k, r.larva - 1, 0]
+        if np.isfinite(curve).all():
+            colour = (0, 0, 255) if data["ok"][k, r.larva - 1].all() else (0, 220, 255)
+            cv2.polylines(tile, [to_px(curve)], False, colour, 1, cv2.LINE_AA)
+        cv2.putText(tile, f"larva {r.larva} frame {r.frame}", (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 255), 1)
+        tiles.append(tile)
+    cv2.imwrite(str(path), sheet(tiles, 5))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--animals", default="3")
@@ -126,7 +151,9 @@ def main():
           f"identity = reference larva on {int((table.nearest == table.larva).sum())}")
     arena = find_run_arena(params, DISH, open_frames(DISH))
     draw_sheet(data, arena, args.sheet)
-    print(f"wrote {args.sheet} ({out})")
+    crops = Path(args.sheet).with_name(Path(args.sheet).stem + "_references.png")
+    draw_references(data, references(), crops)
+    print(f"wrote {args.sheet}, {crops} ({out})")
 
 
 if __name__ == "__main__":

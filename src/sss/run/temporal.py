@@ -4,6 +4,11 @@ made from frames spread over the video (:class:`sss.segment.background.TemporalB
 Memory stays bounded: TEMPORAL_SAMPLE frames are read (each on its own, so a cut file gives the
 frames it holds), never the whole video. A video of fewer than MIN_FRAMES frames (a single image, a
 short clip) has no temporal background: the floor cannot be told from a resting animal there.
+It is asked for explicitly (``background: temporal``); ``threshold: auto`` does not choose it. Tried
+as an automatic candidate on the dish (chosen when it lowers the floor's noise to a third and keeps
+the strict mask), it gave whole tails to the larvae that swim, but the masks of the larva that rests
+stop at a pale stretch two thirds down its tail, so ok frames were 40 px short, and fewer frames
+were ok (benchmarks/check_dish.py; the report of the branch ``tails``).
 """
 from __future__ import annotations
 
@@ -40,13 +45,14 @@ def sample_frames(source, params, count: int | None = None) -> list[np.ndarray]:
     return out
 
 
-def temporal_background(params, source, polarity: str | None = None) -> TemporalBackground | None:
+def temporal_background(params, source, polarity: str | None = None) -> TemporalBackground:
     """The temporal background of ``source`` for ``params`` (its presmooth; the body's polarity from
-    ``polarity``, else ``params.polarity``, else the first frame's), or None when the video has fewer
-    than MIN_FRAMES frames that decode."""
+    ``polarity``, else ``params.polarity``, else the first frame's). An InputError when the video
+    has fewer than MIN_FRAMES frames that decode."""
     frames = sample_frames(source, params)
     if len(frames) < MIN_FRAMES:
-        return None
+        raise InputError(f"a temporal background needs at least {MIN_FRAMES} frames that decode; {source} has "
+                         f"{len(frames)} (use --background none or median, or a background image)")
     polarity = polarity if polarity in ("dark", "bright") else params.polarity
     if polarity not in ("dark", "bright"):
         polarity = auto_polarity(frames[0], None, "hysteresis")

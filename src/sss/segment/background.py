@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from .levels import robust_stats
 
 
 class MedianBackground:
@@ -105,6 +106,17 @@ class TemporalBackground(MedianBackground):
     def polarity(self, gray: np.ndarray) -> str:
         return self.fixed_polarity
 
+    def __call__(self, gray: np.ndarray, polarity: str = "auto") -> np.ndarray:
+        """The offset difference, saturated SATURATE robust standard deviations of the frame's
+        residual noise above the floor: beyond that a pixel is body for every threshold, and how much
+        darker a larva's eyes are than its tail must not set the level the tail has to pass (the
+        hysteresis's faint level is a fraction of the core's contrast)."""
+        out = super().__call__(gray, polarity)
+        if polarity not in ("dark", "bright"):
+            return out
+        level, spread = robust_stats(out[::2, ::2])
+        return np.minimum(out, np.uint8(min(level + SATURATE * spread, 255)))
+
 
 class Mog2Background:
     """OpenCV's adaptive Gaussian-mixture background model (MOG2), primed on frames spread over the
@@ -127,6 +139,9 @@ class Mog2Background:
 OFFSET = 64
 #: TemporalBackground: the percentile over time, on the floor's side, that is the floor
 FLOOR_PERCENTILE = 90
+#: TemporalBackground: the difference saturates this many noise sigmas above the floor (4 times the
+#: default noise_sigmas: the hysteresis core needs 2 times, its faint level a quarter of the core's)
+SATURATE = 12.0
 
 
 def smoothed(image: np.ndarray, presmooth: float) -> np.ndarray:

@@ -51,8 +51,12 @@ MIN_MISSING = 0.5
 
 def candidates(params) -> dict:
     """{name: SkeletonParams} of the two candidates for ``params`` (whose threshold is "auto")."""
-    # on frames less their static floor the grain is gone: the local threshold needs no lower level
+    # on frames less their static floor (background: temporal) the grain is gone: the local threshold
+    # needs no lower level, and both candidates blur (unblurred, the camera's pixel noise is most of
+    # what remains, and a thin tail breaks up in it)
     sigmas = params.noise_sigmas if params.background == "temporal" else params.noise_sigmas / 2
+    if params.background == "temporal":
+        params = replace(params, presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH))
     return {"hysteresis": replace(params, threshold="hysteresis"),
             "adaptive": replace(params, threshold="adaptive", presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH),
                                 noise_sigmas=sigmas)}
