@@ -60,6 +60,8 @@ from test_real_references import (  # noqa: E402
 )
 
 METHODS = ["auto", "otsu", "triangle", "hysteresis", "adaptive", "median background"]
+#: also runnable (--methods): threshold auto on the frames less their temporal floor (background: temporal)
+EXTRA_METHODS = ["temporal background"]
 SYNTH_CASES = ["dead_trout", "brittle_star", "hydra", "soft_arm"]
 
 
@@ -67,6 +69,8 @@ def method_settings(method: str, background_png: Path | None) -> dict:
     """The SkeletonParams keys that select ``method``."""
     if method == "median background":
         return {"background": str(background_png)}
+    if method == "temporal background":
+        return {"background": "temporal"}
     return {"threshold": method}
 
 

@@ -27,8 +27,9 @@ MIN_FRAMES = 10
 
 def sample_frames(source, params, count: int | None = None) -> list[np.ndarray]:
     """Up to ``count`` grey frames (default TEMPORAL_SAMPLE, fewer for frames so large that they would
-    hold more than TEMPORAL_BYTES) spread evenly over the range of ``params.frames``, those that decode."""
-    frames = open_frames(source, params.roi, params.frames, params.channel)
+    hold more than TEMPORAL_BYTES) spread evenly over the whole recording, those that decode. The
+    floor is the recording's, not the range's: an excerpt (``params.frames``) sees the same floor."""
+    frames = open_frames(source, params.roi, None, params.channel)
     if count is None:
         count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
     n = min(len(frames), 10**6)

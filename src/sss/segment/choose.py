@@ -36,6 +36,10 @@ CONTAINED = 0.8
 EXTENSION_SIGMAS = 2.0
 #: blur, px, of the sensitive candidate (joins a dithered or grainy faint tail)
 SENSITIVE_PRESMOOTH = 1.5
+#: blur, px, of both candidates on frames less their temporal floor (``background: temporal``): the
+#: camera's white noise is what remains, and a thin tail's pale stretch joins up at this blur (on the
+#: dish, 1.5 px left the resting larva's tail cut at a pale stretch on 2 of its 3 reference frames)
+FLOOR_PRESMOOTH = 2.0
 #: frames with a body the decision is made on, every DECISION_STEP-th frame of the first DECISION_WINDOW
 #: (neighbouring frames of a fast camera are nearly the same picture)
 DECISION_FRAMES = 8
@@ -51,15 +55,13 @@ MIN_MISSING = 0.5
 
 def candidates(params) -> dict:
     """{name: SkeletonParams} of the two candidates for ``params`` (whose threshold is "auto")."""
-    # on frames less their static floor (background: temporal) the grain is gone: the local threshold
-    # needs no lower level, and both candidates blur (unblurred, the camera's pixel noise is most of
-    # what remains, and a thin tail breaks up in it)
-    sigmas = params.noise_sigmas if params.background == "temporal" else params.noise_sigmas / 2
     if params.background == "temporal":
-        params = replace(params, presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH))
+        # on frames less their static floor both candidates blur FLOOR_PRESMOOTH: what remains of the
+        # floor is the camera's pixel noise, in which a thin tail breaks up unblurred
+        params = replace(params, presmooth=max(params.presmooth, FLOOR_PRESMOOTH))
     return {"hysteresis": replace(params, threshold="hysteresis"),
             "adaptive": replace(params, threshold="adaptive", presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH),
-                                noise_sigmas=sigmas)}
+                                noise_sigmas=params.noise_sigmas / 2)}
 
 
 @dataclass
