@@ -4,11 +4,14 @@ made from frames spread over the video (:class:`sss.segment.background.TemporalB
 Memory stays bounded: TEMPORAL_SAMPLE frames are read (each on its own, so a cut file gives the
 frames it holds), never the whole video. A video of fewer than MIN_FRAMES frames (a single image, a
 short clip) has no temporal background: the floor cannot be told from a resting animal there.
-It is asked for explicitly (``background: temporal``); ``threshold: auto`` does not choose it. Tried
-as an automatic candidate on the dish (chosen when it lowers the floor's noise to a third and keeps
-the strict mask), it gave whole tails to the larvae that swim, but the masks of the larva that rests
-stop at a pale stretch two thirds down its tail, so ok frames were 40 px short, and fewer frames
-were ok (benchmarks/check_dish.py; the report of the branch ``tails``).
+It is asked for explicitly (``background: temporal``); ``threshold: auto`` does not choose it.
+Tried as an automatic step on branch ``tails`` (subtract the floor when the rule chose the sensitive
+candidate, the floor lowers the noise at 2 px blur to a third, and the strict mask is kept): on the
+dish with ``--animals 3`` 13 of the 15 reference frames were right (4 with the default) at 89.8 %
+ok (94.6 %), but on the short excerpts of tests/test_real_references.py the adaptive threshold on
+the clean, subtracted frames grows a halo on a first frame (low_contrast) and overshoots the tail
+end by 10-25 px on some ok frames of the free larva and the dish (frames that the default gets
+right), so it is not the default.
 """
 from __future__ import annotations
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..fields import distance_field, travel_time
 from ..tracking import argmax_in
+from .background import MedianBackground
 from .levels import body_bright, local_background, robust_stats
 from .segmenter import Segmenter
 
@@ -102,16 +103,17 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     A = _in_frame(sensitive, gray.shape) | S
     contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
     reach = _reach_beyond(A, end_a, end_b)
-    if sensitive_seg.background is not None:  # the contrast the sensitive threshold saw
+    subtracted = isinstance(sensitive_seg.background, MedianBackground)
+    if subtracted:  # the contrast the sensitive threshold saw: the frame less its background
         smooth = sensitive_seg.background(smooth, sensitive_seg.polarity)
-    sigmas = _extension_sigmas(smooth, S, A, "bright" if sensitive_seg.background is not None else strict_seg.polarity)
+    sigmas = _extension_sigmas(smooth, S, A, "bright" if subtracted else strict_seg.polarity)
     misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
     return Evidence(index, length, reach, contained, sigmas, bool(misses))
 
 
 def matched(background, params):
-    """``background`` for frames blurred as ``params`` blurs them (a temporal background follows the
-    blur; the others are made for one)."""
+    """``background`` for frames blurred as ``params`` blurs them (a median, temporal or image
+    background follows the blur; MOG2 learns from the frames it is given)."""
     return background.for_presmooth(params.presmooth) if hasattr(background, "for_presmooth") else background
 
 
