@@ -89,3 +89,15 @@ def test_temporal_is_a_background_of_the_parameters(tmp_path, rng):
         cv2.imwrite(str(folder / f"{k:03d}.png"), frame)
     model = background_model(SkeletonParams(background="temporal", presmooth=1.0), folder)
     assert isinstance(model, TemporalBackground) and model.fixed_polarity == "dark" and model.presmooth == 1.0
+
+
+def test_each_candidate_sees_the_background_blurred_as_its_frames(rng):
+    """threshold auto with a background: the sensitive candidate blurs 1.5 px, so its background does."""
+    from sss.segment.choose import SENSITIVE_PRESMOOTH, candidates, matched
+
+    frames = _frames(rng, _floor(rng))
+    median = MedianBackground(frames, offset=OFFSET)
+    cands = candidates(SkeletonParams(background="median"))
+    assert matched(median, cands["hysteresis"]) is median
+    assert matched(median, cands["adaptive"]).presmooth == SENSITIVE_PRESMOOTH
+    assert matched(None, cands["adaptive"]) is None
