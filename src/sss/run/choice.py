@@ -1,6 +1,9 @@
 """``threshold: auto`` resolved for a whole video, once, before any tracking: the rule of
 :mod:`sss.segment.choose` on the video's first frames with a body, so that every chunk of a parallel
-run and every animal use one segmentation, and ``sss inspect`` recommends what the run will use."""
+run and every animal use one segmentation, and ``sss inspect`` recommends what the run will use.
+
+With a background model (``background: median``, ``temporal`` or an image), each candidate sees the
+background blurred as its own frames are (the sensitive candidate blurs more than the strict one)."""
 from __future__ import annotations
 
 import logging
@@ -15,6 +18,7 @@ from ..segment.choose import (
     choose,
     chooses,
     frame_evidence,
+    matched,
 )
 from .sequential import frame_channel
 
@@ -22,13 +26,21 @@ log = logging.getLogger("sss")
 
 
 def resolve_threshold(source, params: SkeletonParams, background=None) -> tuple[SkeletonParams, dict]:
-    """(params with ``threshold: auto`` resolved, notes for the written params) by the rule of
-    :mod:`sss.segment.choose`, on the first DECISION_FRAMES frames with a body among every
-    DECISION_STEP-th of the first DECISION_WINDOW frames of the range (frames that do not decode are
-    skipped). Other thresholds are returned as they are, with no notes. The choice is logged and recorded with its evidence
-    under ``segmentation`` (and ``threshold_requested: auto``)."""
+    """(params with ``threshold: auto`` resolved, notes for the written params): :func:`resolve`
+    without the background model."""
+    chosen, notes, _ = resolve(source, params, background)
+    return chosen, notes
+
+
+def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonParams, dict, object]:
+    """(params with ``threshold: auto`` resolved, notes for the written params, the background model
+    blurred as the chosen params blur) by the rule of :mod:`sss.segment.choose`, on the first
+    DECISION_FRAMES frames with a body among every DECISION_STEP-th of the first DECISION_WINDOW
+    frames of the range (frames that do not decode are skipped). Other thresholds are returned as
+    they are, with no notes. The choice is logged and recorded with its evidence under
+    ``segmentation`` (and ``threshold_requested: auto``)."""
     if not chooses(params):
-        return params, {}
+        return params, {}, background
     tick = time.perf_counter()
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     evidence = []
@@ -43,4 +55,4 @@ def resolve_threshold(source, params: SkeletonParams, background=None) -> tuple[
     record["seconds"] = round(time.perf_counter() - tick, 3)
     log.info("threshold auto: %s (sensitive mask continues the body on %d of %d frames with a body), %.2f s",
              record["chosen"], sum(e.misses_body for e in evidence), len(evidence), record["seconds"])
-    return chosen, {"threshold_requested": "auto", "segmentation": record}
+    return chosen, {"threshold_requested": "auto", "segmentation": record}, matched(background, chosen)

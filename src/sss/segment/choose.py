@@ -27,6 +27,7 @@ import numpy as np
 
 from ..fields import distance_field, travel_time
 from ..tracking import argmax_in
+from .background import MedianBackground
 from .levels import body_bright, local_background, robust_stats
 from .segmenter import Segmenter
 
@@ -36,6 +37,10 @@ CONTAINED = 0.8
 EXTENSION_SIGMAS = 2.0
 #: blur, px, of the sensitive candidate (joins a dithered or grainy faint tail)
 SENSITIVE_PRESMOOTH = 1.5
+#: blur, px, of both candidates on frames less their temporal floor (``background: temporal``): the
+#: camera's white noise is what remains, and a thin tail's pale stretch joins up at this blur (on the
+#: dish, 1.5 px left the resting larva's tail cut at a pale stretch on 2 of its 3 reference frames)
+FLOOR_PRESMOOTH = 2.0
 #: frames with a body the decision is made on, every DECISION_STEP-th frame of the first DECISION_WINDOW
 #: (neighbouring frames of a fast camera are nearly the same picture)
 DECISION_FRAMES = 8
@@ -51,6 +56,10 @@ MIN_MISSING = 0.5
 
 def candidates(params) -> dict:
     """{name: SkeletonParams} of the two candidates for ``params`` (whose threshold is "auto")."""
+    if params.background == "temporal":
+        # on frames less their static floor both candidates blur FLOOR_PRESMOOTH: what remains of the
+        # floor is the camera's pixel noise, in which a thin tail breaks up unblurred
+        params = replace(params, presmooth=max(params.presmooth, FLOOR_PRESMOOTH))
     return {"hysteresis": replace(params, threshold="hysteresis"),
             "adaptive": replace(params, threshold="adaptive", presmooth=max(params.presmooth, SENSITIVE_PRESMOOTH),
                                 noise_sigmas=params.noise_sigmas / 2)}
@@ -77,7 +86,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     """The evidence of one frame (grey or BGR), or None when the strict segmentation finds no body
     that stands out or none longer than epsilon (a blank frame, a speck, a body coming into view)."""
     cands = candidates(params)
-    strict_seg = Segmenter(cands["hysteresis"], background)
+    strict_seg = Segmenter(cands["hysteresis"], matched(background, cands["hysteresis"]))
     gray, bgr = strict_seg.grey(frame)
     strict = strict_seg.segment(gray, bgr)
     if strict is None or strict.low_contrast:
@@ -86,7 +95,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     length, end_a, end_b = _longest_path(S)
     if length < params.epsilon:
         return None
-    sensitive_seg = Segmenter(cands["adaptive"], background)
+    sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     smooth, sbgr = sensitive_seg.grey(frame)
     sensitive = sensitive_seg.segment(smooth, sbgr, seed=argmax_in(distance_field(S), S))
     if sensitive is None:
@@ -94,9 +103,18 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     A = _in_frame(sensitive, gray.shape) | S
     contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
     reach = _reach_beyond(A, end_a, end_b)
-    sigmas = _extension_sigmas(smooth, S, A, strict_seg.polarity)
+    subtracted = isinstance(sensitive_seg.background, MedianBackground)
+    if subtracted:  # the contrast the sensitive threshold saw: the frame less its background
+        smooth = sensitive_seg.background(smooth, sensitive_seg.polarity)
+    sigmas = _extension_sigmas(smooth, S, A, "bright" if subtracted else strict_seg.polarity)
     misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
     return Evidence(index, length, reach, contained, sigmas, bool(misses))
+
+
+def matched(background, params):
+    """``background`` for frames blurred as ``params`` blurs them (a median, temporal or image
+    background follows the blur; MOG2 learns from the frames it is given)."""
+    return background.for_presmooth(params.presmooth) if hasattr(background, "for_presmooth") else background
 
 
 def choose(params, evidence: list[Evidence]) -> tuple:
