@@ -55,8 +55,7 @@ class SkeletonParams:
     polarity : "auto", "dark" (body darker than background) or "bright".
     background : "none", "median" (median image of frames spread over the video), "mog2" (OpenCV's
         adaptive mixture model, primed on those frames), "temporal" (the floor seen through animals
-        that rest: a percentile over time on the floor's side; what ``threshold: auto`` may choose)
-        or the path of a background image file.
+        that rest: a percentile over time on the floor's side) or the path of a background image file.
     colour_range : {"lower": [h, s, v], "upper": [h, s, v]}: the body is the pixels in this OpenCV HSV
         range (H 0-179) instead of a grey threshold; lower H > upper H wraps round red.
     remove_colour : {"lower": [h, s, v], "upper": [h, s, v]}: pixels in this HSV range (e.g. an overlay
