@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import maximum_filter
-from scipy.optimize import linear_sum_assignment
 
 from .fields import subpixel_peak
 
@@ -72,6 +70,8 @@ def snap_inside(D, point_xy, radius: float):
 
 def local_maxima(field: np.ndarray, mask: np.ndarray, size: int = 5):
     """(rows, cols) of the local maxima of ``field`` on the body (NaN outside)."""
+    from scipy.ndimage import maximum_filter  # here, not at import: the start-up of a run
+
     filled = np.where(mask, field, -np.inf)
     peaks = (filled == maximum_filter(filled, size=size, mode="constant", cval=-np.inf)) & mask
     return np.nonzero(peaks)
@@ -122,6 +122,8 @@ def _assign_tips(T, mask, previous_tips, epsilon):
     value = T[candidates[:, 0], candidates[:, 1]]
     scale = np.nanmax(value) if np.nanmax(value) > 0 else 1.0
     cost = np.where(dist < epsilon, -value / scale + 1e-3 * dist / epsilon, 1e6)
+    from scipy.optimize import linear_sum_assignment  # rare (arms sharing a tip): not at start-up
+
     arm_idx, cand_idx = linear_sum_assignment(cost)
     for a, c in zip(arm_idx, cand_idx):
         if cost[a, c] < 1e6:

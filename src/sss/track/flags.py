@@ -9,7 +9,6 @@ from __future__ import annotations
 import statistics
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..curve import curve_length
 from ..segment import faint_extension
@@ -171,6 +170,8 @@ def share_paths(points, reasons, tol: float = 2.0, fraction: float = 0.6, stride
     px of one other arm's curve along more than ``fraction`` of it (an arm on another's tentacle; a
     hydra's tentacles share about 0.4 of their curves up the body column). The distance to a curve is
     to its nearest point (the curves are densely resampled: N points)."""
+    from scipy.spatial import cKDTree
+
     good = [a for a in range(len(points)) if np.isfinite(points[a]).all()]
     trees = {a: cKDTree(points[a]) for a in good}
     for a in good:

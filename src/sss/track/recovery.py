@@ -5,8 +5,6 @@ last good tips and directions (from the basal point). The tracker holds one :cla
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import maximum_filter
-from scipy.optimize import linear_sum_assignment
 
 from ..fields import subpixel_peak
 from . import flags
@@ -24,6 +22,8 @@ TURN = 0.5
 def candidates(T, mask, size: float) -> np.ndarray:
     """float [k, 2] (x, y, sub-pixel): the maxima of T on the body that are the maximum of their own
     ``size`` x ``size`` square (well separated: one per tentacle, not the bumps along its side)."""
+    from scipy.ndimage import maximum_filter  # only when an arm is searched for: not at start-up
+
     filled = np.where(mask, T, -np.inf)
     k = max(3, int(size) | 1)
     peaks = (filled == maximum_filter(filled, size=k, mode="constant", cval=-np.inf)) & mask & np.isfinite(filled)
@@ -55,6 +55,8 @@ def assign(cands, searched, good_tips, good_dirs, basal, held_tips, reach: float
     turn = _angle(cands[None] - basal, good_dirs[arms][:, None])
     reach = np.broadcast_to(np.asarray(reach, float), (len(arms),))[:, None]
     cost = np.where(dist <= reach, dist / reach + TURN * turn / (np.pi / 4), 1e6)
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(cost)
     return {arms[r]: cands[c] for r, c in zip(rows, cols) if cost[r, c] < 1e6}
 
