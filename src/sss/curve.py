@@ -218,3 +218,28 @@ def _resample_compiled(points, n_points):
 def curve_length(points: np.ndarray) -> float:
     """Length of a polyline [n, 2] in pixels."""
     return float(arc_length(points)[-1]) if len(points) > 1 else 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def count_near(probe, curve, tol):
+    """How many points of ``probe`` [k, 2] lie closer than ``tol`` to a point of the polyline's
+    vertices ``curve`` [n, 2] (Euclidean distance sqrt(dx^2 + dy^2) < tol, as a k-d tree's nearest
+    distance with that upper bound). Exact, and fast on a dense curve: from a vertex at distance d
+    the next vertices within reach lie at least (d - tol) / (the longest step) steps further on."""
+    n = curve.shape[0]
+    step = 0.0
+    for j in range(n - 1):
+        step = max(step, math.sqrt((curve[j + 1, 0] - curve[j, 0]) ** 2 + (curve[j + 1, 1] - curve[j, 1]) ** 2))
+    step = step * (1.0 + 1e-9) + 1e-12  # never skip a vertex that rounding could bring within reach
+    hits = 0
+    for i in range(probe.shape[0]):
+        px, py = probe[i, 0], probe[i, 1]
+        j = 0
+        while j < n:
+            dx, dy = px - curve[j, 0], py - curve[j, 1]
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < tol:
+                hits += 1
+                break
+            j += max(1, int((d - tol) / step))
+    return hits

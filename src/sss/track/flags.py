@@ -10,7 +10,7 @@ import statistics
 
 import numpy as np
 
-from ..curve import curve_length
+from ..curve import count_near, curve_length
 from ..segment import faint_extension
 
 #: reason -> what it means (the README's table of quality flags)
@@ -170,14 +170,11 @@ def share_paths(points, reasons, tol: float = 2.0, fraction: float = 0.6, stride
     px of one other arm's curve along more than ``fraction`` of it (an arm on another's tentacle; a
     hydra's tentacles share about 0.4 of their curves up the body column). The distance to a curve is
     to its nearest point (the curves are densely resampled: N points)."""
-    from scipy.spatial import cKDTree
-
     good = [a for a in range(len(points)) if np.isfinite(points[a]).all()]
-    trees = {a: cKDTree(points[a]) for a in good}
     for a in good:
-        probe = points[a][::stride]
+        probe = np.ascontiguousarray(points[a][::stride], float)
         for b in good:
-            if b != a and (trees[b].query(probe, distance_upper_bound=tol)[0] < tol).mean() > fraction:
+            if b != a and count_near(probe, np.ascontiguousarray(points[b], float), tol) / len(probe) > fraction:
                 if "arms_share_path" not in reasons[a]:
                     reasons[a].append("arms_share_path")
                 break
