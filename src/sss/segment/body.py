@@ -49,6 +49,17 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     """
     ox, oy = origin
     H, W = frame_shape or fg.shape
+    # only the box of the foreground's pixels is labelled: the same components, in the same (raster)
+    # order, at a fraction of the cost when the foreground is a small part of the window
+    # (grown by the seed's search radius, so that a seed next to the foreground finds it as before,
+    # from an even corner, so that the seed's coordinates round as before, half to even)
+    bx, by, bw, bh = cv2.boundingRect(fg)
+    if bw == 0:
+        return None
+    cx0, cy0 = max(bx - 4, 0) & ~1, max(by - 4, 0) & ~1
+    cx1, cy1 = min(bx + bw + 4, fg.shape[1]), min(by + bh + 4, fg.shape[0])
+    if cx1 - cx0 < fg.shape[1] or cy1 - cy0 < fg.shape[0]:
+        fg, ox, oy = fg[cy0:cy1, cx0:cx1], ox + cx0, oy + cy0
     # 8-connected components, then 4-connected parts (the fast-marching stencil cannot cross a
     # diagonal-only link; see _four_connected)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)

@@ -64,9 +64,9 @@ def keep_connected(candidates: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     kept = np.unique(labels[seeds & candidates])
     kept = kept[kept > 0]
     if len(kept) <= 4:  # the usual case: one body; comparisons are cheaper than a lookup table
-        out = np.zeros(candidates.shape, np.uint8)
-        for label in kept:
-            out[labels == label] = 255
+        out = cv2.compare(labels, int(kept[0]), cv2.CMP_EQ)
+        for label in kept[1:]:
+            cv2.bitwise_or(out, cv2.compare(labels, int(label), cv2.CMP_EQ), dst=out)
         return out
     keep = np.zeros(n, np.uint8)
     keep[kept] = 255
