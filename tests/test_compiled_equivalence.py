@@ -108,3 +108,33 @@ def test_compiled_march_is_skfmm_bit_for_bit(case):
                     travel_time(mask, D, source, alpha)
                 continue
             assert np.array_equal(travel_time(mask, D, source, alpha), ref, equal_nan=True)
+
+
+def _opencv_distance(mask):
+    import cv2
+
+    D = cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return np.sqrt(np.rint(D * D, out=D), out=D)
+
+
+def test_distance_field_is_opencvs_exact_transform():
+    import cv2
+
+    rng = np.random.default_rng(5)
+    masks = [_mask(0), _mask(1), np.ones((1, 1), bool), np.zeros((3, 4), bool), np.ones((5, 7), bool)]
+    for k in range(300):
+        h, w = (int(v) for v in rng.integers(1, 60, 2))
+        if k % 3 == 0:
+            mask = rng.random((h, w)) < rng.uniform(0.3, 0.99)
+        elif k % 3 == 1:
+            mask = np.zeros((h, w), np.uint8)
+            cv2.circle(mask, (int(rng.integers(0, w)), int(rng.integers(0, h))), int(rng.integers(1, 40)), 1, -1)
+            mask = mask.astype(bool)
+        else:
+            mask = np.ones((h, w), bool)
+            mask[rng.integers(0, h), rng.integers(0, w)] = False
+        masks.append(mask)
+    for mask in masks:
+        a, b = distance_field(mask), _opencv_distance(mask)
+        assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
+        assert np.array_equal(a, b)

@@ -46,8 +46,80 @@ def distance_field(mask: np.ndarray) -> np.ndarray:
     OpenCV's exact transform returns values that differ by up to 1e-6 px from one call to the next
     on the same mask (OpenCV 5.1), which can flip a tie downstream; the squared distance between pixel
     centres is an integer, so rounding it makes D the same on every run."""
-    D = cv2.distanceTransform(mask.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    m = mask.view(np.uint8) if mask.dtype in (np.bool_, np.uint8) else np.asarray(mask != 0).view(np.uint8)
+    if m.ndim == 2 and m.size:
+        h, w = m.shape
+        D = _squared_edt(np.ascontiguousarray(m), scratch("edt_g", h * w, np.int32),
+                         scratch("edt_v", w + 1, np.int64), scratch("edt_z", w + 2, np.float64))
+        if D is not None:
+            return np.sqrt(D, out=D)
+    D = cv2.distanceTransform(m, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     return np.sqrt(np.rint(D * D, out=D), out=D)
+
+
+@numba.njit(cache=True, nogil=True)
+def _squared_edt(mask, g, v, z):
+    """The squared Euclidean distance (float32 [h, w], an integer: what OpenCV's exact transform
+    gives, rounded) from each non-zero pixel of ``mask`` to the nearest zero pixel, 0 on the zero
+    pixels; None when a non-zero pixel has no zero pixel to go to (OpenCV then decides).
+
+    Felzenszwalb and Huttenlocher's two passes in integers: per column the distance to the nearest
+    zero pixel (``g``, a work array of h * w), then the lower envelope of the parabolas along each
+    run of non-zero pixels of a row, over the run and the zero pixel at each of its ends (nearer
+    than any beyond them): work in proportion to the body, not to its box (``v``, ``z``: work arrays
+    of w + 1 and w + 2 entries).
+    """
+    h, w = mask.shape
+    INF = 1 << 20  # more than any distance in the array: "no zero pixel in this column"
+    out = np.zeros((h, w), np.float32)
+    for c in range(w):  # the columns' passes, row by row (the array's order)
+        g[c] = INF if mask[0, c] else 0
+    for r in range(1, h):
+        for c in range(w):
+            g[r * w + c] = min(g[(r - 1) * w + c] + 1, INF) if mask[r, c] else 0
+    for r in range(h - 2, -1, -1):
+        for c in range(w):
+            g[r * w + c] = min(g[r * w + c], g[(r + 1) * w + c] + 1)
+    for r in range(h):
+        row = r * w
+        c = 0
+        while c < w:
+            if mask[r, c] == 0:
+                c += 1
+                continue
+            a = c  # a run of non-zero pixels a..b
+            while c < w and mask[r, c] != 0:
+                c += 1
+            b = c - 1
+            q0, q1 = max(a - 1, 0), min(b + 1, w - 1)
+            k = 0
+            v[0] = q0
+            z[0] = -np.inf
+            z[1] = np.inf
+            for q in range(q0 + 1, q1 + 1):
+                gq = np.int64(g[row + q])
+                fq = gq * gq + q * q
+                while True:  # z[0] = -inf ends the loop at k = 0
+                    p = v[k]
+                    gp = np.int64(g[row + p])
+                    s = (fq - (gp * gp + p * p)) / (2.0 * (q - p))
+                    if s > z[k]:
+                        break
+                    k -= 1
+                k += 1
+                v[k] = q
+                z[k] = s
+                z[k + 1] = np.inf
+            j = 0
+            for x in range(a, b + 1):
+                while z[j + 1] < x:
+                    j += 1
+                p = v[j]
+                gp = np.int64(g[row + p])
+                if gp >= INF:
+                    return None
+                out[r, x] = np.float32((x - p) * (x - p) + gp * gp)
+    return out
 
 
 def travel_time(mask: np.ndarray, D: np.ndarray, source_xy, alpha: float, order: int = 2) -> np.ndarray:
