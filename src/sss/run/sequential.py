@@ -3,10 +3,12 @@ through one :class:`sss.track.Tracker`, each frame's record written as it comes,
 computed kept when a run stops part-way."""
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import asdict
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from ..errors import InputError
@@ -42,6 +44,7 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
     tracker = Tracker(params, track, background)
     writer = SkeletonWriter(outdir, params.arms, params.n_points)
     first, complete, error = None, False, None
+    threads = one_opencv_thread()
     try:
         bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
                    disable=not progress or len(frames) < 200)
@@ -74,6 +77,7 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             raise
         error = exc
     finally:
+        cv2.setNumThreads(threads)
         used = asdict(params)
         used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
                     source=str(source), complete=complete and not frames.cut_short(), **frames.report(),
@@ -90,6 +94,16 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
         if final:
             raise summary["error"]
     return summary
+
+
+def one_opencv_thread() -> int:
+    """OpenCV's functions on one thread while frames are tracked (returns the number it had): a
+    frame's arrays are small, the decoding thread and the other chunks' processes have the other
+    cores, and OpenCV's pool on top of them only adds hand-offs. The same numbers either way."""
+    threads = cv2.getNumThreads()
+    if os.environ.get("SSS_CV_THREADS_TEST") != "keep":
+        cv2.setNumThreads(1)
+    return threads
 
 
 def frame_channel(params: SkeletonParams) -> str:
