@@ -308,15 +308,18 @@ def _identity(previous, records, params, tolerance: float = 3.0):
 
     Returns None when no shared frame is ok in both, or the match is worse than ``tolerance`` px.
     """
-    from scipy.optimize import linear_sum_assignment
-
     before = {r[0]: r for r in previous[-3 * OVERLAP:]}
     for record in records[:OVERLAP]:
         old = before.get(record[0])
         if old is None or not all(not w for w in old[3]) or not all(not w for w in record[3]):
             continue
         cost = np.hypot(*(old[2][:, None] - record[2][None]).transpose(2, 0, 1))
-        rows, perm = linear_sum_assignment(cost)
+        if cost.shape == (1, 1):  # one arm: nothing to assign (and SciPy's import is not paid for it)
+            rows, perm = np.zeros(1, np.intp), np.zeros(1, np.intp)
+        else:
+            from scipy.optimize import linear_sum_assignment
+
+            rows, perm = linear_sum_assignment(cost)
         if params.resolved_mode() == "end":
             straight = np.hypot(*(old[1] - record[1])) + cost[0, 0]
             flipped = np.hypot(*(old[1] - record[2][0])) + np.hypot(*(old[2][0] - record[1]))
