@@ -138,3 +138,34 @@ def test_distance_field_is_opencvs_exact_transform():
         a, b = distance_field(mask), _opencv_distance(mask)
         assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
         assert np.array_equal(a, b)
+
+
+def test_argmax_in_disc_compiled_is_numpy():
+    from sss import tracking as tr
+
+    def numpy_version(field, mask, centre_xy, radius):
+        h, w = field.shape
+        x0, y0 = max(int(np.floor(centre_xy[0] - radius)), 0), max(int(np.floor(centre_xy[1] - radius)), 0)
+        x1, y1 = min(int(np.ceil(centre_xy[0] + radius)) + 1, w), min(int(np.ceil(centre_xy[1] + radius)) + 1, h)
+        if x1 <= x0 or y1 <= y0:
+            return None
+        region = mask[y0:y1, x0:x1] & tr.disc((y1 - y0, x1 - x0), (centre_xy[0] - x0, centre_xy[1] - y0), radius)
+        point = tr.argmax_in(field[y0:y1, x0:x1], region)
+        return None if point is None else point + (x0, y0)
+
+    rng = np.random.default_rng(2)
+    for k in range(2000):
+        h, w = rng.integers(1, 30, 2)
+        field = rng.normal(size=(h, w)) * 10
+        if k % 5 == 0:
+            field = np.round(field)  # ties: the first maximum
+        if k % 7 == 0:
+            field[rng.random((h, w)) < 0.1] = np.nan
+        if k % 11 == 0:
+            field[rng.random((h, w)) < 0.5] = -np.inf
+        mask = rng.random((h, w)) < rng.uniform(0, 1)
+        centre = rng.uniform(-8, max(h, w) + 8, 2)
+        radius = float(rng.choice([rng.uniform(0.3, 20), 20.0, 0.5]))
+        a, b = tr.argmax_in_disc(field, mask, centre, radius), numpy_version(field, mask, centre, radius)
+        assert (a is None) == (b is None)
+        assert a is None or np.array_equal(a, b, equal_nan=True)

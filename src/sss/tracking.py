@@ -1,6 +1,7 @@
 """Basal and tip points: the paper's epsilon-neighbourhood rules, arm identity, and automatic start."""
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from .fields import subpixel_peak
@@ -30,9 +31,68 @@ def argmax_in_disc(field: np.ndarray, mask: np.ndarray, centre_xy, radius: float
     x1, y1 = min(int(np.ceil(centre_xy[0] + radius)) + 1, w), min(int(np.ceil(centre_xy[1] + radius)) + 1, h)
     if x1 <= x0 or y1 <= y0:
         return None
+    if field.dtype == np.float64 and mask.dtype == np.bool_ and mask.shape == field.shape:
+        found, x, y = _argmax_in_disc64(field, mask, float(centre_xy[0]), float(centre_xy[1]), float(radius),
+                                        x0, y0, x1, y1)
+        return np.array([x, y]) if found else None
     region = mask[y0:y1, x0:x1] & disc((y1 - y0, x1 - x0), (centre_xy[0] - x0, centre_xy[1] - y0), radius)
     point = argmax_in(field[y0:y1, x0:x1], region)
     return None if point is None else point + (x0, y0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _argmax_in_disc64(field, mask, cx, cy, radius, x0, y0, x1, y1):
+    """:func:`argmax_in_disc` of a float64 ``field``, compiled, the same numbers: (found, x, y).
+    NumPy's rules kept: the first maximum in raster order, the first NaN before any number, the
+    square's first pixel when every value is -inf; the parabola of :func:`subpixel_peak`, with the
+    pixels outside the region NaN."""
+    w, h = x1 - x0, y1 - y0
+    ccx, ccy = cx - x0, cy - y0
+    r2 = radius ** 2
+    any_in = False
+    best, bi = -np.inf, 0
+    for lr in range(h):
+        for lc in range(w):
+            if mask[y0 + lr, x0 + lc] and (lc - ccx) ** 2 + (lr - ccy) ** 2 < r2:
+                v = field[y0 + lr, x0 + lc]
+                if not any_in:
+                    any_in = True
+                if np.isnan(v):
+                    if not np.isnan(best):
+                        best, bi = v, lr * w + lc
+                elif v > best:
+                    best, bi = v, lr * w + lc
+    if not any_in:
+        return False, 0.0, 0.0
+    row, col = bi // w, bi % w
+    centre = _in_disc(field, mask, x0, y0, row, col, ccx, ccy, r2)
+    dx = dy = 0.0
+    if 0 < col < w - 1:
+        dx = _offset(_in_disc(field, mask, x0, y0, row, col - 1, ccx, ccy, r2), centre,
+                     _in_disc(field, mask, x0, y0, row, col + 1, ccx, ccy, r2))
+    if 0 < row < h - 1:
+        dy = _offset(_in_disc(field, mask, x0, y0, row - 1, col, ccx, ccy, r2), centre,
+                     _in_disc(field, mask, x0, y0, row + 1, col, ccx, ccy, r2))
+    return True, (col + dx) + x0, (row + dy) + y0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _in_disc(field, mask, x0, y0, lr, lc, ccx, ccy, r2):
+    """The field at square pixel (lr, lc) when it is in the region, else NaN."""
+    if mask[y0 + lr, x0 + lc] and (lc - ccx) ** 2 + (lr - ccy) ** 2 < r2:
+        return field[y0 + lr, x0 + lc]
+    return np.nan
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _offset(minus, centre, plus):
+    """:func:`sss.fields.subpixel_peak`'s parabola offset along one axis, in float64."""
+    if not (np.isfinite(minus) and np.isfinite(plus)):
+        return 0.0
+    denom = minus - 2 * centre + plus
+    if denom < 0:
+        return min(max(0.5 * (minus - plus) / denom, -0.5), 0.5)
+    return 0.0
 
 
 def basal_max_distance(D, mask, previous_xy, epsilon):
