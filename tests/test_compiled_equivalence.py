@@ -169,3 +169,28 @@ def test_argmax_in_disc_compiled_is_numpy():
         a, b = tr.argmax_in_disc(field, mask, centre, radius), numpy_version(field, mask, centre, radius)
         assert (a is None) == (b is None)
         assert a is None or np.array_equal(a, b, equal_nan=True)
+
+
+def test_body_mask_flood_fill_is_labelling(monkeypatch):
+    import cv2
+
+    from sss.segment import body
+
+    rng = np.random.default_rng(4)
+    cases = []
+    for k in range(600):
+        h, w = (int(v) for v in rng.integers(3, 60, 2))
+        blur = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), float(rng.uniform(0.5, 3)))
+        fg = (blur > rng.uniform(0.45, 0.6)).astype(np.uint8) * 255
+        origin = (int(rng.integers(0, 50)), int(rng.integers(0, 50)))
+        frame = (h + origin[1] + int(rng.integers(0, 5)), w + origin[0] + int(rng.integers(0, 5)))
+        seed = (origin[0] + rng.uniform(-3, w + 3), origin[1] + rng.uniform(-3, h + 3))
+        cases.append((fg, seed, dict(min_area=int(rng.choice([1, 20, 50])), origin=origin, frame_shape=frame)))
+    fast = [body.body_mask(fg, seed, **kw) for fg, seed, kw in cases]
+    monkeypatch.setattr(body, "_seed_component", lambda *a: None)
+    for (fg, seed, kw), a in zip(cases, fast):
+        b = body.body_mask(fg, seed, **kw)
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert np.array_equal(a.mask, b.mask) and a.box == b.box and a.area == b.area
+            assert (a.largest_hole, a.touches_border, a.self_contact) == (b.largest_hole, b.touches_border, b.self_contact)

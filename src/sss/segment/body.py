@@ -49,6 +49,50 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     """
     ox, oy = origin
     H, W = frame_shape or fg.shape
+    # 8-connected components, then 4-connected parts (the fast-marching stencil cannot cross a
+    # diagonal-only link; see _four_connected)
+    found = _seed_component(fg, seed_xy, origin, min_area) or _labelled_component(fg, seed_xy, origin, min_area)
+    if found is None:
+        return None
+    x, y, w, h, inside = found  # the component's box (frame px) and its pixels in that box
+    touches = x == 0 or y == 0 or x + w == W or y + h == H
+    x0, y0 = max(x - margin, 0), max(y - margin, 0)
+    x1, y1 = min(x + w + margin, W), min(y + h + margin, H)
+    component = np.zeros((y1 - y0, x1 - x0), bool)
+    component[y - y0:y - y0 + h, x - x0:x - x0 + w] = inside
+    seed_in_box = None if seed_xy is None else (seed_xy[0] - x0, seed_xy[1] - y0)
+    component = _four_connected(component, seed_in_box)
+    filled = fill_holes(component)
+    area = int(np.count_nonzero(filled))
+    hole = _largest_hole(filled & ~component)
+    contact = False
+    if hole > hole_fraction * area:
+        half_width = cv2.distanceTransform(component.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max()
+        contact = hole > 4 * float(half_width) ** 2
+    return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact)
+
+
+def _seed_component(fg, seed_xy, origin, min_area):
+    """The 8-connected component of ``fg`` under the seed, by a flood fill from it (its own pixels
+    visited, not the window's): (x, y, w, h, bool pixels in that box), or None when the seed is not
+    on the foreground or its component is a speck (then :func:`_labelled_component` decides)."""
+    if seed_xy is None:
+        return None
+    ox, oy = origin
+    x, y = int(round(seed_xy[0] - ox)), int(round(seed_xy[1] - oy))  # as _label_near rounds
+    if not (0 <= x < fg.shape[1] and 0 <= y < fg.shape[0]) or not fg[y, x]:
+        return None
+    filled = np.zeros((fg.shape[0] + 2, fg.shape[1] + 2), np.uint8)
+    area, _, _, (bx, by, bw, bh) = cv2.floodFill(fg, filled, (x, y), 255, 0, 0,
+                                                 8 | cv2.FLOODFILL_MASK_ONLY | (1 << 8))
+    if area < min_area:
+        return None
+    return bx + ox, by + oy, bw, bh, filled[1 + by:1 + by + bh, 1 + bx:1 + bx + bw].view(bool)
+
+
+def _labelled_component(fg, seed_xy, origin, min_area):
+    """:func:`_seed_component` by labelling every component: the one near the seed, else the largest."""
+    ox, oy = origin
     # only the box of the foreground's pixels is labelled: the same components, in the same (raster)
     # order, at a fraction of the cost when the foreground is a small part of the window
     # (grown by the seed's search radius, so that a seed next to the foreground finds it as before,
@@ -60,8 +104,6 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     cx1, cy1 = min(bx + bw + 4, fg.shape[1]), min(by + bh + 4, fg.shape[0])
     if cx1 - cx0 < fg.shape[1] or cy1 - cy0 < fg.shape[0]:
         fg, ox, oy = fg[cy0:cy1, cx0:cx1], ox + cx0, oy + cy0
-    # 8-connected components, then 4-connected parts (the fast-marching stencil cannot cross a
-    # diagonal-only link; see _four_connected)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
     if n <= 1:
         return None
@@ -75,25 +117,8 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
         label = 1 + int(np.argmax(areas))
         if areas[label - 1] < min_area:
             return None
-    x, y, w, h = stats[label, :4]
-    x, y = x + ox, y + oy
-    touches = x == 0 or y == 0 or x + w == W or y + h == H
-    x0, y0 = max(x - margin, 0), max(y - margin, 0)
-    x1, y1 = min(x + w + margin, W), min(y + h + margin, H)
-    window = labels[max(y0 - oy, 0):y1 - oy, max(x0 - ox, 0):x1 - ox] == label
-    component = np.zeros((y1 - y0, x1 - x0), bool)
-    component[max(oy - y0, 0):max(oy - y0, 0) + window.shape[0],
-              max(ox - x0, 0):max(ox - x0, 0) + window.shape[1]] = window
-    seed_in_box = None if seed_xy is None else (seed_xy[0] - x0, seed_xy[1] - y0)
-    component = _four_connected(component, seed_in_box)
-    filled = fill_holes(component)
-    area = int(np.count_nonzero(filled))
-    hole = _largest_hole(filled & ~component)
-    contact = False
-    if hole > hole_fraction * area:
-        half_width = cv2.distanceTransform(component.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max()
-        contact = hole > 4 * float(half_width) ** 2
-    return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact)
+    x, y, w, h = (int(v) for v in stats[label, :4])
+    return x + ox, y + oy, w, h, labels[y:y + h, x:x + w] == label
 
 
 def _four_connected(component: np.ndarray, seed_xy=None) -> np.ndarray:
