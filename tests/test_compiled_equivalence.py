@@ -194,3 +194,18 @@ def test_body_mask_flood_fill_is_labelling(monkeypatch):
         if a is not None:
             assert np.array_equal(a.mask, b.mask) and a.box == b.box and a.area == b.area
             assert (a.largest_hole, a.touches_border, a.self_contact) == (b.largest_hole, b.touches_border, b.self_contact)
+
+
+def test_keep_connected_flood_fill_is_labelling():
+    import cv2
+
+    from sss.segment import levels
+
+    rng = np.random.default_rng(7)
+    for k in range(600):
+        h, w = (int(v) for v in rng.integers(1, 60, 2))
+        blur = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), float(rng.uniform(0.3, 3)))
+        candidates = blur > rng.uniform(0.4, 0.6) if k % 2 else rng.random((h, w)) < rng.uniform(0.2, 0.8)
+        seeds = rng.random((h, w)) < rng.choice([0.0, 0.001, 0.01, 0.1, 0.5])
+        a, b = levels.keep_connected(candidates, seeds), levels._keep_connected_labelled(candidates, seeds)
+        assert a.dtype == b.dtype == np.uint8 and np.array_equal(a, b)

@@ -56,13 +56,40 @@ def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, sc
     return cv2.resize(background, (w, h), interpolation=cv2.INTER_LINEAR)
 
 
+#: keep_connected: regions flood-filled one by one, up to this many (more: every region labelled)
+FLOOD_REGIONS = 6
+
+
 def keep_connected(candidates: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-    """uint8 0/255: the 4-connected regions of bool ``candidates`` that hold a pixel of bool ``seeds``."""
+    """uint8 0/255: the 4-connected regions of bool ``candidates`` that hold a pixel of bool ``seeds``.
+
+    Each such region is flood-filled from its first seed pixel (the pixels of the regions kept are
+    visited, not the whole image): the usual case is one body. With more than FLOOD_REGIONS of them
+    every region is labelled instead; the same mask either way."""
+    if candidates.ndim == 2 and candidates.size and candidates.dtype == np.bool_ and seeds.dtype == np.bool_:
+        h, w = candidates.shape
+        image = np.ascontiguousarray(candidates).view(np.uint8)
+        left = np.ascontiguousarray(seeds & candidates)
+        filled = np.zeros((h + 2, w + 2), np.uint8)
+        inner = filled[1:-1, 1:-1]
+        for _ in range(FLOOD_REGIONS + 1):
+            first = int(np.argmax(left))
+            if not left.flat[first]:
+                return np.ascontiguousarray(inner)
+            cv2.floodFill(image, filled, (first % w, first // w), 1, 0, 0, 4 | cv2.FLOODFILL_MASK_ONLY | (255 << 8))
+            left &= inner == 0
+    return _keep_connected_labelled(candidates, seeds)
+
+
+def _keep_connected_labelled(candidates: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """:func:`keep_connected` by labelling every region."""
     n, labels = cv2.connectedComponents(candidates.view(np.uint8), connectivity=4)
     if n <= 1 or not seeds.any():
         return np.zeros(candidates.shape, np.uint8)
     kept = np.unique(labels[seeds & candidates])
     kept = kept[kept > 0]
+    if not len(kept):
+        return np.zeros(candidates.shape, np.uint8)
     if len(kept) <= 4:  # the usual case: one body; comparisons are cheaper than a lookup table
         out = cv2.compare(labels, int(kept[0]), cv2.CMP_EQ)
         for label in kept[1:]:
