@@ -278,8 +278,6 @@ def _extend_compiled(T, mask, band, last, new_idx, new_val):
     # each ring: the outside pixels still -inf next to a pixel set by the last ring take the largest
     # of their 8 neighbours (cv2.dilate, 3x3) plus one, all read before any of the ring is written
     seen = np.zeros((h, w), np.bool_)
-    new_idx = np.empty(h * w, np.int64)
-    new_val = np.empty(h * w)
     for k in range(band):
         n_new = 0
         for q in range(n_last):
