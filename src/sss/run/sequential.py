@@ -3,7 +3,6 @@ through one :class:`sss.track.Tracker`, each frame's record written as it comes,
 computed kept when a run stops part-way."""
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -101,8 +100,7 @@ def one_opencv_thread() -> int:
     frame's arrays are small, the decoding thread and the other chunks' processes have the other
     cores, and OpenCV's pool on top of them only adds hand-offs. The same numbers either way."""
     threads = cv2.getNumThreads()
-    if os.environ.get("SSS_CV_THREADS_TEST") != "keep":
-        cv2.setNumThreads(1)
+    cv2.setNumThreads(1)
     return threads
 
 
