@@ -209,3 +209,22 @@ def test_keep_connected_flood_fill_is_labelling():
         seeds = rng.random((h, w)) < rng.choice([0.0, 0.001, 0.01, 0.1, 0.5])
         a, b = levels.keep_connected(candidates, seeds), levels._keep_connected_labelled(candidates, seeds)
         assert a.dtype == b.dtype == np.uint8 and np.array_equal(a, b)
+
+
+def test_local_background_in_one_pass_is_two():
+    import cv2
+
+    from sss.segment.levels import local_background
+
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        h, w = (int(v) for v in rng.integers(32, 300, 2))
+        image = (rng.random((h, w)) * 255).astype(np.float32)
+        exclude = rng.random((h, w)) < 0.1
+        keep = (~exclude).astype(np.float32)
+        small = (max(w // 4, 1), max(h // 4, 1))
+        weight = cv2.GaussianBlur(cv2.resize(keep, small, interpolation=cv2.INTER_AREA), (0, 0), 4.0)
+        values = cv2.GaussianBlur(cv2.resize(image * keep, small, interpolation=cv2.INTER_AREA), (0, 0), 4.0)
+        expected = cv2.resize(np.where(weight > 1e-3, values / np.maximum(weight, 1e-3), 7.0).astype(np.float32),
+                              (w, h), interpolation=cv2.INTER_LINEAR)
+        assert np.array_equal(local_background(image, exclude, 7.0), expected)

@@ -50,8 +50,13 @@ def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, sc
     f = 4 if min(h, w) >= 32 else 1
     small = (max(w // f, 1), max(h // f, 1))
     keep = (~exclude).astype(np.float32)
-    weight = cv2.GaussianBlur(cv2.resize(keep, small, interpolation=cv2.INTER_AREA), (0, 0), scale / f)
-    values = cv2.GaussianBlur(cv2.resize(image * keep, small, interpolation=cv2.INTER_AREA), (0, 0), scale / f)
+    if f > 1 and (w % f or h % f) and image.dtype == np.float32:  # OpenCV's general area resampling: both images in one pass (same numbers)
+        weight, values = cv2.split(cv2.resize(cv2.merge((keep, image * keep)), small, interpolation=cv2.INTER_AREA))
+    else:  # its fast path for a whole factor, faster one image at a time
+        weight = cv2.resize(keep, small, interpolation=cv2.INTER_AREA)
+        values = cv2.resize(image * keep, small, interpolation=cv2.INTER_AREA)
+    weight = cv2.GaussianBlur(weight, (0, 0), scale / f)
+    values = cv2.GaussianBlur(values, (0, 0), scale / f)
     background = np.where(weight > 1e-3, values / np.maximum(weight, 1e-3), fallback).astype(np.float32)
     return cv2.resize(background, (w, h), interpolation=cv2.INTER_LINEAR)
 
