@@ -50,7 +50,8 @@ def local_background(image: np.ndarray, exclude: np.ndarray, fallback: float, sc
     f = 4 if min(h, w) >= 32 else 1
     small = (max(w // f, 1), max(h // f, 1))
     keep = (~exclude).astype(np.float32)
-    if f > 1 and (w % f or h % f) and image.dtype == np.float32:  # OpenCV's general area resampling: both images in one pass (same numbers)
+    if f > 1 and (w % f or h % f) and image.dtype == np.float32:
+        # OpenCV's general area resampling: both images in one pass (the same numbers)
         weight, values = cv2.split(cv2.resize(cv2.merge((keep, image * keep)), small, interpolation=cv2.INTER_AREA))
     else:  # its fast path for a whole factor, faster one image at a time
         weight = cv2.resize(keep, small, interpolation=cv2.INTER_AREA)
