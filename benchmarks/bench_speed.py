@@ -20,8 +20,8 @@ and where the time goes per frame.
 5. The per-frame breakdown: in-process, frames decoded one by one (no prefetch thread), every stage
    wrapped with ``time.perf_counter`` (decode, segmentation, distance field, basal point, travel
    time with scikit-fmm's solver inside it, outside extension, tips, backtracking, tip refinement,
-   curve, the rest of the tracker, the output writer), frame 0 (automatic start) left out; then the
-   top functions of a cProfile run.
+   curve, the rest of the tracker, the output writer), frame 0 (automatic start) left out, OpenCV on
+   one thread as in the command's tracking loop; then the top functions of a cProfile run.
 
     python benchmarks/bench_speed.py [--workdir /tmp/sss_bench_speed] [--repeat 2] [--pinned]
         [--previous REF] [--write-docs]
@@ -188,8 +188,18 @@ def layout():
                                segmenter=sk, curve_owner=sk.Tracker, curve_name="_curve", resample_owner=sk)
 
 
+def one_opencv_thread():
+    """OpenCV on one thread, as the command's tracking loop runs it (releases before that: unchanged)."""
+    try:
+        from sss.run.sequential import one_opencv_thread as one
+    except ImportError:
+        return
+    one()
+
+
 def stage_breakdown(video: Path, arms: int, frames: int):
     """Mean ms per frame of each stage (frame 0 left out) and a cProfile summary."""
+    one_opencv_thread()
     import sss.backtrack as bt
     import sss.fields as fields
     from sss.io.video import open_frames
