@@ -17,6 +17,7 @@ from ..segment.choose import (
     DECISION_WINDOW,
     choose,
     chooses,
+    decided,
     frame_evidence,
     matched,
 )
@@ -36,7 +37,8 @@ def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonPa
     """(params with ``threshold: auto`` resolved, notes for the written params, the background model
     blurred as the chosen params blur) by the rule of :mod:`sss.segment.choose`, on the first
     DECISION_FRAMES frames with a body among every DECISION_STEP-th of the first DECISION_WINDOW
-    frames of the range (frames that do not decode are skipped). Other thresholds are returned as
+    frames of the range (frames that do not decode are skipped; it stops as soon as the frames left
+    could not change the outcome). Other thresholds are returned as
     they are, with no notes. The choice is logged and recorded with its evidence under
     ``segmentation`` (and ``threshold_requested: auto``)."""
     if not chooses(params):
@@ -45,7 +47,9 @@ def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonPa
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     evidence = []
     for k, (index, frame) in enumerate(frames.with_damaged()):
-        if k >= DECISION_WINDOW or len(evidence) >= DECISION_FRAMES:
+        left = min(DECISION_FRAMES - len(evidence), len(range(-(-k // DECISION_STEP) * DECISION_STEP,
+                                                              DECISION_WINDOW, DECISION_STEP)))
+        if k >= DECISION_WINDOW or decided(evidence, left):
             break
         if k % DECISION_STEP or frame is None:
             continue

@@ -117,11 +117,22 @@ def matched(background, params):
     return background.for_presmooth(params.presmooth) if hasattr(background, "for_presmooth") else background
 
 
+def _chosen(missing: int, frames: int) -> str:
+    """The candidate the rule takes when the sensitive mask misses body on ``missing`` of ``frames``."""
+    return "adaptive" if missing and missing >= max(min(2, frames), MIN_MISSING * frames) else "hysteresis"
+
+
+def decided(evidence: list[Evidence], more: int) -> bool:
+    """Whether ``more`` further decision frames could not change the choice on ``evidence`` (so the
+    decision stops early with the same outcome: a clear case needs 5 or 6 frames, not 8)."""
+    missing, frames = sum(e.misses_body for e in evidence), len(evidence)
+    outcomes = {_chosen(missing + x, frames + r) for r in range(more + 1) for x in range(r + 1)}
+    return len(outcomes) == 1
+
+
 def choose(params, evidence: list[Evidence]) -> tuple:
     """(the chosen SkeletonParams, a record of the choice and its evidence for ``params``)."""
-    missing = sum(e.misses_body for e in evidence)
-    name = "adaptive" if missing and missing >= max(min(2, len(evidence)), MIN_MISSING * len(evidence)) \
-        else "hysteresis"
+    name = _chosen(sum(e.misses_body for e in evidence), len(evidence))
     record = {"chosen": name, "frames": [e.frame for e in evidence],
               "evidence": [e.summary() for e in evidence],
               "rule": "sensitive mask contains the strict one and continues the body beyond an end by more than "

@@ -1,0 +1,38 @@
+"""The rule of ``threshold: auto`` (sss.segment.choose): which candidate it takes from the decision
+frames' evidence, and that stopping early once the frames left cannot change the outcome gives the
+outcome of all frames, for every sequence of evidence."""
+from itertools import product
+
+import pytest
+
+from sss.params import SkeletonParams
+from sss.segment.choose import DECISION_FRAMES, Evidence, choose, decided
+
+
+def evidence(misses) -> list[Evidence]:
+    return [Evidence(5 * k, 100.0, 30.0 if m else 0.0, 1.0, 3.0 if m else 0.0, m) for k, m in enumerate(misses)]
+
+
+@pytest.mark.parametrize("misses, expected", [
+    ([], "hysteresis"), ([True], "adaptive"), ([True, False], "hysteresis"), ([True, True], "adaptive"),
+    ([True] + [False] * 7, "hysteresis"),
+    ([True, True] + [False] * 6, "hysteresis"), ([True] * 4 + [False] * 4, "adaptive"),
+])
+def test_the_sensitive_candidate_needs_half_the_frames_and_two(misses, expected):
+    assert choose(SkeletonParams(), evidence(misses))[1]["chosen"] == expected
+
+
+def test_stopping_early_gives_the_outcome_of_every_frame():
+    params = SkeletonParams()
+    stopped_early = 0
+    for n in range(DECISION_FRAMES + 1):
+        for misses in product([False, True], repeat=n):
+            full = choose(params, evidence(misses))[1]["chosen"]
+            for k in range(n + 1):           # the loop of sss.run.choice.resolve: stop when decided
+                if decided(evidence(misses[:k]), n - k):
+                    assert choose(params, evidence(misses[:k]))[1]["chosen"] == full, misses
+                    stopped_early += k < n
+                    break
+    assert stopped_early > 100   # it does stop early on clear cases (e.g. 5 frames without a miss of 8)
+    assert decided(evidence([False] * 5), 3) and not decided(evidence([False] * 4), 4)
+    assert decided(evidence([True] * 4), 4) and not decided(evidence([True] * 3), 5)
