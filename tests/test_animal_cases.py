@@ -124,3 +124,18 @@ def test_an_animals_review_offers_fixes_that_name_it(swimmers, tmp_path):
     contact = table[table.kind == "contact"]
     assert len(contact) == 1 and contact.fix.iloc[0].startswith("{drop: [") and contact.fix.iloc[0].endswith("animal: 2}")
     assert "restart" not in " ".join(table.fix) + " ".join(table.alternative)
+
+
+def test_a_run_whose_counted_animals_do_not_fit_the_corrections_is_kept_uncorrected(swimmers, tmp_path):
+    from sss.errors import InputError
+    from sss.run import skeletonize_corrected
+    from sss.track.corrections import load_corrections
+
+    work, meta, _, _ = swimmers
+    fixes = load_corrections([{"drop": [3, 5], "animal": 4}], origin="fixes.yaml")
+    params = SkeletonParams(animals="auto", frames=(0, 20))
+    with pytest.raises(InputError, match="animal: 4: this run has 3 animal"):
+        skeletonize_corrected(work / "data" / meta["video"], tmp_path, params, fixes, progress=False)
+    kept = load_animals(tmp_path / "skeleton.npz")
+    assert kept["points"].shape[:2] == (20, 3) and "corrections" not in kept["params"]
+    assert (tmp_path / "frames.csv").exists() and not list(tmp_path.glob("animals-*"))

@@ -73,17 +73,25 @@ def skeletonize_corrected(source, outdir, params: SkeletonParams | None, correct
 
 def _skeletonize_animals_corrected(source, outdir, params, corrections: Corrections, progress, preview) -> Path:
     """A run of several animals, then each animal's flips and drops applied (they name their animal;
-    a restart cannot, the animals being tracked together)."""
+    a restart cannot, the animals being tracked together). If the run stops part-way or the entries do
+    not fit the animals it counted (``auto``), what it computed is kept in ``outdir``, uncorrected."""
     if isinstance(params.animals, int):
         corrections.check_animals(params.animals)
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix="animals-", dir=outdir))
     try:
-        skeletonize_video(source, work, params, progress=progress, preview=preview)
-        path = write_animals_corrected(work, outdir, corrections)
-        if preview and (work / "preview.png").exists():
-            shutil.move(work / "preview.png", outdir / "preview.png")
+        try:
+            skeletonize_video(source, work, params, progress=progress, preview=preview)
+            path = write_animals_corrected(work, outdir, corrections)
+        except BaseException:
+            for name in ("skeleton.npz", "frames.csv"):
+                if (work / name).exists():
+                    shutil.move(work / name, outdir / name)
+            raise
+        finally:
+            if (work / "preview.png").exists():
+                shutil.move(work / "preview.png", outdir / "preview.png")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return path
