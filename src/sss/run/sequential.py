@@ -18,7 +18,7 @@ from ..params import SkeletonParams
 from ..segment import MedianBackground, Mog2Background
 from ..segment.background import OFFSET
 from ..track import Tracker
-from .temporal import temporal_background
+from .temporal import sample_frames, temporal_background
 
 #: frames a median or MOG2 background is made from
 BACKGROUND_SAMPLE = 50
@@ -145,23 +145,10 @@ def background_model(params: SkeletonParams, source):
     match = {"presmooth": params.presmooth, "offset": OFFSET if params.threshold in NOISE_THRESHOLDS else 0}
     if params.background not in ("median", "mog2"):
         return MedianBackground.from_file(params.background, frames.shape, **match)
-    count = min(len(frames), 10**6)
-    picks = np.unique(np.linspace(frames.start, frames.start + count - 1, BACKGROUND_SAMPLE).astype(int))
-    sample = [gray for pick in picks for gray in _decoded(source, params, pick)]
-    if len(sample) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
-        step = max(1, count // BACKGROUND_SAMPLE)
-        sample = [gray for k, (_, gray) in enumerate(frames) if k % step == 0][:BACKGROUND_SAMPLE]
+    sample = sample_frames(source, params, BACKGROUND_SAMPLE, params.frames)
     if not sample:
         raise InputError(f"no frame of {source} decodes, so no {params.background} background can be made")
     return MedianBackground(sample, **match) if params.background == "median" else Mog2Background(sample)
-
-
-def _decoded(source, params, index) -> list:
-    """[frame ``index``] when it decodes, else []."""
-    try:
-        return [gray for _, gray in open_frames(source, params.roi, (index, index + 1), params.channel)]
-    except InputError:
-        return []
 
 
 def prefetch(iterable, depth: int = 8):

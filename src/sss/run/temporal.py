@@ -1,17 +1,13 @@
-"""The temporal background of a run (``background: temporal``): the floor seen through the animals,
-made from frames spread over the video (:class:`sss.segment.background.TemporalBackground`).
+"""The frames a background model is made from, and the temporal background of a run
+(``background: temporal``): the floor seen through the animals, made from frames spread over the
+whole recording (:class:`sss.segment.background.TemporalBackground`).
 
-Memory stays bounded: TEMPORAL_SAMPLE frames are read (each on its own, so a cut file gives the
-frames it holds), never the whole video. A video of fewer than MIN_FRAMES frames (a single image, a
-short clip) has no temporal background: the floor cannot be told from a resting animal there.
-It is asked for explicitly (``background: temporal``); ``threshold: auto`` does not choose it.
-Tried as an automatic step on branch ``tails`` (subtract the floor when the rule chose the sensitive
-candidate, the floor lowers the noise at 2 px blur to a third, and the strict mask is kept): on the
-dish with ``--animals 3`` 13 of the 15 reference frames were right (4 with the default) at 89.8 %
-ok (94.6 %), but on the short excerpts of tests/test_real_references.py the adaptive threshold on
-the clean, subtracted frames grows a halo on a first frame (low_contrast) and overshoots the tail
-end by 10-25 px on some ok frames of the free larva and the dish (frames that the default gets
-right), so it is not the default.
+Memory stays bounded: a sample of frames is read (each on its own, so a cut file gives the frames it
+holds), never the whole video. A video of fewer than MIN_FRAMES frames (a single image, a short clip)
+has no temporal background: the floor cannot be told from a resting animal there. It is asked for
+explicitly; ``threshold: auto`` does not choose it (on the dish it put 13 of 15 tail ends right, but
+on the free larva and short excerpts the adaptive threshold on the subtracted frames overshoots tail
+ends the default gets right; README, the exceptions to the defaults).
 """
 from __future__ import annotations
 
@@ -28,11 +24,12 @@ TEMPORAL_SAMPLE, TEMPORAL_BYTES = 60, 64 * 2**20
 MIN_FRAMES = 10
 
 
-def sample_frames(source, params, count: int | None = None) -> list[np.ndarray]:
-    """Up to ``count`` grey frames (default TEMPORAL_SAMPLE, fewer for frames so large that they would
-    hold more than TEMPORAL_BYTES) spread evenly over the whole recording, those that decode. The
-    floor is the recording's, not the range's: an excerpt (``params.frames``) sees the same floor."""
-    frames = open_frames(source, params.roi, None, params.channel)
+def sample_frames(source, params, count: int | None = None, frame_range=None) -> list[np.ndarray]:
+    """Up to ``count`` grey frames spread evenly over ``frame_range`` (None: the whole recording),
+    those that decode: when a cut or damaged file holds fewer frames than its container says, every
+    k-th of the frames it does hold. ``count`` None: TEMPORAL_SAMPLE, fewer for frames so large that
+    they would hold more than TEMPORAL_BYTES."""
+    frames = open_frames(source, params.roi, frame_range, params.channel)
     if count is None:
         count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
     n = min(len(frames), 10**6)
@@ -51,8 +48,9 @@ def sample_frames(source, params, count: int | None = None) -> list[np.ndarray]:
 
 def temporal_background(params, source, polarity: str | None = None) -> TemporalBackground:
     """The temporal background of ``source`` for ``params`` (its presmooth; the body's polarity from
-    ``polarity``, else ``params.polarity``, else the first frame's). An InputError when the video
-    has fewer than MIN_FRAMES frames that decode."""
+    ``polarity``, else ``params.polarity``, else the first frame's), from the whole recording, so an
+    excerpt (``params.frames``) sees the same floor. An InputError when the video has fewer than
+    MIN_FRAMES frames that decode."""
     frames = sample_frames(source, params)
     if len(frames) < MIN_FRAMES:
         raise InputError(f"a temporal background needs at least {MIN_FRAMES} frames that decode; {source} has "
