@@ -135,6 +135,8 @@ $defs:
                 description: "animals in the frame (each with `arms` curves), or auto (counted on the first frames); the workflow takes 1 so far (several: sss skeletonize --animals)"}
       arena: {type: string, enum: [auto, find, none],
               description: "the dish, wells or tank: auto (found for several animals), find (always), none"}
+      faint_ends: {type: string,
+                   description: "the tail's faint end traced against the floor: auto (when threshold auto finds faint body), floor (always), off, or an image of the empty floor"}
 
   memory:
     type: object

@@ -179,6 +179,10 @@ def add_skeleton_options(parser) -> None:
                     help="number of animals (each with --arms curves), or auto: counted on the first frames (default 1)")
     sk.add_argument("--arena", choices=["auto", "find", "none"],
                     help="the dish, wells or tank the animals live in: auto (found for several animals), find, none")
+    sk.add_argument("--faint-ends", metavar="auto|floor|off|IMAGE",
+                    help="continue the tail along its faint end, traced against the floor seen through the animals: "
+                         "auto (when --threshold auto finds faint body; default), floor (always), off, or an image "
+                         "of the empty floor")
 
 
 def skeleton_params(args):
@@ -198,6 +202,7 @@ def skeleton_params(args):
         "smooth_ends": args.smooth_ends, "n_points": args.n_points, "epsilon": args.epsilon,
         "frames": args.frames, "roi": tuple(args.roi) if args.roi else None, "channel": args.channel,
         "animals": getattr(args, "animals", None), "arena": getattr(args, "arena", None),
+        "faint_ends": getattr(args, "faint_ends", None),
     }
     return SkeletonParams.from_dict({k: v for k, v in given.items() if v is not None})
 

@@ -24,6 +24,9 @@ THRESHOLDS = ("auto",) + METHODS
 #: where the animals may be: found when there are several ("auto"), always, or never
 ARENAS = ("auto", "find", "none")
 
+#: how the tip's faint end is traced besides against a floor image file (:mod:`sss.track.faint_end`)
+FAINT_ENDS = ("auto", "floor", "off")
+
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
 
@@ -97,6 +100,10 @@ class SkeletonParams:
     arena : "auto" (found in the frames when there are several animals, none for one), "find"
         (always found) or "none"; everything outside the arena is never body, and a plate's wells (or
         several ``include`` regions) hold one animal each (:mod:`sss.segment.arena`).
+    faint_ends : the tip end (mode "end": a fish's tail) continued along its faint end, traced against
+        the floor seen through the animals (:mod:`sss.track.faint_end`): "auto" (when ``threshold:
+        auto`` finds faint body beyond the strict mask, in a video of 10 frames or more), "floor"
+        (always: the video's temporal floor), "off", or the path of an image of the empty floor.
     """
 
     arms: int = 1
@@ -139,6 +146,7 @@ class SkeletonParams:
     refine_ends: bool = True
     animals: int | str = 1
     arena: str = "auto"
+    faint_ends: str = "auto"
 
     def __post_init__(self):
         self.validate()
@@ -155,6 +163,9 @@ class SkeletonParams:
         need(self.background in ("none", "median", "mog2", "temporal") or (isinstance(self.background, str) and
              Path(self.background).suffix.lower() in IMAGE_SUFFIXES), "background",
              "must be none, median, mog2, temporal or the path of a background image (png, tif, jpg, bmp)")
+        need(self.faint_ends in FAINT_ENDS or (isinstance(self.faint_ends, str) and
+             Path(self.faint_ends).suffix.lower() in IMAGE_SUFFIXES), "faint_ends",
+             f"must be {', '.join(FAINT_ENDS)} or the path of an image of the empty floor (png, tif, jpg, bmp)")
         need(self.threshold in THRESHOLDS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
              "threshold", f"must be {', '.join(repr(m) for m in THRESHOLDS)} or a grey level in [0, 255]")
         # bounds: beyond them the method is meaningless or the numbers overflow (exp(alpha D))

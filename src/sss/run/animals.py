@@ -23,6 +23,7 @@ from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
 from .choice import resolve
 from .sequential import frame_channel, prefetch
+from .temporal import resolve_faint_ends
 
 #: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
 ARENA_FRAMES, COUNT_FRAMES = 9, 5
@@ -74,7 +75,7 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
     arena = find_run_arena(params, source, frames)
     # threshold auto: decided on the bodies inside the arena (its rim and the dark outside are no body)
     chosen, notes, background = resolve(source, within_arena(params, arena), background)
-    params = replace(chosen, include=params.include)
+    params, notes = resolve_faint_ends(source, replace(chosen, include=params.include), notes, outdir)
     count = params.animals if params.animals != "auto" else \
         count_animals(first_frames(source, params, frames), params, arena, background)
     tracker = AnimalTracker(params, arena, count, background)

@@ -10,6 +10,7 @@ from ..params import SkeletonParams
 from .choice import resolve
 from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
+from .temporal import resolve_faint_ends
 
 
 def skeletonize_video(source, outdir, params: SkeletonParams | None = None, progress: bool = True,
@@ -36,6 +37,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         from .animals import track_animals
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
     params, notes, background = resolve(source, params, background)
+    params, notes = resolve_faint_ends(source, params, notes, outdir)
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
         return track_range(source, params, frames.start, frames.stop, outdir, background,

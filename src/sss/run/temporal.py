@@ -1,6 +1,7 @@
 """The frames a background model is made from, and the temporal background of a run
 (``background: temporal``): the floor seen through the animals, made from frames spread over the
-whole recording (:class:`sss.segment.background.TemporalBackground`).
+whole recording (:class:`sss.segment.background.TemporalBackground`). The same floor is what a
+faint tail tip is traced against (``faint_ends``, :func:`resolve_faint_ends`).
 
 Memory stays bounded: a sample of frames is read (each on its own, so a cut file gives the frames it
 holds), never the whole video. A video of fewer than MIN_FRAMES frames (a single image, a short clip)
@@ -11,6 +12,12 @@ ends the default gets right; README, the exceptions to the defaults).
 """
 from __future__ import annotations
 
+import logging
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
 import numpy as np
 
 from ..errors import InputError
@@ -22,6 +29,10 @@ from ..segment.threshold import auto_polarity
 TEMPORAL_SAMPLE, TEMPORAL_BYTES = 60, 64 * 2**20
 #: fewer frames than this: no temporal background
 MIN_FRAMES = 10
+#: the floor image written beside the skeleton when a faint end is traced against it
+FLOOR_FILE = "floor.png"
+
+log = logging.getLogger("sss")
 
 
 def sample_frames(source, params, count: int | None = None, frame_range=None) -> list[np.ndarray]:
@@ -59,3 +70,34 @@ def temporal_background(params, source, polarity: str | None = None) -> Temporal
     if polarity not in ("dark", "bright"):
         polarity = auto_polarity(frames[0], None, "hysteresis")
     return TemporalBackground(frames, polarity, params.presmooth)
+
+
+def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
+    """(params with ``faint_ends`` resolved to a floor image's path or "off", ``notes`` with a record).
+
+    "auto" traces the faint end when the automatic segmentation found faint body beyond the strict
+    mask (``threshold: auto`` chose the sensitive candidate: a larva's transparent tail) in a video
+    of MIN_FRAMES frames or more, for a body with one end-to-end curve; "floor" always (an
+    InputError when the video is too short). The floor, the temporal background of the whole
+    recording, is written to ``outdir``/FLOOR_FILE."""
+    wanted = params.faint_ends
+    if wanted not in ("auto", "floor"):
+        return params, notes
+    chosen = notes.get("segmentation", {}).get("chosen")
+    if wanted == "auto" and (chosen != "adaptive" or params.arms != 1 or params.resolved_mode() != "end"):
+        return replace(params, faint_ends="off"), notes
+    tick = time.perf_counter()
+    try:
+        floor = temporal_background(replace(params, presmooth=0.0), source)
+    except InputError as error:  # too short a video
+        if wanted == "floor":
+            raise InputError(f"faint_ends: floor: {error}; or give an image of the empty floor") from None
+        return replace(params, faint_ends="off"), notes
+    path = Path(outdir) / FLOOR_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), np.clip(floor.raw, 0, 255).astype(np.uint8)):
+        raise InputError(f"cannot write {path}")
+    seconds = round(time.perf_counter() - tick, 3)
+    log.info("faint ends: traced against the floor seen through the animals (%s), %.2f s", path, seconds)
+    return replace(params, faint_ends=str(path.resolve())), \
+        {**notes, "faint_ends_requested": wanted, "faint_ends_seconds": seconds}

@@ -16,7 +16,7 @@ animal holds; a body is never taken from another animal.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -25,6 +25,7 @@ from ..errors import InputError
 from ..segment.choose import candidates, chooses
 from ..segment.regions import region_mask
 from ..segment.windows import Body, WindowSegmenter, body_of, find_bodies, masks_touch
+from .faint_end import FaintFloor
 from .result import FrameResult, flagged_result
 from .tracker import Tracker
 
@@ -81,6 +82,7 @@ class AnimalTracker:
         single = {**asdict(params), "animals": 1, "arena": "none", "include": None, "exclude": None,
                   "presmooth": params.presmooth if colour else 0.0}
         self.single = type(params).from_dict(single)
+        self.floor = FaintFloor.of(params.faint_ends, params.presmooth)  # one for all, for frames blurred so
         self.wells = len(arena.regions) > 1
         if self.wells and count != len(arena.regions):
             count = len(arena.regions)
@@ -306,8 +308,8 @@ class AnimalTracker:
     def _start(self, k, body: Body, gray, index, others):
         """A fresh Tracker for animal ``k`` on ``body`` (its window alone)."""
         a = self.animals[k]
-        tracker = Tracker(self.single, background=self.background)
-        tracker.segmenter = WindowSegmenter(self.single, self.background)
+        tracker = Tracker(replace(self.single, faint_ends="off"), background=self.background)
+        tracker.segmenter, tracker.floor = WindowSegmenter(self.single, self.background), self.floor
         window = self._window(body.box, gray.shape, grow=8)
         tracker.segmenter.restrict(self.allowed(a.region, window, gray.shape, others))
         if self.polarity != "auto":

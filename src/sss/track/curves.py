@@ -6,7 +6,16 @@ import numpy as np
 
 from .. import backtrack as bt
 from ..curve import curve_length, moving_average, resample
-from ..fields import BOUNDARY_D
+from ..fields import BOUNDARY_D, travel_time
+
+
+def travel_time_from(mask, D, source, params):
+    """T from ``source`` (box coordinates), or None when no front can start there."""
+    try:
+        T = travel_time(mask, D, source, params.alpha, params.fmm_order)
+    except ValueError:  # the source is not on the body, or scikit-fmm found no front inside it
+        return None
+    return T if np.isfinite(T).any() else None
 
 
 def backtracked_path(D, T, start, source, params):

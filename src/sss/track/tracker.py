@@ -10,11 +10,12 @@ import numpy as np
 from .. import backtrack as bt
 from ..errors import InputError
 from ..params import SkeletonParams
-from ..fields import distance_field, extend_outside, travel_time
+from ..fields import distance_field, extend_outside
 from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
-from .curves import backtracked_path, end_on_axis, smooth_curve
+from .curves import backtracked_path, end_on_axis, smooth_curve, travel_time_from
+from .faint_end import FaintFloor, extend_tip
 from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
@@ -31,7 +32,8 @@ class Tracker:
     """Skeletonizes frames one after another, carrying s(t-1) and d^n(t-1) between them.
 
     ``track``: the annotated basal point per frame (mode "track"); ``background``: a background
-    model for the segmentation (:mod:`sss.segment.background`).
+    model for the segmentation (:mod:`sss.segment.background`). Mode "end" with a resolved
+    ``faint_ends`` (a floor image) continues the tip along its faint end (:mod:`sss.track.faint_end`).
     """
 
     def __init__(self, params, track: dict | None = None, background=None):
@@ -39,6 +41,7 @@ class Tracker:
         self.mode = params.resolved_mode()
         self.track = track
         self.segmenter = make_segmenter(params, background)
+        self.floor = FaintFloor.of(params.faint_ends, params.presmooth)
         self.basal = None if params.basal is None else np.asarray(params.basal, float)
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
         self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
@@ -84,17 +87,17 @@ class Tracker:
             source = self._restart(mask, D, offset)
         if source is None:
             return self.flagged(["basal_lost"], seg)
-        T_raw = self._travel_time(mask, D, source)
+        T_raw = travel_time_from(mask, D, source, p)
         if T_raw is None:
             return self.flagged(["travel_time_failed"], seg)
         if self.mode == "end":
-            result = self._end_to_end(D, T_raw, mask, source, seg, offset)
+            result = self._end_to_end(D, T_raw, mask, source, seg, offset, gray)
             if not restarted and flags.LOST & set(result.reasons[0]):
                 # tracking slipped (after a coil, a fast turn): find both ends afresh, once
                 source = self._restart(mask, D, offset)
-                T_raw = None if source is None else self._travel_time(mask, D, source)
+                T_raw = None if source is None else travel_time_from(mask, D, source, p)
                 if T_raw is not None:
-                    result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset), True
+                    result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset, gray), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
                 result.reasons[0] += [r for r in self.recovery.jumps(result, before, self._jump)
                                       if r not in result.reasons[0]]
@@ -151,14 +154,6 @@ class Tracker:
         self.tips, self.anchor = tip[None], anchor + offset
         return anchor
 
-    def _travel_time(self, mask, D, source):
-        """T from ``source`` (box coordinates), or None when no front can start there."""
-        try:
-            T = travel_time(mask, D, source, self.p.alpha, self.p.fmm_order)
-        except ValueError:  # the source is not on the body, or scikit-fmm found no front inside it
-            return None
-        return T if np.isfinite(T).any() else None
-
     def _basal_source(self, mask, D, offset, index):
         """s(t) in box coordinates, from the mode's rule (mode "end": the body's middle); None when lost."""
         p, mode = self.p, self.mode
@@ -203,7 +198,7 @@ class Tracker:
         flags.border_arms(reasons, points, frame_shape)
         return FrameResult(points, source + offset, out_tips, reasons, lengths, seg.area, mask=seg.mask, box=seg.box)
 
-    def _end_to_end(self, D, T_raw, mask, source, seg, offset):
+    def _end_to_end(self, D, T_raw, mask, source, seg, offset, gray):
         """Mode "end": the travel time starts in the body's middle, both ends are found like tips
         (identity kept by assignment) and the two backtracked halves are joined through the middle.
 
@@ -224,6 +219,7 @@ class Tracker:
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
         halves[0] = end_on_axis(halves[0], D)  # the basal end is the thicker one: a head between its eyes
+        halves[1] = extend_tip(self.floor, halves[1], gray, D, offset, self.polarity)  # a faint tail tip
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
         basal, tip = halves[0][0] + offset, halves[1][0] + offset
         if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):

@@ -1,0 +1,149 @@
+"""The faint end of a body beyond its mask: a larva's transparent tail tip, traced as a thin line.
+
+A threshold cannot hold a tail tip whose contrast falls to the level of the dish's grain: the grain is
+as dark. With the grain gone (the frame subtracted from the temporal floor,
+:class:`sss.segment.background.TemporalBackground`) the tip stands out as a line a pixel or two
+wide, too faint per pixel for any mask but clear along its length. So it is traced, from the curve's
+end along its heading: each step takes the direction, within TURN of the last, whose short ray ahead
+is the most contrasted, and the trace goes on while the mean contrast of its last WINDOW steps stays
+above STOP noise sigmas; then it is cut back to its last point above KEEP sigmas. A trace stops at
+the frame's edge, on re-entering the body, and at MAX_FRACTION of the body's length.
+
+Only the tip end (mode "end": the thin end, a fish's tail) is traced. The floor is an image file
+(``faint_ends`` resolved by the video driver, :func:`sss.run.temporal.resolve_faint_ends`); the
+contrast is taken around the end, on the frame and the floor blurred BLUR px, less its median there
+(the lamp's flicker), in units of its robust spread there.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from ..errors import InputError
+from ..segment.levels import robust_stats
+
+#: the blur, px, of frame and floor in which the trace runs (joins a grainy tail's pixels)
+BLUR = 1.5
+
+#: steps of the trace, px; the directions tried each step, radians either side of the last one
+STEP, TURN = 1.0, np.deg2rad(np.arange(-20, 21, 10))
+#: the short ray each direction is judged on, px ahead
+RAY = np.array([1.0, 2.0, 3.0])
+#: the trace goes on while the mean contrast of its last WINDOW points is above STOP noise sigmas,
+#: and ends at its last point above KEEP sigmas
+WINDOW, STOP, KEEP = 4, 2.0, 2.0
+#: the heading: from HEADING[1] to HEADING[0] px before the curve's end; the most the trace turns from it
+HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
+#: the longest trace, as a fraction of the body's length; the depth, px, inside the body that stops it
+MAX_FRACTION, INSIDE = 0.3, 1.5
+
+
+def bilinear(image: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``image`` at the points [..., 2] (x, y), bilinear; NaN outside the image."""
+    h, w = image.shape
+    x, y = points[..., 0], points[..., 1]
+    inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+    xc, yc = np.clip(x, 0, w - 1.000001), np.clip(y, 0, h - 1.000001)
+    c, r = xc.astype(int), yc.astype(int)
+    fx, fy = xc - c, yc - r
+    value = ((1 - fy) * ((1 - fx) * image[r, c] + fx * image[r, c + 1])
+             + fy * ((1 - fx) * image[r + 1, c] + fx * image[r + 1, c + 1]))
+    return np.where(inside, value, np.nan)
+
+
+def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=None) -> np.ndarray:
+    """The points [k, 2] (x, y, frame pixels, k >= 0) that continue ``curve`` [n, 2] beyond its last
+    point along a faint line of ``contrast`` (the body positive, the floor about 0, noise ``sigma``).
+
+    ``body``: a function telling which points [m, 2] lie on the body's mask (the trace stops there).
+    """
+    steps = np.hypot(*np.diff(curve, axis=0).T)
+    length = float(steps.sum())
+    if length <= 0 or not sigma > 0:
+        return np.empty((0, 2))
+    # the heading from HEADING[1] to HEADING[0] px before the end (the last pixels may hook)
+    from_end = np.concatenate(([0.0], np.cumsum(steps[::-1])))
+    near, far = (len(curve) - 1 - int(np.searchsorted(from_end, min(d, 0.2 * length))) for d in HEADING)
+    heading = curve[near] - curve[far]
+    if not np.hypot(*heading) > 0:
+        return np.empty((0, 2))
+    angle = start = float(np.arctan2(heading[1], heading[0]))
+    position, trace, values = curve[-1].astype(float), [], []
+    for _ in range(int(MAX_FRACTION * length / STEP)):
+        angles = angle + TURN
+        angles = angles[np.abs(np.angle(np.exp(1j * (angles - start)))) <= MAX_TURN]
+        directions = np.stack((np.cos(angles), np.sin(angles)), axis=-1)  # [turns, 2]
+        rays = position + RAY[None, :, None] * directions[:, None, :]   # [turns, ray, 2]
+        score = bilinear(contrast, rays).mean(axis=1)
+        if not np.isfinite(score).any():
+            break
+        best = int(np.nanargmax(score))
+        step = position + STEP * directions[best]
+        value = bilinear(contrast, step[None])[0]
+        if not np.isfinite(value) or (body is not None and body(step[None])[0]):
+            break
+        trace.append(step)
+        values.append(value)
+        if len(values) >= WINDOW and np.mean(values[-WINDOW:]) < STOP * sigma:
+            break
+        position, angle = step, float(angles[best])
+    kept = np.flatnonzero(np.asarray(values) >= KEEP * sigma)
+    return np.asarray(trace[:kept[-1] + 1]) if len(kept) else np.empty((0, 2))
+
+
+def extend_tip(floor, path: np.ndarray, gray, D, offset, polarity: str) -> np.ndarray:
+    """``path`` [n, 2] (box coordinates, from the tip to the body's middle) with the tip continued
+    along its faint end (:meth:`FaintFloor.extend`; stopped where it re-enters the body, more than
+    INSIDE px deep); as it is when ``floor`` is None."""
+    if floor is None:
+        return path
+    extension = floor.extend(gray, path[::-1] + offset, polarity,
+                             body=lambda points: bilinear(D, points - offset) > INSIDE)
+    return np.vstack((extension[::-1] - offset, path)) if len(extension) else path
+
+
+class FaintFloor:
+    """The floor a body's faint end is traced against: ``floor`` [H, W] (grey, the frames' size),
+    ``frame_blur``: the blur, px, the frames it is given have had already."""
+
+    def __init__(self, floor: np.ndarray, frame_blur: float = 0.0):
+        self.floor = cv2.GaussianBlur(floor.astype(np.float32), (0, 0), BLUR)
+        self.extra = float(np.sqrt(max(BLUR ** 2 - frame_blur ** 2, 0.0)))
+
+    @classmethod
+    def of(cls, faint_ends, frame_blur: float = 0.0) -> "FaintFloor | None":
+        """The floor of a resolved ``faint_ends`` (the path of its image), None when there is none."""
+        if faint_ends in (None, "auto", "floor", "off"):
+            return None
+        return cls(_read_floor(str(faint_ends)), frame_blur)
+
+    def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, body=None) -> np.ndarray:
+        """The points [k, 2] (frame pixels) that continue ``curve`` [n, 2] (frame pixels, ending at the
+        end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`); ``body`` as there."""
+        if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
+            return np.empty((0, 2))
+        length = float(np.hypot(*np.diff(curve, axis=0).T).sum())
+        reach = int(np.ceil(MAX_FRACTION * length + 4 * BLUR + RAY[-1]))
+        h, w = gray.shape
+        x0, y0 = (max(int(v) - reach, 0) for v in curve[-1])
+        x1, y1 = min(int(curve[-1, 0]) + reach + 1, w), min(int(curve[-1, 1]) + reach + 1, h)
+        frame = gray[y0:y1, x0:x1].astype(np.float32)
+        if self.extra:
+            frame = cv2.GaussianBlur(frame, (0, 0), self.extra)
+        contrast = self.floor[y0:y1, x0:x1] - frame
+        if polarity == "bright":
+            contrast = -contrast
+        level, spread = robust_stats(contrast)
+        corner = np.array([x0, y0], float)
+        inside = None if body is None else (lambda points: body(points + corner))
+        return trace_faint_end(contrast - level, curve - corner, spread, inside) + corner
+
+
+@lru_cache(maxsize=4)
+def _read_floor(path: str) -> np.ndarray:
+    floor = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
+    if floor is None:
+        raise InputError(f"cannot read the floor image {path} (faint_ends: a png, tif, jpg or bmp file)")
+    return floor
