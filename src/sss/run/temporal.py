@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import replace
+from functools import lru_cache
 from pathlib import Path
 
 import cv2
@@ -22,6 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.video import open_frames
+from ..params import SkeletonParams
 from ..segment.background import TemporalBackground
 from ..segment.threshold import auto_polarity
 
@@ -88,16 +90,31 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
         return replace(params, faint_ends="off"), notes
     tick = time.perf_counter()
     try:
-        floor = temporal_background(replace(params, presmooth=0.0), source)
+        floor = _floor(str(source), _modified(source), params.roi, params.channel, params.polarity)
     except InputError as error:  # too short a video
         if wanted == "floor":
             raise InputError(f"faint_ends: floor: {error}; or give an image of the empty floor") from None
         return replace(params, faint_ends="off"), notes
     path = Path(outdir) / FLOOR_FILE
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), np.clip(floor.raw, 0, 255).astype(np.uint8)):
+    if not cv2.imwrite(str(path), floor):
         raise InputError(f"cannot write {path}")
     seconds = round(time.perf_counter() - tick, 3)
     log.info("faint ends: traced against the floor seen through the animals (%s), %.2f s", path, seconds)
     return replace(params, faint_ends=str(path.resolve())), \
         {**notes, "faint_ends_requested": wanted, "faint_ends_seconds": seconds}
+
+
+@lru_cache(maxsize=2)
+def _floor(source: str, modified: float, roi, channel: str, polarity: str) -> np.ndarray:
+    """The temporal floor (uint8) of ``source`` as last ``modified``: made once for the runs of one
+    recording in a process (excerpts, reference frames, the cases of a workflow job)."""
+    params = SkeletonParams(roi=roi, channel=channel, polarity=polarity)
+    return np.clip(temporal_background(params, source).raw, 0, 255).astype(np.uint8)
+
+
+def _modified(source) -> float:
+    try:
+        return Path(source).stat().st_mtime
+    except OSError:
+        return 0.0
