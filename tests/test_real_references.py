@@ -56,10 +56,6 @@ END_TOLERANCE = 2.0
 LENGTH_TOLERANCE = 0.10
 CUT_TAIL = 0.85
 
-#: the larva references added for issue 17 were read on frames with the static floor subtracted (a
-#: background over all frames, tests/data/real_references.md), which shows the last 10 % of the faint
-#: tail; in a single frame it is below the grain, and the curve ends 9-14 px before it
-BACKGROUND_READ = "the tail ends 9-14 px before the reference read on the background-subtracted frames"
 #: frames where sss is wrong although the frame is reported ok (findings, see the report of issue 9)
 FINDINGS = {
     ("trackter/sunfish_pect.avi", 30): "the head end slides 12 px down the blunt nose's rim, off the midline",
@@ -70,11 +66,11 @@ FINDINGS = {
     ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
                                   "short; faint_extension, skipped for a hysteresis mask, would flag it)",
     ("inoue/dead_trout.gif", 132): "the head end sits 8 px off the snout, on the side of the blunt head",
-    **{(recording, frame): BACKGROUND_READ for recording, frame in [
-        ("zebrafish_larva", 15), ("zebrafish_larva", 30), ("zebrafish_dish/larva1", 0), ("zebrafish_dish/larva1", 24),
-        ("zebrafish_dish/larva1", 72), ("zebrafish_dish/larva2", 0), ("zebrafish_dish/larva2", 24),
-        ("zebrafish_dish/larva2", 97), ("zebrafish_dish/larva3", 0), ("zebrafish_dish/larva3", 24),
-        ("zebrafish_dish/larva3", 48), ("zebrafish_dish/larva3", 97)]},
+    # the larvae's faint tail tips are traced against the floor (faint_ends); these two excerpts are not
+    ("zebrafish_dish/larva1", 0): "a one-frame excerpt: the adaptive mask's tail end hooks into a grain blob "
+                                  "(tail 20 px off; 9 px when the whole video is tracked, benchmarks/check_dish.py)",
+    ("zebrafish_dish/larva2", 97): "two decision frames choose hysteresis, so no faint end is traced (tail 12 px short), "
+                                   "and the head end sits 10 px off in one eye",
 }
 
 pytestmark = pytest.mark.skipif(not REAL.exists(), reason="../shared/realdata (the real recordings, "

@@ -90,7 +90,7 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
         return replace(params, faint_ends="off"), notes
     tick = time.perf_counter()
     try:
-        floor = _floor(str(source), _modified(source), params.roi, params.channel, params.polarity)
+        floor = _floor(str(source), _modified(source), tuple(params.roi or ()) or None, params.channel, params.polarity)
     except InputError as error:  # too short a video
         if wanted == "floor":
             raise InputError(f"faint_ends: floor: {error}; or give an image of the empty floor") from None
