@@ -21,6 +21,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
 
@@ -93,15 +94,18 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=
     return np.asarray(trace[:kept[-1] + 1]) if len(kept) else np.empty((0, 2))
 
 
-def extend_tip(floor, path: np.ndarray, gray, D, offset, polarity: str) -> np.ndarray:
-    """``path`` [n, 2] (box coordinates, from the tip to the body's middle) with the tip continued
-    along its faint end (:meth:`FaintFloor.extend`; stopped where it re-enters the body, more than
-    INSIDE px deep); as it is when ``floor`` is None."""
+def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str) -> tuple:
+    """(``curve`` [N, 2] (frame pixels, basal end first, smoothed) with its tip continued along its
+    faint end and resampled to N points, its length): :meth:`FaintFloor.extend`, stopped where it
+    re-enters the body (more than INSIDE px deep in ``D``, the box's distance field at ``offset``).
+    As it is when ``floor`` is None or nothing continues it."""
     if floor is None:
-        return path
-    extension = floor.extend(gray, path[::-1] + offset, polarity,
-                             body=lambda points: bilinear(D, points - offset) > INSIDE)
-    return np.vstack((extension[::-1] - offset, path)) if len(extension) else path
+        return curve, length
+    extension = floor.extend(gray, curve, polarity, body=lambda points: bilinear(D, points - offset) > INSIDE)
+    if not len(extension):
+        return curve, length
+    curve = resample(np.vstack((curve, extension)), len(curve))
+    return curve, curve_length(curve)
 
 
 class FaintFloor:

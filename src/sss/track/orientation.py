@@ -38,6 +38,7 @@ def turned_round(result) -> None:
     """Swap the ends of the one curve of ``result`` (basal <-> tip, the points reversed)."""
     result.points[0] = result.points[0][::-1].copy()
     result.basal, result.tips[0] = result.tips[0].copy(), np.array(result.basal, float)
+    result.tracked = None  # a traced faint end is now the basal end, followed as it is
 
 
 class Orientation:

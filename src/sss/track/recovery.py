@@ -112,7 +112,7 @@ class Recovery:
 
     def jumps(self, result, before, limit: float) -> list[str]:
         """Mode "end", after a restart: basal_jump / tip_jump against the ends ``before`` it and the last good ones."""
-        (basal, tips), tip = before, result.tips[0]
+        (basal, tips), tip = before, result.followed[0]
         return [name for name, hit in (("basal_jump", self.moved(result.basal, basal, "basal", limit)),
                                        ("tip_jump", self.moved(tip, tips[0], 0, limit))) if hit]
 
@@ -127,10 +127,11 @@ class Recovery:
         self.search = set()
         if not any(result.reasons) and np.isfinite(result.basal).all():
             self.good_basal = np.array(result.basal, float)
+        tips = result.followed
         for arm, why in enumerate(result.reasons):
-            if not why and np.isfinite(result.tips[arm]).all():
-                self.good_tips[arm] = result.tips[arm]
-                self.good_dirs[arm] = result.tips[arm] - result.basal
+            if not why and np.isfinite(tips[arm]).all():
+                self.good_tips[arm] = tips[arm]
+                self.good_dirs[arm] = tips[arm] - result.basal
                 self.since[arm] = 0
-            elif set(why) - KEEP or not np.isfinite(result.tips[arm]).all():
+            elif set(why) - KEEP or not np.isfinite(tips[arm]).all():
                 self.search.add(arm)

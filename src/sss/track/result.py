@@ -12,7 +12,9 @@ class FrameResult:
 
     ``reasons``: per arm, the quality flags (empty: ok; see :data:`sss.track.flags.REASONS`);
     ``lengths`` [arms] px; ``mask_area`` px; ``ms`` the frame's time; ``mask`` and ``box`` the
-    body mask and its box (x0, y0, x1, y1) when there was one.
+    body mask and its box (x0, y0, x1, y1) when there was one; ``tracked`` [arms, 2] the tips the
+    tracker follows where they differ from the curves' ends (the mask's end before a traced faint
+    tip, :mod:`sss.track.faint_end`).
     """
 
     points: np.ndarray
@@ -24,6 +26,12 @@ class FrameResult:
     ms: float = 0.0
     mask: np.ndarray | None = None
     box: tuple[int, int, int, int] | None = None
+    tracked: np.ndarray | None = None
+
+    @property
+    def followed(self) -> np.ndarray:
+        """The tips the tracker follows: ``tracked``, else ``tips``."""
+        return self.tips if self.tracked is None else self.tracked
 
     @property
     def ok(self) -> np.ndarray:

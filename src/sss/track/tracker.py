@@ -219,9 +219,9 @@ class Tracker:
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
         halves[0] = end_on_axis(halves[0], D)  # the basal end is the thicker one: a head between its eyes
-        halves[1] = extend_tip(self.floor, halves[1], gray, D, offset, self.polarity)  # a faint tail tip
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
-        basal, tip = halves[0][0] + offset, halves[1][0] + offset
+        curve, length = extend_tip(self.floor, curve, length, gray, D, offset, self.polarity)  # a faint tail tip
+        basal, tip = halves[0][0] + offset, halves[1][0] + offset  # followed: the mask's ends
         if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
             why.append("tip_at_search_edge")
         why += self._arm_flags(0, length, tip)
@@ -231,8 +231,8 @@ class Tracker:
             why.append("folded")
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
-        return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area,
-                           mask=seg.mask, box=seg.box)
+        return FrameResult(curve[None], basal, curve[-1:].copy(), [why], np.array([length]), seg.area,
+                           mask=seg.mask, box=seg.box, tracked=tip[None])
 
     def _update(self, result: FrameResult):
         """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect.
@@ -251,9 +251,9 @@ class Tracker:
             self.basal = result.basal.copy()
         for arm, why in enumerate(result.reasons):
             suspect = (flags.LOST - {"tip_at_search_edge"}) & set(why)
-            jumped_only = suspect and suspect <= {"tip_jump", "basal_jump"} and np.isfinite(result.tips[arm]).all()
-            if not suspect or (jumped_only and self._confirmed(("tip", arm), result.tips[arm])):
-                self.tips[arm] = result.tips[arm]
+            jumped_only = suspect and suspect <= {"tip_jump", "basal_jump"} and np.isfinite(result.followed[arm]).all()
+            if not suspect or (jumped_only and self._confirmed(("tip", arm), result.followed[arm])):
+                self.tips[arm] = result.followed[arm]
             if not suspect:
                 self.pending.pop(("tip", arm), None)
             if not why:

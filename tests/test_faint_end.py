@@ -1,0 +1,130 @@
+"""The faint end of a tail, traced against the floor (sss.track.faint_end, ``faint_ends``): on a
+grainy floor whose grain is as dark as the tail's tip, a thin line of known length beyond the body's
+mask is followed to its true end, and nothing is added where the line is absent."""
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from sss import SkeletonParams, skeletonize_video
+from sss.errors import InputError
+from sss.run.temporal import FLOOR_FILE, resolve_faint_ends
+from sss.track.faint_end import BLUR, FaintFloor
+
+SHAPE = (260, 240)
+GRAIN, NOISE, TIP_CONTRAST = 8.0, 2.0, 6.0  # grey levels: the floor's grain, the camera's noise, the faint tip
+
+
+def grainy_floor(seed=0) -> np.ndarray:
+    """A static floor with grain as strong as the faint tip (blurred noise of GRAIN grey levels)."""
+    rng = np.random.default_rng(seed)
+    grain = cv2.GaussianBlur(rng.normal(0, 1, SHAPE).astype(np.float32), (0, 0), 1.2)
+    return 170 + GRAIN * grain / grain.std()
+
+
+def centreline(bend: float) -> np.ndarray:
+    """[n, 2] points 0.25 px apart from (40, 80): 100 px straight, then an arc of ``bend`` rad over 40 px."""
+    s = np.arange(0, 140, 0.25)
+    angle = np.where(s < 100, 0.0, bend * (s - 100) / 40)
+    step = np.stack((np.cos(angle), np.sin(angle)), axis=1) * 0.25
+    return np.array([40.0, 80.0]) + np.vstack((np.zeros(2), np.cumsum(step, axis=0)[:-1]))
+
+
+def frame_of(floor, line, faint_from: int, faint_to: int, seed=1) -> np.ndarray:
+    """The floor with a dark body along ``line`` (points up to ``faint_from`` 8 px thick at 100 grey
+    levels, its first 20 px a 14 px head, then a 2 px line of TIP_CONTRAST up to ``faint_to``) and
+    camera noise."""
+    body = np.zeros(SHAPE, np.float32)
+    cv2.polylines(body, [np.round(line[:80] * 4).astype(np.int32)], False, 100.0, 14, cv2.LINE_AA, shift=2)
+    cv2.polylines(body, [np.round(line[:faint_from] * 4).astype(np.int32)], False, 100.0, 8, cv2.LINE_AA, shift=2)
+    if faint_to > faint_from:
+        cv2.polylines(body, [np.round(line[faint_from - 1:faint_to] * 4).astype(np.int32)], False, TIP_CONTRAST, 2,
+                      cv2.LINE_AA, shift=2)
+    noise = np.random.default_rng(seed).normal(0, NOISE, SHAPE)
+    return np.clip(floor - body + noise, 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("bend", [0.0, 0.6])
+def test_the_faint_tip_is_followed_to_its_end(bend):
+    floor, line = grainy_floor(), centreline(bend)
+    thick, end = 400, 480  # the thick body ends at 100 px (its round cap 4 px further), the true tip at 120 px
+    frame = frame_of(floor, line, thick, end)
+    extension = FaintFloor(floor).extend(frame, line[:thick + 16], "dark")  # the curve ends where the mask does
+    assert len(extension) > 0
+    true_tip = line[end - 1] + 1.0 * (line[end - 1] - line[end - 5])  # the line's cap: 1 px beyond
+    assert np.hypot(*(extension[-1] - true_tip)) <= 3.0
+    # every traced point lies on the faint line
+    nearest = np.min(np.hypot(*(extension[:, None] - line[None, thick:end + 4]).transpose(2, 0, 1)), axis=1)
+    assert nearest.max() <= 2.0
+
+
+def test_nothing_is_traced_where_there_is_no_faint_tip():
+    floor, line = grainy_floor(), centreline(0.0)
+    # the curve ends where the body's mask does: on its round cap, 4 px beyond the centreline's end
+    added = [len(FaintFloor(floor).extend(frame_of(floor, line, 400, 0, seed=k), line[:416], "dark"))
+             for k in range(10)]
+    # at most the blurred edge of a body 50 noise sigmas dark: twice the blur and a pixel
+    assert max(added) <= 2 * BLUR + 1
+
+
+def test_a_bright_body_is_traced_too():
+    floor, line = grainy_floor(), centreline(0.0)
+    bright = (340 - frame_of(floor, line, 400, 480).astype(float)).clip(0, 255).astype(np.uint8)
+    extension = FaintFloor(340 - floor).extend(bright, line[:416], "bright")
+    assert np.hypot(*(extension[-1] - line[479])) <= 3.0
+
+
+def video_folder(tmp_path, frames: int, **kwargs):
+    """An image folder: the body swimming sideways across the grainy floor, 2.5 px per frame (so
+    each pixel of the floor is bare on most frames, as a temporal floor needs)."""
+    floor, folder = grainy_floor(), tmp_path / "video"
+    folder.mkdir(parents=True)
+    for k in range(frames):
+        line = centreline(0.0) + [0, 2.5 * k - 60]
+        cv2.imwrite(str(folder / f"{k:03d}.png"), frame_of(floor, line, 400, 480, seed=k))
+    return folder
+
+
+def test_faint_ends_floor_writes_the_floor_and_reaches_the_tip(tmp_path):
+    folder = video_folder(tmp_path, 80)
+    out = tmp_path / "out"
+    npz = skeletonize_video(folder, out, SkeletonParams(faint_ends="floor", threshold="hysteresis"), progress=False,
+                            preview=False)
+    data = np.load(npz)
+    params = json.loads(str(data["params"]))
+    assert (out / FLOOR_FILE).exists() and params["faint_ends_requested"] == "floor"
+    ok = data["ok"][:, 0]
+    assert ok.mean() >= 0.9
+    curves = data["points"][ok, 0]
+    tips = centreline(0.0)[479] + [1.0, 0.0] + np.stack((np.zeros(ok.sum()), 2.5 * data["frame"][ok] - 60), axis=1)
+    # the curve runs tail last or first: the tip is whichever end lies nearer
+    error = np.minimum(np.hypot(*(curves[:, -1] - tips).T), np.hypot(*(curves[:, 0] - tips).T))
+    assert np.median(error) <= 3.0
+    off = np.load(skeletonize_video(folder, tmp_path / "off", SkeletonParams(threshold="hysteresis"),
+                                    progress=False, preview=False))
+    ok_off = off["ok"][:, 0]
+    error_off = np.minimum(np.hypot(*(off["points"][ok_off, 0, -1] - tips[:ok_off.sum()]).T),
+                           np.hypot(*(off["points"][ok_off, 0, 0] - tips[:ok_off.sum()]).T))
+    assert np.median(error_off) >= 12  # hysteresis alone stops where the thick body ends, 16 px short
+
+
+def test_faint_ends_resolution(tmp_path):
+    short = video_folder(tmp_path, 4)
+    with pytest.raises(InputError, match="faint_ends: floor"):
+        resolve_faint_ends(short, SkeletonParams(faint_ends="floor"), {}, tmp_path / "a")
+    # auto: only where threshold auto chose the sensitive mask, and only in a long enough video
+    auto = SkeletonParams()
+    assert resolve_faint_ends(short, auto, {"segmentation": {"chosen": "adaptive"}}, tmp_path / "b")[0].faint_ends == "off"
+    longer = video_folder(tmp_path / "long", 12)
+    assert resolve_faint_ends(longer, auto, {"segmentation": {"chosen": "hysteresis"}}, tmp_path / "c")[0].faint_ends == "off"
+    resolved, notes = resolve_faint_ends(longer, auto, {"segmentation": {"chosen": "adaptive"}}, tmp_path / "d")
+    assert resolved.faint_ends.endswith(FLOOR_FILE) and notes["faint_ends_requested"] == "auto"
+
+
+@pytest.mark.parametrize("value", ["sometimes", 3, "floor.txt"])
+def test_a_wrong_faint_ends_is_refused(value):
+    with pytest.raises(InputError, match="faint_ends"):
+        SkeletonParams(faint_ends=value)
