@@ -231,8 +231,9 @@ class Tracker:
             why.append("folded")
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
-        return FrameResult(curve[None], basal, curve[-1:].copy(), [why], np.array([length]), seg.area,
-                           mask=seg.mask, box=seg.box, tracked=tip[None])
+        shown, followed = (tip[None], None) if self.floor is None else (curve[-1:].copy(), tip[None])
+        return FrameResult(curve[None], basal, shown, [why], np.array([length]), seg.area,
+                           mask=seg.mask, box=seg.box, tracked=followed)
 
     def _update(self, result: FrameResult):
         """Carry the state to the next frame; flagged arms keep tracking unless their tip is suspect.
