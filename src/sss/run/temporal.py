@@ -47,6 +47,9 @@ def sample_frames(source, params, count: int | None = None, frame_range=None) ->
         count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
     n = min(len(frames), 10**6)
     picks = np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
+    if len(picks) >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
+        wanted = set(picks.tolist())
+        return [gray for index, gray in frames.with_damaged() if index in wanted and gray is not None]
     out = []
     for pick in picks:
         try:

@@ -98,7 +98,7 @@ class TemporalBackground(MedianBackground):
         q = FLOOR_PERCENTILE if polarity == "dark" else 100 - FLOOR_PERCENTILE
         self.raw = np.empty(stack.shape[1:], np.int16)
         for r in range(0, stack.shape[1], 64):
-            self.raw[r:r + 64] = np.round(np.percentile(stack[:, r:r + 64], q, axis=0))
+            self.raw[r:r + 64] = np.round(percentile(stack[:, r:r + 64], q))
         self.fixed_polarity, self.presmooth = polarity, presmooth
         self.image = smoothed(self.raw, presmooth)
         self.offset = OFFSET if offset is None else int(offset)
@@ -142,6 +142,18 @@ FLOOR_PERCENTILE = 90
 #: TemporalBackground: the difference saturates this many noise sigmas above the floor (4 times the
 #: default noise_sigmas: the hysteresis core needs 2 times, its faint level a quarter of the core's)
 SATURATE = 12.0
+
+
+def percentile(stack: np.ndarray, q: float) -> np.ndarray:
+    """``np.percentile(stack, q, axis=0)`` (linear, the same arithmetic), by a partial sort of the two
+    order statistics it needs: several times faster on a stack of frames."""
+    position = q / 100 * (len(stack) - 1)
+    below = int(np.floor(position))
+    above = min(below + 1, len(stack) - 1)
+    ordered = np.partition(np.ascontiguousarray(np.moveaxis(stack, 0, -1)), sorted({below, above}), axis=-1)
+    a, b = ordered[..., below].astype(np.float64), ordered[..., above].astype(np.float64)
+    t = position - below
+    return a + (b - a) * t if t < 0.5 else b - (b - a) * (1 - t)
 
 
 def smoothed(image: np.ndarray, presmooth: float) -> np.ndarray:
