@@ -66,11 +66,13 @@ FINDINGS = {
     ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
                                   "short; faint_extension, skipped for a hysteresis mask, would flag it)",
     ("inoue/dead_trout.gif", 132): "the head end sits 8 px off the snout, on the side of the blunt head",
-    # the larvae's faint tail tips are traced against the floor (faint_ends); these two excerpts are not
+    # the larvae's faint tail tips are traced against the floor (faint_ends); on these excerpts not right
     ("zebrafish_dish/larva1", 0): "a one-frame excerpt: the adaptive mask's tail end hooks into a grain blob "
                                   "(tail 20 px off; 9 px when the whole video is tracked, benchmarks/check_dish.py)",
     ("zebrafish_dish/larva2", 97): "two decision frames choose hysteresis, so no faint end is traced (tail 12 px short), "
                                    "and the head end sits 10 px off in one eye",
+    ("zebrafish_dish/larva3", 48): "where the tail's faint tip turns right, a straight faint streak runs on upwards; "
+                                   "the trace takes the streak (tail 15 px off, length +10 %)",
 }
 
 pytestmark = pytest.mark.skipif(not REAL.exists(), reason="../shared/realdata (the real recordings, "

@@ -38,7 +38,9 @@ WINDOW, STOP, KEEP = 4, 2.0, 2.0
 #: the heading: from HEADING[1] to HEADING[0] px before the curve's end; the most the trace turns from it
 HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
 #: the longest trace, as a fraction of the body's length; the depth, px, inside the body that stops it
-MAX_FRACTION, INSIDE = 0.3, 1.5
+MAX_FRACTION, INSIDE = 0.5, 1.5
+#: a traced body is at most USUAL times its usual length (the median of its recent good frames')
+USUAL = 1.05
 
 
 def bilinear(image: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -54,11 +56,13 @@ def bilinear(image: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.where(inside, value, np.nan)
 
 
-def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=None) -> np.ndarray:
+def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=None,
+                    longest: float | None = None) -> np.ndarray:
     """The points [k, 2] (x, y, frame pixels, k >= 0) that continue ``curve`` [n, 2] beyond its last
     point along a faint line of ``contrast`` (the body positive, the floor about 0, noise ``sigma``).
 
-    ``body``: a function telling which points [m, 2] lie on the body's mask (the trace stops there).
+    ``body``: a function telling which points [m, 2] lie on the body's mask (the trace stops there);
+    ``longest``: the longest the body may become (px), else the curve's length and MAX_FRACTION.
     """
     steps = np.hypot(*np.diff(curve, axis=0).T)
     length = float(steps.sum())
@@ -72,7 +76,8 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=
         return np.empty((0, 2))
     angle = start = float(np.arctan2(heading[1], heading[0]))
     position, trace, values = curve[-1].astype(float), [], []
-    for _ in range(int(MAX_FRACTION * length / STEP)):
+    reach = MAX_FRACTION * length if longest is None else min(MAX_FRACTION * length, longest - length)
+    for _ in range(int(reach / STEP)):
         angles = angle + TURN
         angles = angles[np.abs(np.angle(np.exp(1j * (angles - start)))) <= MAX_TURN]
         directions = np.stack((np.cos(angles), np.sin(angles)), axis=-1)  # [turns, 2]
@@ -94,14 +99,16 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=
     return np.asarray(trace[:kept[-1] + 1]) if len(kept) else np.empty((0, 2))
 
 
-def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str) -> tuple:
+def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, usual=None) -> tuple:
     """(``curve`` [N, 2] (frame pixels, basal end first, smoothed) with its tip continued along its
     faint end and resampled to N points, its length): :meth:`FaintFloor.extend`, stopped where it
-    re-enters the body (more than INSIDE px deep in ``D``, the box's distance field at ``offset``).
-    As it is when ``floor`` is None or nothing continues it."""
+    re-enters the body (more than INSIDE px deep in ``D``, the box's distance field at ``offset``)
+    and, given the body's ``usual`` length (px, its recent good frames'), where it would be longer than
+    USUAL times that. As it is when ``floor`` is None or nothing continues it."""
     if floor is None:
         return curve, length
-    extension = floor.extend(gray, curve, polarity, body=lambda points: bilinear(D, points - offset) > INSIDE)
+    extension = floor.extend(gray, curve, polarity, body=lambda points: bilinear(D, points - offset) > INSIDE,
+                             longest=None if usual is None else USUAL * usual)
     if not len(extension):
         return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))
@@ -123,9 +130,10 @@ class FaintFloor:
             return None
         return cls(_read_floor(str(faint_ends)), frame_blur)
 
-    def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, body=None) -> np.ndarray:
+    def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, body=None, longest=None) -> np.ndarray:
         """The points [k, 2] (frame pixels) that continue ``curve`` [n, 2] (frame pixels, ending at the
-        end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`); ``body`` as there."""
+        end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`; ``body``, ``longest``
+        as there)."""
         if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
             return np.empty((0, 2))
         length = float(np.hypot(*np.diff(curve, axis=0).T).sum())
@@ -142,7 +150,7 @@ class FaintFloor:
         level, spread = robust_stats(contrast)
         corner = np.array([x0, y0], float)
         inside = None if body is None else (lambda points: body(points + corner))
-        return trace_faint_end(contrast - level, curve - corner, spread, inside) + corner
+        return trace_faint_end(contrast - level, curve - corner, spread, inside, longest) + corner
 
 
 @lru_cache(maxsize=4)
