@@ -116,11 +116,12 @@ def test_faint_ends_resolution(tmp_path):
     with pytest.raises(InputError, match="faint_ends: floor"):
         resolve_faint_ends(short, SkeletonParams(faint_ends="floor"), {}, tmp_path / "a")
     # auto: only where threshold auto chose the sensitive mask, and only in a long enough video
-    auto = SkeletonParams()
-    assert resolve_faint_ends(short, auto, {"segmentation": {"chosen": "adaptive"}}, tmp_path / "b")[0].faint_ends == "off"
+    auto, adaptive, hysteresis = SkeletonParams(), {"segmentation": {"chosen": "adaptive"}}, \
+        {"segmentation": {"chosen": "hysteresis"}}
+    assert resolve_faint_ends(short, auto, adaptive, tmp_path / "b")[0].faint_ends == "off"
     longer = video_folder(tmp_path / "long", 12)
-    assert resolve_faint_ends(longer, auto, {"segmentation": {"chosen": "hysteresis"}}, tmp_path / "c")[0].faint_ends == "off"
-    resolved, notes = resolve_faint_ends(longer, auto, {"segmentation": {"chosen": "adaptive"}}, tmp_path / "d")
+    assert resolve_faint_ends(longer, auto, hysteresis, tmp_path / "c")[0].faint_ends == "off"
+    resolved, notes = resolve_faint_ends(longer, auto, adaptive, tmp_path / "d")
     assert resolved.faint_ends.endswith(FLOOR_FILE) and notes["faint_ends_requested"] == "auto"
 
 

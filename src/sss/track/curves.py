@@ -80,18 +80,24 @@ def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
     return np.vstack((run[::-1], path[i_near + 1:]))
 
 
-def _inside(D, points) -> np.ndarray:
-    """bool [n]: the points [n, 2] (x, y) lie inside the box and on the body (bilinear D > BOUNDARY_D,
-    as :func:`sss.backtrack._bilinear` interpolates it)."""
-    h, w = D.shape
-    x, y = points[:, 0], points[:, 1]
+def bilinear(image: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``image`` at the points [..., 2] (x, y), bilinear (as :func:`sss.backtrack._bilinear`); NaN
+    outside the image."""
+    h, w = image.shape
+    x, y = points[..., 0], points[..., 1]
     within = (x >= 0) & (x < w - 1) & (y >= 0) & (y < h - 1)
     xc, yc = np.clip(x, 0.0, w - 1.000001), np.clip(y, 0.0, h - 1.000001)
     c, r = xc.astype(int), yc.astype(int)
     fx, fy = xc - c, yc - r
     r1, c1 = np.minimum(r + 1, h - 1), np.minimum(c + 1, w - 1)
-    value = ((1 - fy) * ((1 - fx) * D[r, c] + fx * D[r, c1]) + fy * ((1 - fx) * D[r1, c] + fx * D[r1, c1]))
-    return within & (value > BOUNDARY_D)
+    value = ((1 - fy) * ((1 - fx) * image[r, c] + fx * image[r, c1])
+             + fy * ((1 - fx) * image[r1, c] + fx * image[r1, c1]))
+    return np.where(within, value, np.nan)
+
+
+def _inside(D, points) -> np.ndarray:
+    """bool [n]: the points [n, 2] (x, y) lie inside the box and on the body (bilinear D > BOUNDARY_D)."""
+    return bilinear(D, points) > BOUNDARY_D
 
 
 def _lobes_beyond(notch, axis, half_width: float, D) -> bool:

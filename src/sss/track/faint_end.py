@@ -24,6 +24,7 @@ import numpy as np
 from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
+from .curves import bilinear
 
 #: the blur, px, of frame and floor in which the trace runs (joins a grainy tail's pixels)
 BLUR = 1.5
@@ -41,19 +42,6 @@ HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
 MAX_FRACTION, INSIDE = 0.5, 1.5
 #: a traced body is at most USUAL times its usual length (the median of its recent good frames')
 USUAL = 1.05
-
-
-def bilinear(image: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """``image`` at the points [..., 2] (x, y), bilinear; NaN outside the image."""
-    h, w = image.shape
-    x, y = points[..., 0], points[..., 1]
-    inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
-    xc, yc = np.clip(x, 0, w - 1.000001), np.clip(y, 0, h - 1.000001)
-    c, r = xc.astype(int), yc.astype(int)
-    fx, fy = xc - c, yc - r
-    value = ((1 - fy) * ((1 - fx) * image[r, c] + fx * image[r, c + 1])
-             + fy * ((1 - fx) * image[r + 1, c] + fx * image[r + 1, c + 1]))
-    return np.where(inside, value, np.nan)
 
 
 def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=None,
