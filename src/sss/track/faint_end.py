@@ -19,12 +19,12 @@ from __future__ import annotations
 from functools import lru_cache
 
 import cv2
+import numba
 import numpy as np
 
 from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
-from .curves import bilinear
 
 #: the blur, px, of frame and floor in which the trace runs (joins a grainy tail's pixels)
 BLUR = 1.5
@@ -44,13 +44,15 @@ MAX_FRACTION, INSIDE = 0.5, 1.5
 USUAL = 1.05
 
 
-def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=None,
+def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=None, corner=(0.0, 0.0),
                     longest: float | None = None) -> np.ndarray:
-    """The points [k, 2] (x, y, frame pixels, k >= 0) that continue ``curve`` [n, 2] beyond its last
-    point along a faint line of ``contrast`` (the body positive, the floor about 0, noise ``sigma``).
+    """The points [k, 2] (x, y, pixels of ``contrast``, k >= 0) that continue ``curve`` [n, 2] beyond
+    its last point along a faint line of ``contrast`` (the body positive, the floor about 0, noise
+    ``sigma``).
 
-    ``body``: a function telling which points [m, 2] lie on the body's mask (the trace stops there);
-    ``longest``: the longest the body may become (px), else the curve's length and MAX_FRACTION.
+    ``D``: the body's distance field, its pixel (0, 0) at ``corner`` of ``contrast``: the trace stops
+    where it is deeper than INSIDE px; ``longest``: the longest the body may become (px), else the
+    curve's length and MAX_FRACTION.
     """
     steps = np.hypot(*np.diff(curve, axis=0).T)
     length = float(steps.sum())
@@ -62,29 +64,59 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, body=
     heading = curve[near] - curve[far]
     if not np.hypot(*heading) > 0:
         return np.empty((0, 2))
-    angle = start = float(np.arctan2(heading[1], heading[0]))
-    position, trace, values = curve[-1].astype(float), [], []
     reach = MAX_FRACTION * length if longest is None else min(MAX_FRACTION * length, longest - length)
-    for _ in range(int(reach / STEP)):
-        angles = angle + TURN
-        angles = angles[np.abs(np.angle(np.exp(1j * (angles - start)))) <= MAX_TURN]
-        directions = np.stack((np.cos(angles), np.sin(angles)), axis=-1)  # [turns, 2]
-        rays = position + RAY[None, :, None] * directions[:, None, :]   # [turns, ray, 2]
-        score = bilinear(contrast, rays).mean(axis=1)
-        if not np.isfinite(score).any():
+    body = np.zeros((0, 0)) if D is None else np.ascontiguousarray(D, np.float64)
+    return _trace(np.ascontiguousarray(contrast, np.float64), float(curve[-1, 0]), float(curve[-1, 1]),
+                  float(np.arctan2(heading[1], heading[0])), float(sigma), body, float(corner[0]),
+                  float(corner[1]), int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, STOP, KEEP, INSIDE)
+
+
+@numba.njit(cache=True, nogil=True)
+def _sample(image, x, y):
+    """``image`` at (x, y), bilinear (as :func:`sss.track.curves.bilinear`); NaN outside."""
+    h, w = image.shape
+    if not (0 <= x < w - 1 and 0 <= y < h - 1):
+        return np.nan
+    c, r = int(x), int(y)
+    fx, fy = x - c, y - r
+    return ((1 - fy) * ((1 - fx) * image[r, c] + fx * image[r, c + 1])
+            + fy * ((1 - fx) * image[r + 1, c] + fx * image[r + 1, c + 1]))
+
+
+@numba.njit(cache=True, nogil=True)
+def _trace(contrast, x, y, angle, sigma, D, dx, dy, steps, turns, ray, max_turn, step, window, stop, keep, inside):
+    """The trace of :func:`trace_faint_end` from (x, y) heading ``angle``: each step the direction
+    within ``turns`` of the last (and ``max_turn`` of the first) whose ``ray`` averages the most."""
+    start = angle
+    points, values = np.empty((steps, 2)), np.empty(steps)
+    n = 0
+    for _ in range(steps):
+        best, best_score = np.nan, -np.inf
+        for turn in turns:
+            a = angle + turn
+            if abs((a - start + np.pi) % (2 * np.pi) - np.pi) > max_turn:
+                continue
+            score = 0.0
+            for r in ray:
+                score += _sample(contrast, x + r * np.cos(a), y + r * np.sin(a))
+            if score / len(ray) > best_score:  # False for NaN: a ray leaving the image
+                best, best_score = a, score / len(ray)
+        if np.isnan(best):
             break
-        best = int(np.nanargmax(score))
-        step = position + STEP * directions[best]
-        value = bilinear(contrast, step[None])[0]
-        if not np.isfinite(value) or (body is not None and body(step[None])[0]):
+        nx, ny = x + step * np.cos(best), y + step * np.sin(best)
+        value = _sample(contrast, nx, ny)
+        if np.isnan(value) or (D.size and _sample(D, nx - dx, ny - dy) > inside):
             break
-        trace.append(step)
-        values.append(value)
-        if len(values) >= WINDOW and np.mean(values[-WINDOW:]) < STOP * sigma:
+        points[n, 0], points[n, 1], values[n] = nx, ny, value
+        n += 1
+        if n >= window and values[n - window:n].mean() < stop * sigma:
             break
-        position, angle = step, float(angles[best])
-    kept = np.flatnonzero(np.asarray(values) >= KEEP * sigma)
-    return np.asarray(trace[:kept[-1] + 1]) if len(kept) else np.empty((0, 2))
+        x, y, angle = nx, ny, best
+    last = -1
+    for i in range(n):
+        if values[i] >= keep * sigma:
+            last = i
+    return points[:last + 1].copy()
 
 
 def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, usual=None) -> tuple:
@@ -95,8 +127,7 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     USUAL times that. As it is when ``floor`` is None or nothing continues it."""
     if floor is None:
         return curve, length
-    extension = floor.extend(gray, curve, polarity, body=lambda points: bilinear(D, points - offset) > INSIDE,
-                             longest=None if usual is None else USUAL * usual)
+    extension = floor.extend(gray, curve, polarity, D, offset, None if usual is None else USUAL * usual)
     if not len(extension):
         return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))
@@ -118,10 +149,11 @@ class FaintFloor:
             return None
         return cls(_read_floor(str(faint_ends)), frame_blur)
 
-    def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, body=None, longest=None) -> np.ndarray:
+    def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, D=None, offset=(0.0, 0.0),
+               longest=None) -> np.ndarray:
         """The points [k, 2] (frame pixels) that continue ``curve`` [n, 2] (frame pixels, ending at the
-        end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`; ``body``, ``longest``
-        as there)."""
+        end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`; ``D`` the body's
+        distance field, its pixel (0, 0) at frame pixel ``offset``; ``longest`` as there)."""
         if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
             return np.empty((0, 2))
         length = float(np.hypot(*np.diff(curve, axis=0).T).sum())
@@ -137,8 +169,8 @@ class FaintFloor:
             contrast = -contrast
         level, spread = robust_stats(contrast)
         corner = np.array([x0, y0], float)
-        inside = None if body is None else (lambda points: body(points + corner))
-        return trace_faint_end(contrast - level, curve - corner, spread, inside, longest) + corner
+        return trace_faint_end(contrast - level, curve - corner, spread, D, np.asarray(offset, float) - corner,
+                               longest) + corner
 
 
 @lru_cache(maxsize=4)
