@@ -119,15 +119,15 @@ def _trace(contrast, x, y, angle, sigma, D, dx, dy, steps, turns, ray, max_turn,
     return points[:last + 1].copy()
 
 
-def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, usual=None) -> tuple:
+def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, recent=()) -> tuple:
     """(``curve`` [N, 2] (frame pixels, basal end first, smoothed) with its tip continued along its
     faint end and resampled to N points, its length): :meth:`FaintFloor.extend`, stopped where it
     re-enters the body (more than INSIDE px deep in ``D``, the box's distance field at ``offset``)
-    and, given the body's ``usual`` length (px, its recent good frames'), where it would be longer than
-    USUAL times that. As it is when ``floor`` is None or nothing continues it."""
+    and where the body would be longer than USUAL times its usual length (the median of the
+    ``recent`` good frames' lengths). As it is when ``floor`` is None or nothing continues it."""
     if floor is None:
         return curve, length
-    extension = floor.extend(gray, curve, polarity, D, offset, None if usual is None else USUAL * usual)
+    extension = floor.extend(gray, curve, polarity, D, offset, USUAL * float(np.median(recent)) if recent else None)
     if not len(extension):
         return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))

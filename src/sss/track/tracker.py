@@ -220,8 +220,7 @@ class Tracker:
             halves.append(path[gap] if gap.sum() >= 2 else path)
         halves[0] = end_on_axis(halves[0], D)  # the basal end is the thicker one: a head between its eyes
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
-        usual = statistics.median(self.recent_lengths[0]) if self.recent_lengths[0] else None
-        curve, length = extend_tip(self.floor, curve, length, gray, D, offset, self.polarity, usual)  # a faint tip
+        curve, length = extend_tip(self.floor, curve, length, gray, D, offset, self.polarity, self.recent_lengths[0])
         basal, tip = halves[0][0] + offset, halves[1][0] + offset  # followed: the mask's ends
         if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
             why.append("tip_at_search_edge")
