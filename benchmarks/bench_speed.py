@@ -172,7 +172,8 @@ def layout():
     """The modules that hold each stage's name, in this release's layout (or in the one-module layout
     of releases up to a9b0238, for ``--breakdown-src``): a namespace with ``params`` (SkeletonParams),
     ``tracker`` (Tracker and the per-frame names it calls), ``segmenter`` (the Segmenter class or the
-    Tracker, and the module whose foreground and body_mask it calls), ``curve_owner`` and ``curve_name``."""
+    Tracker, and the module whose foreground and body_mask it calls), ``curve_owner`` and ``curve_name``,
+    ``time_owner`` (the module that calls ``travel_time``)."""
     from types import SimpleNamespace
     try:
         import sss.segment.segmenter as segmenter
@@ -181,11 +182,13 @@ def layout():
         from sss.params import SkeletonParams
         return SimpleNamespace(SkeletonParams=SkeletonParams, Tracker=tracker.Tracker, tracker=tracker,
                                Segmenter=segmenter.Segmenter, segmenter=segmenter, curve_owner=tracker,
-                               curve_name="smooth_curve", resample_owner=curves)
+                               curve_name="smooth_curve", resample_owner=curves,
+                               time_owner=curves if hasattr(curves, "travel_time") else tracker)
     except ImportError:
         import sss.skeletonize as sk
         return SimpleNamespace(SkeletonParams=sk.SkeletonParams, Tracker=sk.Tracker, tracker=sk, Segmenter=sk.Tracker,
-                               segmenter=sk, curve_owner=sk.Tracker, curve_name="_curve", resample_owner=sk)
+                               segmenter=sk, curve_owner=sk.Tracker, curve_name="_curve", resample_owner=sk,
+                               time_owner=sk)
 
 
 def one_opencv_thread():
@@ -227,7 +230,7 @@ def stage_breakdown(video: Path, arms: int, frames: int):
     wrap(sk.segmenter, "body_mask", "  components, holes (body_mask)")
     wrap(sk.tracker, "distance_field", "distance field D")
     wrap(sk.Tracker, "_basal_source", "basal point")
-    wrap(sk.tracker, "travel_time", "travel time T (FMM)")
+    wrap(sk.time_owner, "travel_time", "travel time T (FMM)")
     if hasattr(fields, "travel_time_fmm"):  # the compiled march (sss.fmm), scikit-fmm's as a fall-back
         wrap(fields, "travel_time_fmm", "  solver (compiled march, sss.fmm)")
         wrap(fields, "_solve", "  solver (scikit-fmm fall-back)")
@@ -329,7 +332,7 @@ def stage_ab(video: Path, arms: int, frames: int = 120, rounds: int = 15):
     if not hasattr(fields, "extend_outside_numpy"):
         return None
     calls = {"tt": [], "rs": []}
-    tt, rs = sk.tracker.travel_time, sk.resample_owner.resample
+    tt, rs = sk.time_owner.travel_time, sk.resample_owner.resample
 
     def spy_tt(mask, D, source, alpha, order=2):
         calls["tt"].append((mask, D, tuple(source), alpha, order))
@@ -339,13 +342,13 @@ def stage_ab(video: Path, arms: int, frames: int = 120, rounds: int = 15):
         calls["rs"].append((np.array(points), n))
         return rs(points, n)
 
-    sk.tracker.travel_time, sk.resample_owner.resample = spy_tt, spy_rs
+    sk.time_owner.travel_time, sk.resample_owner.resample = spy_tt, spy_rs
     try:
         tracker = sk.Tracker(sk.SkeletonParams(arms=arms, n_points=1000))
         for index, gray in open_frames(video, frames=(0, frames)):
             tracker(gray, index)
     finally:
-        sk.tracker.travel_time, sk.resample_owner.resample = tt, rs
+        sk.time_owner.travel_time, sk.resample_owner.resample = tt, rs
     inputs = calls["tt"][1:]
     curves = calls["rs"][arms:]
 
