@@ -69,8 +69,6 @@ FINDINGS = {
     # the larvae's faint tail tips are traced against the floor (faint_ends); on these excerpts not right
     ("zebrafish_dish/larva1", 0): "a one-frame excerpt: the adaptive mask's tail end hooks into a grain blob "
                                   "(tail 20 px off; 9 px when the whole video is tracked, benchmarks/check_dish.py)",
-    ("zebrafish_dish/larva2", 97): "two decision frames choose hysteresis, so no faint end is traced (tail 12 px short), "
-                                   "and the head end sits 10 px off in one eye",
     ("zebrafish_dish/larva3", 48): "where the tail's faint tip turns right, a straight faint streak runs on upwards; "
                                    "the trace takes the streak (tail 15 px off, length +10 %)",
 }

@@ -37,14 +37,29 @@ def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonPa
     """(params with ``threshold: auto`` resolved, notes for the written params, the background model
     blurred as the chosen params blur) by the rule of :mod:`sss.segment.choose`, on the first
     DECISION_FRAMES frames with a body among every DECISION_STEP-th of the first DECISION_WINDOW
-    frames of the range (frames that do not decode are skipped; it stops as soon as the frames left
-    could not change the outcome). Other thresholds are returned as
+    frames of the recording, so that every excerpt of it (``frames``) is segmented alike; of the
+    excerpt when those frames hold no body (frames that do not decode are skipped; it stops as soon
+    as the frames left could not change the outcome). Other thresholds are returned as
     they are, with no notes. The choice is logged and recorded with its evidence under
     ``segmentation`` (and ``threshold_requested: auto``)."""
     if not chooses(params):
         return params, {}, background
     tick = time.perf_counter()
-    frames = open_frames(source, params.roi, params.frames, frame_channel(params))
+    evidence = decision_evidence(source, params, None, background)  # the recording's, for every excerpt
+    if not evidence and params.frames is not None:  # no body there: the excerpt's own first frames
+        evidence = decision_evidence(source, params, params.frames, background)
+    chosen, record = choose(params, evidence)
+    record["seconds"] = round(time.perf_counter() - tick, 3)
+    log.info("threshold auto: %s (sensitive mask continues the body on %d of %d frames with a body), %.2f s",
+             record["chosen"], sum(e.misses_body for e in evidence), len(evidence), record["seconds"])
+    return chosen, {"threshold_requested": "auto", "segmentation": record}, matched(background, chosen)
+
+
+def decision_evidence(source, params, frame_range, background=None) -> list:
+    """The :class:`sss.segment.choose.Evidence` of the decision frames in ``frame_range`` (None: the
+    whole recording): every DECISION_STEP-th of its first DECISION_WINDOW frames with a body, up to
+    DECISION_FRAMES, until the outcome is settled."""
+    frames = open_frames(source, params.roi, frame_range, frame_channel(params))
     evidence = []
     for k, (index, frame) in enumerate(frames.with_damaged()):
         left = min(DECISION_FRAMES - len(evidence), len(range(-(-k // DECISION_STEP) * DECISION_STEP,
@@ -55,8 +70,4 @@ def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonPa
             continue
         if (found := frame_evidence(frame, index, params, background)) is not None:
             evidence.append(found)
-    chosen, record = choose(params, evidence)
-    record["seconds"] = round(time.perf_counter() - tick, 3)
-    log.info("threshold auto: %s (sensitive mask continues the body on %d of %d frames with a body), %.2f s",
-             record["chosen"], sum(e.misses_body for e in evidence), len(evidence), record["seconds"])
-    return chosen, {"threshold_requested": "auto", "segmentation": record}, matched(background, chosen)
+    return evidence
