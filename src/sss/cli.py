@@ -242,6 +242,9 @@ def _summary(path) -> None:
         said = sum(e["misses_body"] for e in choice["evidence"])
         print(f"threshold auto: {choice['chosen']} (the sensitive mask continues the body beyond the strict one "
               f"on {said} of {len(choice['evidence'])} first frames with a body; params.segmentation has the evidence)")
+    if params.get("faint_ends_requested"):
+        print(f"faint ends: the tail tips traced beyond the mask against the floor seen through the animals "
+              f"({params['faint_ends']}; --faint-ends off to leave them out)")
     if ok.size and not ok.any() and params.get("animals", 1) == 1:
         print("no frame is ok (frames.csv says why). If the animals live in a dish or a plate, whose dark rim and "
               "outside are larger than they are: --animals N (or auto) finds the arena and each animal, "
