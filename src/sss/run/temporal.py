@@ -3,12 +3,12 @@
 whole recording (:class:`sss.segment.background.TemporalBackground`). The same floor is what a
 faint tail tip is traced against (``faint_ends``, :func:`resolve_faint_ends`).
 
-Memory stays bounded: a sample of frames is read (each on its own, so a cut file gives the frames it
-holds), never the whole video. A video of fewer than MIN_FRAMES frames (a single image, a short clip)
-has no temporal background: the floor cannot be told from a resting animal there. It is asked for
-explicitly; ``threshold: auto`` does not choose it (on the dish it put 13 of 15 tail ends right, but
-on the free larva and short excerpts the adaptive threshold on the subtracted frames overshoots tail
-ends the default gets right; README, the exceptions to the defaults).
+Memory stays bounded: a sample of frames is read (in one pass when it is most of the frames, else
+each on its own, so a cut file gives the frames it holds), never the whole video. A video of fewer
+than MIN_FRAMES frames (a single image, a short clip) has no temporal background: the floor cannot be
+told from a resting animal there. Segmenting the frame less its floor is asked for explicitly
+(``background: temporal``; the adaptive threshold on the subtracted frames overshoots tail ends); by
+default the floor only serves the faint tail tip's trace.
 """
 from __future__ import annotations
 
