@@ -6,7 +6,8 @@ given) or one row per threshold value. Each cell is one frame skeletonized by a 
 :class:`sss.track.Tracker`, as the first frame of a run would be (the automatic start unless
 start points are given), drawn like ``preview.png``: the mask outline, the ends and the curve, with the
 method and the frame's quality flags. What a cell shows is what ``sss skeletonize`` with that row's
-settings does when that frame is the first of a run.
+settings does when that frame is the first of a run (with ``threshold: auto``, the ``adaptive`` row
+traces the faint tail tip against the recording's floor, as the run does when it chooses adaptive).
 
 The recommendation (the sheet's top line). With the default ``threshold: auto`` it is the row the
 run itself will use: :func:`sss.run.driver.resolve_threshold` decides on the video's first frames with
@@ -46,6 +47,7 @@ from .params import SkeletonParams
 from .plots.preview import draw_skeleton
 from .run.animals import find_run_arena, within_arena
 from .run.choice import resolve_threshold
+from .run.temporal import resolve_faint_ends
 from .run.sequential import background_model, frame_channel
 from .segment import METHODS
 from .segment.arena import draw_arena
@@ -366,6 +368,8 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
     cells: dict[str, list[Cell]] = {}
     for row in rows:
         used = row_params(params, row)
+        if chooses(params) and row.label == "adaptive":  # chosen, the run traces its tail tips: so does the row
+            used, _ = resolve_faint_ends(source, used, {"segmentation": {"chosen": "adaptive"}}, outdir)
         background = background_model(used, source)
         cells[row.label] = [Cell(row.label, i, run_cell(frame, i, used, background, track, masks.get(i)))
                             for i, frame in sampled]
