@@ -129,3 +129,27 @@ def test_faint_ends_resolution(tmp_path):
 def test_a_wrong_faint_ends_is_refused(value):
     with pytest.raises(InputError, match="faint_ends"):
         SkeletonParams(faint_ends=value)
+
+
+def test_a_floor_image_of_the_wrong_size_is_refused_before_any_work(tmp_path):
+    folder = video_folder(tmp_path, 2)
+    small = tmp_path / "floor.png"
+    cv2.imwrite(str(small), np.full((10, 10), 200, np.uint8))
+    with pytest.raises(InputError, match="floor image"):
+        skeletonize_video(folder, tmp_path / "out", SkeletonParams(faint_ends=str(small)), progress=False)
+    with pytest.raises(InputError, match="cannot read the floor image"):
+        skeletonize_video(folder, tmp_path / "out", SkeletonParams(faint_ends=str(tmp_path / "none.png")),
+                          progress=False)
+
+
+def test_a_floor_image_given_is_traced_against(tmp_path):
+    folder = video_folder(tmp_path, 3)
+    floor = tmp_path / "empty.png"
+    cv2.imwrite(str(floor), np.clip(grainy_floor(), 0, 255).astype(np.uint8))
+    data = np.load(skeletonize_video(folder, tmp_path / "out", SkeletonParams(faint_ends=str(floor),
+                                                                             threshold="hysteresis"),
+                                     progress=False, preview=False))
+    ok = data["ok"][:, 0]
+    tips = centreline(0.0)[479] + [1.0, 0.0] + np.stack((np.zeros(ok.sum()), 2.5 * data["frame"][ok] - 60), axis=1)
+    error = np.minimum(np.hypot(*(data["points"][ok, 0, -1] - tips).T), np.hypot(*(data["points"][ok, 0, 0] - tips).T))
+    assert ok.any() and np.median(error) <= 3.0

@@ -2,18 +2,15 @@
 
 About six frames spread over the video, one row per segmentation method (otsu, triangle, hysteresis,
 adaptive, and a background row: ``median`` when the input has enough frames, or the ``--background``
-given) or one row per threshold value. Each cell is one frame skeletonized by a fresh
-:class:`sss.track.Tracker`, as the first frame of a run would be (the automatic start unless
-start points are given), drawn like ``preview.png``: the mask outline, the ends and the curve, with the
-method and the frame's quality flags. What a cell shows is what ``sss skeletonize`` with that row's
-settings does when that frame is the first of a run (with ``threshold: auto``, the ``adaptive`` row
-traces the faint tail tip against the recording's floor, as the run does when it chooses adaptive).
+given) or one row per threshold value. Each cell: one frame skeletonized by a fresh Tracker as the first
+frame of a run (the automatic start unless start points are given), drawn like ``preview.png`` (mask,
+ends, curve, method, flags); what ``sss skeletonize`` with the row's settings does there (``threshold:
+auto``: the ``adaptive`` row traces the faint tail tip, as a run that chooses it does).
 
-The recommendation (the sheet's top line). With the default ``threshold: auto`` it is the row the
-run itself will use: :func:`sss.run.driver.resolve_threshold` decides on the video's first frames with
-a body, by the rule of :mod:`sss.segment.choose` (the ``hysteresis`` and ``adaptive`` rows carry the
-two candidates' exact settings), so the sheet and the run never disagree. With ``--thresholds`` or a
-threshold given, a simple rule over the cells:
+The recommendation (the sheet's top line). With the default ``threshold: auto``, the run's own row:
+:func:`sss.run.choice.resolve_threshold` decides on the recording's first frames with a body by the
+rule of :mod:`sss.segment.choose` (the ``hysteresis`` and ``adaptive`` rows carry the two candidates'
+exact settings), so sheet and run never disagree. With ``--thresholds`` or a threshold, over the cells:
 
 1. the row with the most good cells: unflagged (every arm ok) and not ``short``, i.e. its curve is
    at least SHORT (75 %) of the median curve length of the rows on that frame (rows whose mask is

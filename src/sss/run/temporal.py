@@ -26,6 +26,7 @@ from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment.background import TemporalBackground
 from ..segment.threshold import auto_polarity
+from ..track.faint_end import read_floor
 
 #: frames the temporal background is made from (spread over the video), at most TEMPORAL_BYTES of them
 TEMPORAL_SAMPLE, TEMPORAL_BYTES = 60, 64 * 2**20
@@ -86,7 +87,11 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
     InputError when the video is too short). The floor, the temporal background of the whole
     recording, is written to ``outdir``/FLOOR_FILE."""
     wanted = params.faint_ends
-    if wanted not in ("auto", "floor"):
+    if wanted == "off":
+        return params, notes
+    if wanted not in ("auto", "floor"):  # the user's image of the empty floor: checked before any work
+        frames = open_frames(source, params.roi, None, params.channel)
+        check_floor_image(wanted, frames.shape)
         return params, notes
     chosen = notes.get("segmentation", {}).get("chosen")
     if wanted == "auto" and (chosen != "adaptive" or params.arms != 1 or params.resolved_mode() != "end"):
@@ -106,6 +111,14 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
     log.info("faint ends: traced against the floor seen through the animals (%s), %.2f s", path, seconds)
     return replace(params, faint_ends=str(path.resolve())), \
         {**notes, "faint_ends_requested": wanted, "faint_ends_seconds": seconds}
+
+
+def check_floor_image(path, shape) -> None:
+    """An InputError unless ``path`` is a readable image of the frames' ``shape`` (H, W)."""
+    floor = read_floor(str(path))
+    if floor.shape != tuple(shape[:2]):
+        raise InputError(f"the floor image {path} is {floor.shape[1]}x{floor.shape[0]} px but the frames (after "
+                         f"the ROI) are {shape[1]}x{shape[0]}; crop it the same way")
 
 
 @lru_cache(maxsize=2)

@@ -146,7 +146,7 @@ SATURATE = 12.0
 
 def percentile(stack: np.ndarray, q: float) -> np.ndarray:
     """``np.percentile(stack, q, axis=0)`` (linear, the same arithmetic), by a partial sort of the two
-    order statistics it needs: several times faster on a stack of frames."""
+    order statistics it needs, along the contiguous last axis: faster on a stack of frames."""
     position = q / 100 * (len(stack) - 1)
     below = int(np.floor(position))
     above = min(below + 1, len(stack) - 1)

@@ -147,7 +147,7 @@ class FaintFloor:
         """The floor of a resolved ``faint_ends`` (the path of its image), None when there is none."""
         if faint_ends in (None, "auto", "floor", "off"):
             return None
-        return cls(_read_floor(str(faint_ends)), frame_blur)
+        return cls(read_floor(str(faint_ends)), frame_blur)
 
     def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, D=None, offset=(0.0, 0.0),
                longest=None) -> np.ndarray:
@@ -174,7 +174,8 @@ class FaintFloor:
 
 
 @lru_cache(maxsize=4)
-def _read_floor(path: str) -> np.ndarray:
+def read_floor(path: str) -> np.ndarray:
+    """The grey floor image in file ``path`` (read once per process), or an InputError."""
     floor = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
     if floor is None:
         raise InputError(f"cannot read the floor image {path} (faint_ends: a png, tif, jpg or bmp file)")
