@@ -182,3 +182,23 @@ def test_workers_die_with_their_killed_parent_and_a_rerun_cleans_up(video, tmp_p
     assert rerun.returncode == 0, rerun.stderr
     assert not list(out.glob("chunks-*"))
     assert list(np.load(out / "skeleton.npz")["frame"]) == [0, 1, 2]
+
+
+def test_an_interrupt_that_lands_inside_compiled_code_still_exits_as_interrupted(tmp_path, monkeypatch, capsys):
+    """A SIGTERM raised while numba runs comes out as a SystemError caused by the KeyboardInterrupt
+    (seen once in CI): sss still exits 130 with its one line, not a traceback."""
+    from sss import cli
+
+    def stopped_inside_numba(args):
+        try:
+            raise KeyboardInterrupt("SIGTERM")
+        except KeyboardInterrupt as interrupt:
+            raise SystemError("CPUDispatcher(<function _march>) returned a result with an exception set") \
+                from interrupt
+
+    monkeypatch.setattr(cli, "_skeletonize", stopped_inside_numba)
+    assert cli.main(["skeletonize", str(tmp_path / "in.mp4"), "-o", str(tmp_path / "out")]) == 130
+    assert "sss: interrupted" in capsys.readouterr().err
+    monkeypatch.setattr(cli, "_skeletonize", lambda args: (_ for _ in ()).throw(SystemError("a real bug")))
+    with pytest.raises(SystemError):
+        cli.main(["skeletonize", str(tmp_path / "in.mp4"), "-o", str(tmp_path / "out")])

@@ -308,6 +308,25 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """A KeyboardInterrupt is among the causes of ``exc``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def _interrupted(args) -> int:
+    """Exit code 130, and one line saying where the frames done are."""
+    done = f"; the frames done so far are in {args.outdir}/skeleton.npz (complete: false)" \
+        if args.command == "skeletonize" else ""
+    print(f"sss: interrupted{done}", file=sys.stderr)
+    return 130
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     # SIGTERM (kill, a job scheduler) stops a run like Ctrl-C: the frames computed are written
@@ -344,11 +363,12 @@ def main(argv=None) -> int:
     except OSError as exc:  # the file system refused: no space left, no permission, ...
         print(f"sss: error: {_os_error_message(exc, getattr(args, 'outdir', None))}", file=sys.stderr)
         return 2
+    except Exception as exc:  # Ctrl-C or SIGTERM inside compiled code comes out wrapped (numba: a SystemError)
+        if not _caused_by_interrupt(exc):
+            raise
+        return _interrupted(args)
     except KeyboardInterrupt:
-        done = f"; the frames done so far are in {args.outdir}/skeleton.npz (complete: false)" \
-            if args.command == "skeletonize" else ""
-        print(f"sss: interrupted{done}", file=sys.stderr)
-        return 130
+        return _interrupted(args)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
