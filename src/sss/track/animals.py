@@ -82,7 +82,8 @@ class AnimalTracker:
         single = {**asdict(params), "animals": 1, "arena": "none", "include": None, "exclude": None,
                   "presmooth": params.presmooth if colour else 0.0}
         self.single = type(params).from_dict(single)
-        self.floor = FaintFloor.of(params.faint_ends, params.presmooth)  # one for all, for frames blurred so
+        # one for the animals' trackers, which get the frames blurred by presmooth already
+        self.floor = FaintFloor.of(params.faint_ends, params.presmooth)
         self.wells = len(arena.regions) > 1
         if self.wells and count != len(arena.regions):
             count = len(arena.regions)

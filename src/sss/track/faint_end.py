@@ -7,7 +7,8 @@ wide, too faint per pixel for any mask but clear along its length. So it is trac
 end along its heading: each step takes the direction, within TURN of the last, whose short ray ahead
 is the most contrasted, and the trace goes on while the mean contrast of its last WINDOW steps stays
 above STOP noise sigmas; then it is cut back to its last point above KEEP sigmas. A trace stops at
-the frame's edge, on re-entering the body, and at MAX_FRACTION of the body's length.
+the frame's edge, on re-entering the body, and where the body would be longer than USUAL times its
+usual length (the median of its recent good frames; MAX_FRACTION of the mask's curve before).
 
 Only the tip end (mode "end": the thin end, a fish's tail) is traced. The floor is an image file
 (``faint_ends`` resolved by the video driver, :func:`sss.run.temporal.resolve_faint_ends`); the
@@ -38,7 +39,7 @@ RAY = np.array([1.0, 2.0, 3.0])
 WINDOW, STOP, KEEP = 4, 2.0, 2.0
 #: the heading: from HEADING[1] to HEADING[0] px before the curve's end; the most the trace turns from it
 HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
-#: the longest trace, as a fraction of the body's length; the depth, px, inside the body that stops it
+#: the longest trace, as a fraction of the mask's curve; the depth, px, inside the body that stops it
 MAX_FRACTION, INSIDE = 0.5, 1.5
 #: a traced body is at most USUAL times its usual length (the median of its recent good frames')
 USUAL = 1.05
