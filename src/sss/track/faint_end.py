@@ -23,6 +23,7 @@ import cv2
 import numba
 import numpy as np
 
+from .. import backtrack as bt
 from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
@@ -74,14 +75,11 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
 
 @numba.njit(cache=True, nogil=True)
 def _sample(image, x, y):
-    """``image`` at (x, y), bilinear (as :func:`sss.track.curves.bilinear`); NaN outside."""
+    """``image`` at (x, y), bilinear (:func:`sss.backtrack._bilinear`); NaN outside."""
     h, w = image.shape
     if not (0 <= x < w - 1 and 0 <= y < h - 1):
         return np.nan
-    c, r = int(x), int(y)
-    fx, fy = x - c, y - r
-    return ((1 - fy) * ((1 - fx) * image[r, c] + fx * image[r, c + 1])
-            + fy * ((1 - fx) * image[r + 1, c] + fx * image[r + 1, c + 1]))
+    return bt._bilinear(image, x, y)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -157,8 +155,7 @@ class FaintFloor:
         distance field, its pixel (0, 0) at frame pixel ``offset``; ``longest`` as there)."""
         if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
             return np.empty((0, 2))
-        length = float(np.hypot(*np.diff(curve, axis=0).T).sum())
-        reach = int(np.ceil(MAX_FRACTION * length + 4 * BLUR + RAY[-1]))
+        reach = int(np.ceil(MAX_FRACTION * curve_length(curve) + 4 * BLUR + RAY[-1]))
         h, w = gray.shape
         x0, y0 = (max(int(v) - reach, 0) for v in curve[-1])
         x1, y1 = min(int(curve[-1, 0]) + reach + 1, w), min(int(curve[-1, 1]) + reach + 1, h)
