@@ -4,9 +4,11 @@ mask is followed to its true end, and nothing is added where the line is absent.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import cv2
 import numpy as np
+import pandas as pd
 import pytest
 
 from sss import SkeletonParams, skeletonize_video
@@ -33,15 +35,15 @@ def centreline(bend: float) -> np.ndarray:
     return np.array([40.0, 80.0]) + np.vstack((np.zeros(2), np.cumsum(step, axis=0)[:-1]))
 
 
-def frame_of(floor, line, faint_from: int, faint_to: int, seed=1) -> np.ndarray:
-    """The floor with a dark body along ``line`` (points up to ``faint_from`` 8 px thick at 100 grey
-    levels, its first 20 px a 14 px head, then a 2 px line of TIP_CONTRAST up to ``faint_to``) and
-    camera noise."""
+def frame_of(floor, line, faint_from: int, faint_to: int, seed=1, tip=TIP_CONTRAST, trunk=100.0) -> np.ndarray:
+    """The floor with a dark body along ``line`` (points up to ``faint_from`` 8 px thick at ``trunk``
+    grey levels, its first 20 px a 14 px head at 100, then a 2 px line of ``tip`` grey levels up to
+    ``faint_to``) and camera noise."""
     body = np.zeros(SHAPE, np.float32)
+    cv2.polylines(body, [np.round(line[:faint_from] * 4).astype(np.int32)], False, trunk, 8, cv2.LINE_AA, shift=2)
     cv2.polylines(body, [np.round(line[:80] * 4).astype(np.int32)], False, 100.0, 14, cv2.LINE_AA, shift=2)
-    cv2.polylines(body, [np.round(line[:faint_from] * 4).astype(np.int32)], False, 100.0, 8, cv2.LINE_AA, shift=2)
     if faint_to > faint_from:
-        cv2.polylines(body, [np.round(line[faint_from - 1:faint_to] * 4).astype(np.int32)], False, TIP_CONTRAST, 2,
+        cv2.polylines(body, [np.round(line[faint_from - 1:faint_to] * 4).astype(np.int32)], False, tip, 2,
                       cv2.LINE_AA, shift=2)
     noise = np.random.default_rng(seed).normal(0, NOISE, SHAPE)
     return np.clip(floor - body + noise, 0, 255).astype(np.uint8)
@@ -77,14 +79,15 @@ def test_a_bright_body_is_traced_too():
     assert np.hypot(*(extension[-1] - line[479])) <= 3.0
 
 
-def video_folder(tmp_path, frames: int, **kwargs):
+def video_folder(tmp_path, frames: int, faint_to: int = 480, tip=TIP_CONTRAST, trunk=100.0):
     """An image folder: the body swimming sideways across the grainy floor, 2.5 px per frame (so
-    each pixel of the floor is bare on most frames, as a temporal floor needs)."""
+    each pixel of the floor is bare on most frames, as a temporal floor needs), the body as
+    :func:`frame_of` draws it, its faint tip up to point ``faint_to`` of the centreline (none: 0)."""
     floor, folder = grainy_floor(), tmp_path / "video"
     folder.mkdir(parents=True)
     for k in range(frames):
         line = centreline(0.0) + [0, 2.5 * k - 60]
-        cv2.imwrite(str(folder / f"{k:03d}.png"), frame_of(floor, line, 400, 480, seed=k))
+        cv2.imwrite(str(folder / f"{k:03d}.png"), frame_of(floor, line, 400, faint_to, seed=k, tip=tip, trunk=trunk))
     return folder
 
 
@@ -103,12 +106,33 @@ def test_faint_ends_floor_writes_the_floor_and_reaches_the_tip(tmp_path):
     # the curve runs tail last or first: the tip is whichever end lies nearer
     error = np.minimum(np.hypot(*(curves[:, -1] - tips).T), np.hypot(*(curves[:, 0] - tips).T))
     assert np.median(error) <= 3.0
-    off = np.load(skeletonize_video(folder, tmp_path / "off", SkeletonParams(threshold="hysteresis"),
+    off = np.load(skeletonize_video(folder, tmp_path / "off", SkeletonParams(threshold="hysteresis", faint_ends="off"),
                                     progress=False, preview=False))
     ok_off = off["ok"][:, 0]
     error_off = np.minimum(np.hypot(*(off["points"][ok_off, 0, -1] - tips[:ok_off.sum()]).T),
                            np.hypot(*(off["points"][ok_off, 0, 0] - tips[:ok_off.sum()]).T))
     assert np.median(error_off) >= 12  # hysteresis alone stops where the thick body ends, 16 px short
+
+
+@pytest.mark.parametrize("faint_to, missed", [(480, True), (0, False)])
+def test_a_hysteresis_mask_that_misses_a_faint_tail_is_flagged(tmp_path, faint_to, missed):
+    # faint_ends auto on a hysteresis mask: nothing traced, the floor checks each frame's tail. As on the
+    # shared larva, the head is the darkest (the hysteresis' core), the trunk less, and the tip, a quarter
+    # of the head's contrast, is under the hysteresis' lenient level and holds about a third of the trunk's
+    folder = video_folder(tmp_path, 40, faint_to, tip=25.0, trunk=40.0)
+    data = np.load(skeletonize_video(folder, tmp_path / "out", SkeletonParams(threshold="hysteresis"),
+                                     progress=False, preview=False))
+    params = json.loads(str(data["params"]))
+    assert params["faint_check"].endswith(FLOOR_FILE) and params["faint_ends"] == "off"
+    reasons = pd.read_csv(tmp_path / "out" / "frames.csv", keep_default_na=False).reason
+    flagged = reasons.str.contains("faint_extension").mean()
+    if missed:  # the tip is 20 px of the 124 px body: beyond max_extension (10 %); no frame is ok
+        assert flagged >= 0.8 and not data["ok"].any()
+    else:  # the blurred edge of the body's cap is no tail: the run is the one without the check
+        off = np.load(skeletonize_video(folder, tmp_path / "off", SkeletonParams(threshold="hysteresis",
+                                                                                 faint_ends="off"),
+                                        progress=False, preview=False))
+        assert flagged == 0 and data["ok"].mean() >= 0.5 and (data["ok"] == off["ok"]).all()
 
 
 def test_faint_ends_resolution(tmp_path):
@@ -121,6 +145,10 @@ def test_faint_ends_resolution(tmp_path):
     assert resolve_faint_ends(short, auto, adaptive, tmp_path / "b")[0].faint_ends == "off"
     longer = video_folder(tmp_path / "long", 12)
     assert resolve_faint_ends(longer, auto, hysteresis, tmp_path / "c")[0].faint_ends == "off"
+    # on a hysteresis mask the floor checks instead of tracing
+    checked = resolve_faint_ends(longer, replace(auto, threshold="hysteresis"), hysteresis, tmp_path / "e")[0]
+    assert checked.faint_ends == "off" and checked.faint_check.endswith(FLOOR_FILE)
+    assert resolve_faint_ends(longer, replace(auto, threshold="otsu"), {}, tmp_path / "f")[0].faint_check is None
     resolved, notes = resolve_faint_ends(longer, auto, adaptive, tmp_path / "d")
     assert resolved.faint_ends.endswith(FLOOR_FILE) and notes["faint_ends_requested"] == "auto"
 

@@ -245,10 +245,23 @@ def _summary(path) -> None:
     if params.get("faint_ends_requested"):
         print(f"faint ends: the tail tips traced beyond the mask against the floor seen through the animals "
               f"({params['faint_ends']}; --faint-ends off to leave them out)")
-    if ok.size and not ok.any() and params.get("animals", 1) == 1:
+    missed = _count_reason(path, "faint_extension") if params.get("faint_check") else 0
+    if missed:
+        print(f"faint ends: on {missed} frame(s) a faint tail continues beyond the hysteresis mask (checked against "
+              f"the floor seen through the animals, {params['faint_check']}); they are flagged faint_extension: "
+              f"--threshold adaptive --faint-ends floor holds and traces such a tail")
+    if ok.size and not ok.any() and params.get("animals", 1) == 1 and not missed:
         print("no frame is ok (frames.csv says why). If the animals live in a dish or a plate, whose dark rim and "
               "outside are larger than they are: --animals N (or auto) finds the arena and each animal, "
               "--include X Y W H keeps one")
+
+
+def _count_reason(path, reason: str) -> int:
+    """How many rows of the frames.csv beside ``path`` are flagged with ``reason``."""
+    import csv
+
+    with open(os.path.join(os.path.dirname(path), "frames.csv"), newline="") as table:
+        return sum(reason in row["reason"].split(";") for row in csv.DictReader(table))
 
 
 def _decode_note(frame, params) -> str:

@@ -365,8 +365,8 @@ def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thre
     cells: dict[str, list[Cell]] = {}
     for row in rows:
         used = row_params(params, row)
-        if chooses(params) and row.label == "adaptive":  # chosen, the run traces its tail tips: so does the row
-            used, _ = resolve_faint_ends(source, used, {"segmentation": {"chosen": "adaptive"}}, outdir)
+        if chooses(params) and row.label in ("adaptive", "hysteresis"):  # as the run would: traced or checked
+            used, _ = resolve_faint_ends(source, used, {"segmentation": {"chosen": row.label}}, outdir)
         background = background_model(used, source)
         cells[row.label] = [Cell(row.label, i, run_cell(frame, i, used, background, track, masks.get(i)))
                             for i, frame in sampled]

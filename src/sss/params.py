@@ -104,6 +104,8 @@ class SkeletonParams:
         the floor seen through the animals (:mod:`sss.track.faint_end`): "auto" (when ``threshold:
         auto`` finds faint body beyond the strict mask, in a video of 10 frames or more), "floor"
         (always: the video's temporal floor), "off", or the path of an image of the empty floor.
+    faint_check : not a setting: the floor image a hysteresis mask's tip end is checked against
+        (``faint_extension``), set by the run when ``faint_ends`` is "auto" and nothing is traced.
     """
 
     arms: int = 1
@@ -147,6 +149,7 @@ class SkeletonParams:
     animals: int | str = 1
     arena: str = "auto"
     faint_ends: str = "auto"
+    faint_check: str | None = None
 
     def __post_init__(self):
         self.validate()
@@ -166,6 +169,8 @@ class SkeletonParams:
         need(self.faint_ends in FAINT_ENDS or (isinstance(self.faint_ends, str) and
              Path(self.faint_ends).suffix.lower() in IMAGE_SUFFIXES), "faint_ends",
              f"must be {', '.join(FAINT_ENDS)} or the path of an image of the empty floor (png, tif, jpg, bmp)")
+        need(self.faint_check is None or (isinstance(self.faint_check, str) and
+             Path(self.faint_check).suffix.lower() in IMAGE_SUFFIXES), "faint_check", "must be the path of an image")
         need(self.threshold in THRESHOLDS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
              "threshold", f"must be {', '.join(repr(m) for m in THRESHOLDS)} or a grey level in [0, 255]")
         # bounds: beyond them the method is meaningless or the numbers overflow (exp(alpha D))

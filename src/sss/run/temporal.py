@@ -83,9 +83,11 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
 
     "auto" traces the faint end when the automatic segmentation found faint body beyond the strict
     mask (``threshold: auto`` chose the sensitive candidate: a larva's transparent tail) in a video
-    of MIN_FRAMES frames or more, for a body with one end-to-end curve; "floor" always (an
-    InputError when the video is too short). The floor, the temporal background of the whole
-    recording, is written to ``outdir``/FLOOR_FILE."""
+    of MIN_FRAMES frames or more, for a body with one end-to-end curve (in frames whose colours are
+    neither removed nor selected: the floor is made of the frames as read); on a hysteresis of the frame
+    (no faint body found) it sets ``faint_check`` instead: frames whose mask misses a faint tail are
+    flagged. "floor" traces always (an InputError when the video is too short). The floor, the
+    temporal background of the whole recording, is written to ``outdir``/FLOOR_FILE."""
     wanted = params.faint_ends
     if wanted == "off":
         return params, notes
@@ -94,7 +96,11 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
         check_floor_image(wanted, frames.shape)
         return params, notes
     chosen = notes.get("segmentation", {}).get("chosen")
-    if wanted == "auto" and (chosen != "adaptive" or params.arms != 1 or params.resolved_mode() != "end"):
+    # one end-to-end curve, on frames as the floor is made of (not with colours removed or selected)
+    one_curve = params.arms == 1 and params.resolved_mode() == "end" and params.remove_colour is None \
+        and params.colour_range is None
+    check = wanted == "auto" and one_curve and params.threshold == "hysteresis" and params.background == "none"
+    if wanted == "auto" and not check and (chosen != "adaptive" or not one_curve):
         return replace(params, faint_ends="off"), notes
     tick = time.perf_counter()
     try:
@@ -108,7 +114,11 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
     if not cv2.imwrite(str(path), floor):
         raise InputError(f"cannot write {path}")
     seconds = round(time.perf_counter() - tick, 3)
-    log.info("faint ends: traced against the floor seen through the animals (%s), %.2f s", path, seconds)
+    log.info("faint ends: %s the floor seen through the animals (%s), %.2f s", "checked against" if check else
+             "traced against", path, seconds)
+    if check:
+        return replace(params, faint_ends="off", faint_check=str(path.resolve())), \
+            {**notes, "faint_check_seconds": seconds}
     return replace(params, faint_ends=str(path.resolve())), \
         {**notes, "faint_ends_requested": wanted, "faint_ends_seconds": seconds}
 

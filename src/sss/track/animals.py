@@ -83,7 +83,7 @@ class AnimalTracker:
                   "presmooth": params.presmooth if colour else 0.0}
         self.single = type(params).from_dict(single)
         # one for the animals' trackers, which get the frames blurred by presmooth already
-        self.floor = FaintFloor.of(params.faint_ends, params.presmooth)
+        self.floor = FaintFloor.of(params, params.presmooth)
         self.wells = len(arena.regions) > 1
         if self.wells and count != len(arena.regions):
             count = len(arena.regions)
@@ -309,7 +309,7 @@ class AnimalTracker:
     def _start(self, k, body: Body, gray, index, others):
         """A fresh Tracker for animal ``k`` on ``body`` (its window alone)."""
         a = self.animals[k]
-        tracker = Tracker(replace(self.single, faint_ends="off"), background=self.background)
+        tracker = Tracker(replace(self.single, faint_ends="off", faint_check=None), background=self.background)
         tracker.segmenter, tracker.floor = WindowSegmenter(self.single, self.background), self.floor
         window = self._window(body.box, gray.shape, grow=8)
         tracker.segmenter.restrict(self.allowed(a.region, window, gray.shape, others))

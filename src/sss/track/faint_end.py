@@ -10,6 +10,12 @@ above STOP noise sigmas; then it is cut back to its last point above KEEP sigmas
 the frame's edge, on re-entering the body, and where the body would be longer than USUAL times its
 usual length (the median of its recent good frames; MAX_FRACTION of the mask's curve before).
 
+Where the segmentation found no faint body (a hysteresis mask), the floor serves a check instead
+(:func:`misses_faint_end`): the frame is flagged when a trace would add more than ``max_extension``
+of the body, counting only a line that holds BODY_SHARE of the tail's own contrast (a clean floor's
+noise is a fraction of a grey level, and 2 sigmas of it are the floor's texture, not a fin; a
+worm's track on agar holds a tenth) and no more than the tail's (debris beyond the tip).
+
 Only the tip end (mode "end": the thin end, a fish's tail) is traced. The floor is an image file
 (``faint_ends`` resolved by the video driver, :func:`sss.run.temporal.resolve_faint_ends`); the
 contrast is taken around the end, on the frame and the floor blurred BLUR px, less its median there
@@ -27,6 +33,7 @@ from .. import backtrack as bt
 from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
+from .curves import bilinear
 
 #: the blur, px, of frame and floor in which the trace runs (joins a grainy tail's pixels)
 BLUR = 1.5
@@ -44,17 +51,23 @@ HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
 MAX_FRACTION, INSIDE = 0.5, 1.5
 #: a traced body is at most USUAL times its usual length (the median of its recent good frames')
 USUAL = 1.05
+#: the check counts a faint end only where it holds BODY_SHARE of the contrast along the curve's
+#: tail half (the shared larva's missed tails: 0.34-0.9 of it; a worm's track on agar 0.06-0.13; a
+#: trout tank's floor texture 0.015); the hysteresis' lenient level is a quarter of its core's too
+BODY_SHARE = 0.25
 
 
 def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=None, corner=(0.0, 0.0),
-                    longest: float | None = None) -> np.ndarray:
+                    longest: float | None = None, share: float = 0.0) -> np.ndarray:
     """The points [k, 2] (x, y, pixels of ``contrast``, k >= 0) that continue ``curve`` [n, 2] beyond
     its last point along a faint line of ``contrast`` (the body positive, the floor about 0, noise
     ``sigma``).
 
     ``D``: the body's distance field, its pixel (0, 0) at ``corner`` of ``contrast``: the trace stops
     where it is deeper than INSIDE px; ``longest``: the longest the body may become (px), else the
-    curve's length and MAX_FRACTION.
+    curve's length and MAX_FRACTION; ``share``: the least fraction of the contrast along the curve's
+    tail half that the line must hold as well, and then it ends at its last point no more contrasted
+    than the tail (a speck of debris beyond the tip is no faint end).
     """
     steps = np.hypot(*np.diff(curve, axis=0).T)
     length = float(steps.sum())
@@ -68,9 +81,13 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
         return np.empty((0, 2))
     reach = MAX_FRACTION * length if longest is None else min(MAX_FRACTION * length, longest - length)
     body = np.zeros((0, 0)) if D is None else np.ascontiguousarray(D, np.float64)
+    tail = bilinear(contrast, curve[len(curve) // 2:]) if share else np.zeros(0)
+    tail = float(np.nanmedian(tail)) if np.isfinite(tail).any() else np.inf
+    least, most = (share * tail, tail) if np.isfinite(tail) else (0.0, np.inf)
     return _trace(np.ascontiguousarray(contrast, np.float64), float(curve[-1, 0]), float(curve[-1, 1]),
-                  float(np.arctan2(heading[1], heading[0])), float(sigma), body, float(corner[0]),
-                  float(corner[1]), int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, STOP, KEEP, INSIDE)
+                  float(np.arctan2(heading[1], heading[0])), body, float(corner[0]), float(corner[1]),
+                  int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, max(STOP * sigma, least),
+                  max(KEEP * sigma, least), most, INSIDE)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -83,9 +100,11 @@ def _sample(image, x, y):
 
 
 @numba.njit(cache=True, nogil=True)
-def _trace(contrast, x, y, angle, sigma, D, dx, dy, steps, turns, ray, max_turn, step, window, stop, keep, inside):
+def _trace(contrast, x, y, angle, D, dx, dy, steps, turns, ray, max_turn, step, window, stop, keep, most, inside):
     """The trace of :func:`trace_faint_end` from (x, y) heading ``angle``: each step the direction
-    within ``turns`` of the last (and ``max_turn`` of the first) whose ``ray`` averages the most."""
+    within ``turns`` of the last (and ``max_turn`` of the first) whose ``ray`` averages the most; it
+    goes on while its last ``window`` values average ``stop`` or more, and keeps them up to its last
+    value from ``keep`` to ``most``."""
     start = angle
     points, values = np.empty((steps, 2)), np.empty(steps)
     n = 0
@@ -108,12 +127,12 @@ def _trace(contrast, x, y, angle, sigma, D, dx, dy, steps, turns, ray, max_turn,
             break
         points[n, 0], points[n, 1], values[n] = nx, ny, value
         n += 1
-        if n >= window and values[n - window:n].mean() < stop * sigma:
+        if n >= window and values[n - window:n].mean() < stop:
             break
         x, y, angle = nx, ny, best
     last = -1
     for i in range(n):
-        if values[i] >= keep * sigma:
+        if keep <= values[i] <= most:
             last = i
     return points[:last + 1].copy()
 
@@ -123,8 +142,8 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     faint end and resampled to N points, its length): :meth:`FaintFloor.extend`, stopped where it
     re-enters the body (more than INSIDE px deep in ``D``, the box's distance field at ``offset``)
     and where the body would be longer than USUAL times its usual length (the median of the
-    ``recent`` good frames' lengths). As it is when ``floor`` is None or nothing continues it."""
-    if floor is None:
+    ``recent`` good frames' lengths). As it is when ``floor`` is None, only checks, or nothing continues it."""
+    if floor is None or not floor.trace:
         return curve, length
     extension = floor.extend(gray, curve, polarity, D, offset, USUAL * float(np.median(recent)) if recent else None)
     if not len(extension):
@@ -133,26 +152,41 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     return curve, curve_length(curve)
 
 
+def misses_faint_end(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, reach: float) -> bool:
+    """True when ``floor`` only checks and its faint end (:meth:`FaintFloor.extend`, holding BODY_SHARE
+    of the tail's contrast) continues ``curve`` beyond its tip by more than ``reach`` times ``length``:
+    the mask missed a faint tail."""
+    if floor is None or floor.trace:
+        return False
+    extension = floor.extend(gray, curve, polarity, D, offset, share=BODY_SHARE)
+    return bool(len(extension)) and curve_length(np.vstack((curve[-1:], extension))) > reach * length
+
+
 class FaintFloor:
     """The floor a body's faint end is traced against: ``floor`` [H, W] (grey, the frames' size),
-    ``frame_blur``: the blur, px, the frames it is given have had already."""
+    ``frame_blur``: the blur, px, the frames it is given have had already; ``trace``: False when it
+    only checks for a faint end the mask missed (:func:`misses_faint_end`)."""
 
-    def __init__(self, floor: np.ndarray, frame_blur: float = 0.0):
+    def __init__(self, floor: np.ndarray, frame_blur: float = 0.0, trace: bool = True):
         self.floor = cv2.GaussianBlur(floor.astype(np.float32), (0, 0), BLUR)
         self.extra = float(np.sqrt(max(BLUR ** 2 - frame_blur ** 2, 0.0)))
+        self.trace = trace
 
     @classmethod
-    def of(cls, faint_ends, frame_blur: float = 0.0) -> "FaintFloor | None":
-        """The floor of a resolved ``faint_ends`` (the path of its image), None when there is none."""
-        if faint_ends in (None, "auto", "floor", "off"):
-            return None
-        return cls(read_floor(str(faint_ends)), frame_blur)
+    def of(cls, params, frame_blur: float = 0.0) -> "FaintFloor | None":
+        """The floor of resolved ``params``: ``faint_ends`` (the path of its image) to trace, else
+        ``faint_check`` to check against; None when there is none."""
+        if params.faint_ends not in (None, "auto", "floor", "off"):
+            return cls(read_floor(str(params.faint_ends)), frame_blur)
+        if params.faint_check:
+            return cls(read_floor(str(params.faint_check)), frame_blur, trace=False)
+        return None
 
     def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, D=None, offset=(0.0, 0.0),
-               longest=None) -> np.ndarray:
+               longest=None, share: float = 0.0) -> np.ndarray:
         """The points [k, 2] (frame pixels) that continue ``curve`` [n, 2] (frame pixels, ending at the
         end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`; ``D`` the body's
-        distance field, its pixel (0, 0) at frame pixel ``offset``; ``longest`` as there)."""
+        distance field, its pixel (0, 0) at frame pixel ``offset``; ``longest`` and ``share`` as there)."""
         if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
             return np.empty((0, 2))
         reach = int(np.ceil(MAX_FRACTION * curve_length(curve) + 4 * BLUR + RAY[-1]))
@@ -168,7 +202,7 @@ class FaintFloor:
         level, spread = robust_stats(contrast)
         corner = np.array([x0, y0], float)
         return trace_faint_end(contrast - level, curve - corner, spread, D, np.asarray(offset, float) - corner,
-                               longest) + corner
+                               longest, share) + corner
 
 
 @lru_cache(maxsize=4)

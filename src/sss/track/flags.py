@@ -40,10 +40,10 @@ REASONS = {
                      "of recent good frames",
     "area_change": "the mask's area differs from the recent median by more than `max_area_change` (35 %): "
                    "two bodies merged, a body half lost",
-    "faint_extension": "a faint part of the body, connected to the mask under a lenient hysteresis, "
-                       "continues beyond an end by more than `max_extension` (10 %) of the curve's length "
-                       "(a tail a global threshold dropped); checked for every segmentation but "
-                       "hysteresis, whose mask already holds it",
+    "faint_extension": "a faint part of the body continues beyond an end by more than `max_extension` (10 %) "
+                       "of the curve's length (a tail the threshold dropped): connected to the mask under a "
+                       "lenient hysteresis; on a hysteresis mask, which holds what that connects, a faint "
+                       "tail found beyond the tip against the video's floor (`faint_ends: auto`, mode end)",
     "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
                     "itself (a coiled worm)",
     "touches_border": "the body reaches the frame's edge, so an end may be cut off (several arms: only the arms "

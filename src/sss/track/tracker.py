@@ -15,7 +15,7 @@ from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, end_on_axis, smooth_curve, travel_time_from
-from .faint_end import FaintFloor, extend_tip
+from .faint_end import FaintFloor, extend_tip, misses_faint_end
 from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
@@ -33,7 +33,8 @@ class Tracker:
 
     ``track``: the annotated basal point per frame (mode "track"); ``background``: a background
     model for the segmentation (:mod:`sss.segment.background`). Mode "end" with a resolved
-    ``faint_ends`` (a floor image) continues the tip along its faint end (:mod:`sss.track.faint_end`).
+    ``faint_ends`` (a floor image) continues the tip along its faint end (:mod:`sss.track.faint_end`);
+    with ``faint_check`` instead, a frame whose mask misses a faint tail is flagged.
     """
 
     def __init__(self, params, track: dict | None = None, background=None):
@@ -41,7 +42,7 @@ class Tracker:
         self.mode = params.resolved_mode()
         self.track = track
         self.segmenter = make_segmenter(params, background)
-        self.floor = FaintFloor.of(params.faint_ends, params.presmooth)
+        self.floor = FaintFloor.of(params, params.presmooth)
         self.basal = None if params.basal is None else np.asarray(params.basal, float)
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
         self.anchor = self.basal  # mode "end": the source of T, the middle of the last good curve
@@ -231,7 +232,10 @@ class Tracker:
             why.append("folded")
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
-        shown, followed = (tip[None], None) if self.floor is None else (curve[-1:].copy(), tip[None])
+        if not why and misses_faint_end(self.floor, curve, length, gray, D, offset, self.polarity, p.max_extension):
+            why.append("faint_extension")
+        traced = self.floor is not None and self.floor.trace
+        shown, followed = (curve[-1:].copy(), tip[None]) if traced else (tip[None], None)
         return FrameResult(curve[None], basal, shown, [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box, tracked=followed)
 
