@@ -14,7 +14,8 @@ Where the segmentation found no faint body (a hysteresis mask), the floor serves
 (:func:`misses_faint_end`): the frame is flagged when a trace would add more than ``max_extension``
 of the body, counting only a line that holds BODY_SHARE of the tail's own contrast (a clean floor's
 noise is a fraction of a grey level, and 2 sigmas of it are the floor's texture, not a fin; a
-worm's track on agar holds a tenth) and no more than the tail's (debris beyond the tip).
+worm's track on agar holds a tenth) and stopping at a point outside the body more contrasted than
+the tail by DEBRIS (debris beyond the tip).
 
 Only the tip end (mode "end": the thin end, a fish's tail) is traced. The floor is an image file
 (``faint_ends`` resolved by the video driver, :func:`sss.run.temporal.resolve_faint_ends`); the
@@ -55,6 +56,9 @@ USUAL = 1.05
 #: tail half (the shared larva's missed tails: 0.34-0.9 of it; a worm's track on agar 0.06-0.13; a
 #: trout tank's floor texture 0.015); the hysteresis' lenient level is a quarter of its core's too
 BODY_SHARE = 0.25
+#: ... and stops at a point outside the body DEBRIS times as contrasted as the tail or more (specks of
+#: debris beyond Tierpsy's worm: 1.10-1.29 times; a trunk the mask missed: 1.00-1.03)
+DEBRIS = 1.1
 
 
 def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=None, corner=(0.0, 0.0),
@@ -66,8 +70,8 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
     ``D``: the body's distance field, its pixel (0, 0) at ``corner`` of ``contrast``: the trace stops
     where it is deeper than INSIDE px; ``longest``: the longest the body may become (px), else the
     curve's length and MAX_FRACTION; ``share``: the least fraction of the contrast along the curve's
-    tail half that the line must hold as well, and then it ends at its last point no more contrasted
-    than the tail (a speck of debris beyond the tip is no faint end).
+    tail half that the line must hold as well, and then it stops at a point outside the body DEBRIS
+    times as contrasted as the tail (a speck of debris beyond the tip is no faint end).
     """
     steps = np.hypot(*np.diff(curve, axis=0).T)
     length = float(steps.sum())
@@ -83,7 +87,7 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
     body = np.zeros((0, 0)) if D is None else np.ascontiguousarray(D, np.float64)
     tail = bilinear(contrast, curve[len(curve) // 2:]) if share else np.zeros(0)
     tail = float(np.nanmedian(tail)) if np.isfinite(tail).any() else np.inf
-    least, most = (share * tail, tail) if np.isfinite(tail) else (0.0, np.inf)
+    least, most = (share * tail, DEBRIS * tail) if np.isfinite(tail) else (0.0, np.inf)
     return _trace(np.ascontiguousarray(contrast, np.float64), float(curve[-1, 0]), float(curve[-1, 1]),
                   float(np.arctan2(heading[1], heading[0])), body, float(corner[0]), float(corner[1]),
                   int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, max(STOP * sigma, least),
@@ -103,8 +107,8 @@ def _sample(image, x, y):
 def _trace(contrast, x, y, angle, D, dx, dy, steps, turns, ray, max_turn, step, window, stop, keep, most, inside):
     """The trace of :func:`trace_faint_end` from (x, y) heading ``angle``: each step the direction
     within ``turns`` of the last (and ``max_turn`` of the first) whose ``ray`` averages the most; it
-    goes on while its last ``window`` values average ``stop`` or more, and keeps them up to its last
-    value from ``keep`` to ``most``."""
+    goes on while its last ``window`` values average ``stop`` or more, up to a point outside the body
+    (``D`` 0 or less) above ``most``, and keeps them up to its last value of ``keep`` or more."""
     start = angle
     points, values = np.empty((steps, 2)), np.empty(steps)
     n = 0
@@ -123,7 +127,8 @@ def _trace(contrast, x, y, angle, D, dx, dy, steps, turns, ray, max_turn, step, 
             break
         nx, ny = x + step * np.cos(best), y + step * np.sin(best)
         value = _sample(contrast, nx, ny)
-        if np.isnan(value) or (D.size and _sample(D, nx - dx, ny - dy) > inside):
+        depth = _sample(D, nx - dx, ny - dy) if D.size else 0.0
+        if np.isnan(value) or depth > inside or (value > most and not depth > 0):
             break
         points[n, 0], points[n, 1], values[n] = nx, ny, value
         n += 1
@@ -132,7 +137,7 @@ def _trace(contrast, x, y, angle, D, dx, dy, steps, turns, ray, max_turn, step, 
         x, y, angle = nx, ny, best
     last = -1
     for i in range(n):
-        if keep <= values[i] <= most:
+        if values[i] >= keep:
             last = i
     return points[:last + 1].copy()
 
