@@ -5,11 +5,16 @@ frames rather than the reference frames alone).
 Each tile is the frame less its floor (the run's floor.png, or the temporal floor made here), the body
 white, around one animal, with the curve (red), its head end (green) and tail end (yellow); the tile's
 label is ``frame`` (one body) or ``a<k> f<frame>``. The verdicts read off the sheets are kept in
-benchmarks/data/larva_audit.csv (``recording, animal, frame, verdict, note``; verdict ``whole``,
-``short`` or ``head_off``); ``--score`` counts them against the run's ok frames.
+benchmarks/data/larva_audit.csv (``recording, animal, frame, head_x, head_y, tail_x, tail_y, verdict,
+note``; verdict ``whole``, ``short``, ``head_off`` or ``tail_off``) with the ends of the curve judged;
+``--score`` counts them against a run's ok curves, and a curve whose ends moved more than MOVED px
+since is "not audited" (look at it again), so a verdict never outlives the curve it was given to.
+``--write RECORDING`` adds the run's ok curves to the audit as ``whole`` (then correct the others by
+hand from the sheets).
 
     PYTHONPATH=src python benchmarks/audit_sheets.py RUN_DIR VIDEO [-o /tmp/audit] [--per-sheet 24]
     PYTHONPATH=src python benchmarks/audit_sheets.py RUN_DIR VIDEO --score RECORDING
+    PYTHONPATH=src python benchmarks/audit_sheets.py RUN_DIR VIDEO --write RECORDING
 """
 from __future__ import annotations
 
@@ -26,6 +31,7 @@ from sss.params import SkeletonParams
 from sss.run.temporal import FLOOR_FILE, temporal_background
 
 AUDIT = Path(__file__).resolve().parent / "data" / "larva_audit.csv"
+MOVED = 2.0  # px: an end farther than this from the audited one is a new curve
 TILE, SCALE, STRETCH = 150, 2, 3.0  # crop px around the body, zoom, contrast gain of the subtracted frame
 
 
@@ -88,12 +94,26 @@ def sheets(run: Path, video, out: Path, per_sheet: int = 24, columns: int = 6) -
 def score(run: Path, recording: str) -> dict:
     """The verdicts of AUDIT for the ok curves of ``run`` (a recording's rows)."""
     audit = pd.read_csv(AUDIT, keep_default_na=False)
-    audit = audit[audit.recording == recording].set_index(["animal", "frame"]).verdict.to_dict()
-    verdicts = [audit.get((k, f), "not audited") for k, f, _ in ok_curves(run)]
+    audit = audit[audit.recording == recording].set_index(["animal", "frame"])
+    verdicts = []
+    for k, f, curve in ok_curves(run):
+        row = audit.loc[(k, f)] if (k, f) in audit.index else None
+        same = row is not None and max(np.hypot(*(curve[0] - [row.head_x, row.head_y])),
+                                       np.hypot(*(curve[-1] - [row.tail_x, row.tail_y]))) <= MOVED
+        verdicts.append(row.verdict if same else "not audited")
     counts = pd.Series(verdicts).value_counts().to_dict()
     n = len(verdicts)
     return {"ok curves": n, **counts,
             "short or head off": f"{(counts.get('short', 0) + counts.get('head_off', 0)) / max(n, 1):.1%}"}
+
+
+def write(run: Path, recording: str) -> None:
+    """Add the ok curves of ``run`` to AUDIT as ``whole`` (replacing the recording's rows)."""
+    rows = [dict(recording=recording, animal=k, frame=f, head_x=round(float(c[0, 0]), 1),
+                 head_y=round(float(c[0, 1]), 1), tail_x=round(float(c[-1, 0]), 1), tail_y=round(float(c[-1, 1]), 1),
+                 verdict="whole", note="") for k, f, c in ok_curves(run)]
+    old = pd.read_csv(AUDIT, keep_default_na=False) if AUDIT.exists() else pd.DataFrame(columns=list(rows[0]))
+    pd.concat([old[old.recording != recording], pd.DataFrame(rows)]).to_csv(AUDIT, index=False)
 
 
 def main():
@@ -103,9 +123,13 @@ def main():
     ap.add_argument("-o", "--out", type=Path, default=Path("/tmp/audit"))
     ap.add_argument("--per-sheet", type=int, default=24)
     ap.add_argument("--score", metavar="RECORDING", help="count the audit's verdicts for this recording instead")
+    ap.add_argument("--write", metavar="RECORDING", help="add the run's ok curves to the audit as whole")
     args = ap.parse_args()
     if args.score:
         print(score(args.run, args.score))
+        return
+    if args.write:
+        write(args.run, args.write)
         return
     for path in sheets(args.run, args.video, args.out, args.per_sheet):
         print(path)

@@ -11,7 +11,9 @@ import pytest
 from sss.params import SkeletonParams
 from sss.synth.render import body_coverage, compose_frame
 from sss.synth.shapes import STYLE
+from sss.fields import distance_field
 from sss.track import Tracker
+from sss.track.curves import end_between_eyes, end_on_axis
 
 SHAPE = (200, 300)
 NOTCH = np.array([65.0, 100.0])
@@ -36,3 +38,43 @@ def test_head_end_sits_between_the_eyes_on_every_frame(threshold):
         heads.append(result.points[0, 0])
     heads = np.array(heads)
     assert np.hypot(*(heads - NOTCH).T).max() < 1.5, heads
+
+
+def flat_fronted_head(eye_darkness: float):
+    """A larva's head as the dish's larvae show it (box coordinates): a trunk along y = 40 from
+    x = 30 (4 px half-width) and two eye discs (radius 6) at (24, 32) and (24, 48) whose fronts are
+    level with the trunk's cap (x = 18 and 26: a flat front, no notch), the eyes ``eye_darkness``
+    grey levels darker than the body. Returns (D, body image with the body bright, the midline's
+    front (x, y))."""
+    yy, xx = np.mgrid[0:80, 0:140].astype(float)
+    trunk = (xx >= 26) & (xx <= 130) & (np.abs(yy - 40) <= 4) | (np.hypot(xx - 26, yy - 40) <= 4)
+    eyes = (np.hypot(xx - 24, yy - 32) <= 6) | (np.hypot(xx - 24, yy - 48) <= 6)
+    head = (xx >= 18) & (xx <= 30) & (np.abs(yy - 40) <= 8)  # the head between and around the eyes
+    mask = trunk | eyes | head
+    body = np.where(mask, 120.0, 20.0) + np.where(eyes, eye_darkness, 0.0)
+    return distance_field(mask), body, np.array([18.0, 40.0])
+
+
+def path_to_an_eye_rim():
+    """A backtracked path from the far rim of the upper eye (x = 19, y = 27) along the head's front
+    to the midline, then back along the trunk (x, y; from the end)."""
+    rim = np.linspace([19.0, 27.0], [22.0, 38.0], 12)
+    trunk = np.linspace([22.0, 40.0], [120.0, 40.0], 200)
+    return np.vstack((rim, trunk))
+
+
+def test_a_head_end_on_an_eye_rim_moves_to_the_snout_between_the_eyes():
+    D, body, front = flat_fronted_head(eye_darkness=100.0)
+    path = path_to_an_eye_rim()
+    assert end_on_axis(path, D)[0].tolist() == path[0].tolist()  # no notch ahead: the notch rule cannot help
+    moved = end_between_eyes(path, D, 255 - body, "dark")
+    assert np.hypot(*(moved[0] - front)) <= 1.5, moved[0]
+    assert np.allclose(moved[-1], path[-1])  # the trunk is kept
+
+
+def test_without_dark_eyes_the_head_end_is_left_alone():
+    # a head whose most contrasted pixels are not two blobs darker than the rest (a worm, a trout)
+    D, body, _ = flat_fronted_head(eye_darkness=0.0)
+    body = body + np.random.default_rng(1).normal(0, 3, body.shape)
+    path = path_to_an_eye_rim()
+    assert end_between_eyes(path, D, 255 - body, "dark") is path

@@ -2,6 +2,7 @@
 onto the body's extreme point) and the smoothed, resampled curve (eq. 5)."""
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from .. import backtrack as bt
@@ -78,6 +79,81 @@ def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
     if not _lobes_beyond(run[-1], axis, half_width, D):
         return path
     return np.vstack((run[::-1], path[i_near + 1:]))
+
+
+#: eyes: the head's most contrasted EYE_SHARE of pixels, two compact blobs holding EYE_HOLD of them
+#: (a uniformly dark head's most contrasted pixels are its noise, in many specks), that also hold
+#: EYE_HOLD of the whole body's most contrasted EYE_TOP (a larva's eyes are its darkest spots: all of
+#: them on the shared dish; a worm's brightest pixels lie all along it: at most 0.26 and 0.83 of them)
+EYE_SHARE, EYE_HOLD, EYE_TOP = 0.2, 0.9, 0.02
+
+
+def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: float = 0.5):
+    """``path`` [n, 2] (from a thick end, box coordinates, as :func:`end_on_axis`) with its end moved
+    between two eyes when it lies on one of them: the head (the body within reach of the stretch
+    from the end to the ``near`` point) holds two blobs of its most contrasted pixels in ``frame``
+    (the box's grey image; a larva's eyes), the end lies off the line that bisects them, and
+    the end is then the body's farthest point on that line ahead of the eyes' midpoint (away from
+    the trunk, the ``far`` point), within the eyes' distance of it: the snout between the eyes.
+    Any other path is returned as it is.
+
+    :func:`end_on_axis` moves an end into a notch ahead of the trunk's axis; where the front between
+    the eyes is flat, or the head is turned from the trunk, only the eyes tell where the midline is.
+    """
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    arc = np.concatenate(([0.0], np.cumsum(steps)))
+    if arc[-1] < 8.0:
+        return path
+    start, end = path[int(np.searchsorted(arc, near * arc[-1]))], path[0]
+    trunk = path[int(np.searchsorted(arc, far * arc[-1]))]
+    body = frame.astype(np.float32) if polarity == "bright" else 255.0 - frame.astype(np.float32)
+    half_width = max(float(bt._bilinear(D, start[0], start[1])), 1.0)
+    eyes = _two_eyes(D, body, (start + end) / 2, np.hypot(*(end - start)) / 2 + 2 * half_width, half_width)
+    if eyes is None:
+        return path
+    middle, across = (eyes[0] + eyes[1]) / 2, eyes[1] - eyes[0]
+    ahead = np.array([-across[1], across[0]]) / np.hypot(*across)
+    ahead = ahead if (middle - trunk) @ ahead > 0 else -ahead
+    if abs((end - middle) @ (across / np.hypot(*across))) <= half_width:
+        return path  # the end is on the midline already
+    run = middle + 0.5 * np.arange(int(2 * np.hypot(*across)) + 1)[:, None] * ahead
+    inside = np.flatnonzero(_inside(D, run))
+    if not len(inside):
+        return path
+    snout = run[inside[-1]]
+    back = np.linspace(middle, start, max(int(np.hypot(*(start - middle)) / 0.5), 2))
+    return np.vstack((np.linspace(snout, middle, max(int(np.hypot(*(snout - middle)) / 0.5), 2))[:-1],
+                      back, path[int(np.searchsorted(arc, near * arc[-1])) + 1:]))
+
+
+def _two_eyes(D, body, centre, radius: float, half_width: float):
+    """The centroids (x, y) [2, 2] of two eye blobs among the body's pixels within ``radius`` of
+    ``centre`` (of its most contrasted EYE_SHARE, the two largest blobs, holding EYE_HOLD of them and
+    of the body's most contrasted EYE_TOP, each 3 px or more and at most 4 times the other's size,
+    1.5 to 6 half-widths apart), or None."""
+    h, w = D.shape
+    x0, y0 = max(int(centre[0] - radius), 0), max(int(centre[1] - radius), 0)
+    x1, y1 = min(int(centre[0] + radius) + 1, w), min(int(centre[1] + radius) + 1, h)
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    head = (D[y0:y1, x0:x1] > BOUNDARY_D) & (np.hypot(xx - centre[0], yy - centre[1]) <= radius)
+    values = body[y0:y1, x0:x1][head]
+    if values.size < 20:
+        return None
+    blobs = (head & (body[y0:y1, x0:x1] >= np.percentile(values, 100 * (1 - EYE_SHARE)))).astype(np.uint8)
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(blobs, connectivity=8)
+    if count < 3:
+        return None
+    big = 1 + np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:2]
+    areas = stats[big, cv2.CC_STAT_AREA]
+    eyes = centroids[big] + [x0, y0]
+    apart = np.hypot(*(eyes[0] - eyes[1]))
+    if areas.min() < 3 or areas.max() > 4 * areas.min() or areas.sum() < EYE_HOLD * stats[1:, cv2.CC_STAT_AREA].sum() \
+            or not 1.5 * half_width <= apart <= 6 * half_width:
+        return None
+    darkest = body >= np.percentile(body[D > BOUNDARY_D], 100 * (1 - EYE_TOP))
+    darkest &= D > BOUNDARY_D
+    held = (darkest[y0:y1, x0:x1] & np.isin(labels, big)).sum()
+    return eyes if held >= EYE_HOLD * darkest.sum() else None
 
 
 def bilinear(image: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ from ..fields import distance_field, extend_outside
 from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
-from .curves import backtracked_path, end_on_axis, smooth_curve, travel_time_from
+from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, travel_time_from
 from .faint_end import FaintFloor, extend_tip, misses_faint_end
 from .orientation import Orientation
 from .recovery import Recovery
@@ -220,6 +220,7 @@ class Tracker:
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
         halves[0] = end_on_axis(halves[0], D)  # the basal end is the thicker one: a head between its eyes
+        halves[0] = end_between_eyes(halves[0], D, gray[seg.box[1]:seg.box[3], seg.box[0]:seg.box[2]], self.polarity)
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
         curve, length = extend_tip(self.floor, curve, length, gray, D, offset, self.polarity, self.recent_lengths[0])
         basal, tip = halves[0][0] + offset, halves[1][0] + offset  # followed: the mask's ends
@@ -234,7 +235,7 @@ class Tracker:
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
         if not why and misses_faint_end(self.floor, curve, length, gray, D, offset, self.polarity, p.max_extension):
             why.append("faint_extension")
-        traced = self.floor is not None and self.floor.trace
+        traced = self.floor is not None and self.floor.trace  # the reported tip: the traced one
         shown, followed = (curve[-1:].copy(), tip[None]) if traced else (tip[None], None)
         return FrameResult(curve[None], basal, shown, [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box, tracked=followed)
