@@ -104,8 +104,8 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
     arc = np.concatenate(([0.0], np.cumsum(steps)))
     if arc[-1] < 8.0:
         return path
-    start, end = path[int(np.searchsorted(arc, near * arc[-1]))], path[0]
-    trunk = path[int(np.searchsorted(arc, far * arc[-1]))]
+    i_near, i_far = (int(np.searchsorted(arc, f * arc[-1])) for f in (near, far))
+    start, end, trunk = path[i_near], path[0], path[i_far]
     body = frame.astype(np.float32) if polarity == "bright" else 255.0 - frame.astype(np.float32)
     half_width = max(float(bt._bilinear(D, start[0], start[1])), 1.0)
     eyes = _two_eyes(D, body, (start + end) / 2, np.hypot(*(end - start)) / 2 + 2 * half_width, half_width)
@@ -121,9 +121,12 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
     if not len(inside):
         return path
     snout = run[inside[-1]]
-    back = np.linspace(middle, start, max(int(np.hypot(*(start - middle)) / 0.5), 2))
-    return np.vstack((np.linspace(snout, middle, max(int(np.hypot(*(snout - middle)) / 0.5), 2))[:-1],
-                      back, path[int(np.searchsorted(arc, near * arc[-1])) + 1:]))
+    return np.vstack((_line(snout, middle)[:-1], _line(middle, start), path[i_near + 1:]))
+
+
+def _line(a, b) -> np.ndarray:
+    """Points [n, 2] from ``a`` to ``b`` (both included) about 0.5 px apart."""
+    return np.linspace(a, b, max(int(np.hypot(*(b - a)) / 0.5), 2))
 
 
 def _two_eyes(D, body, centre, radius: float, half_width: float):

@@ -85,9 +85,10 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
         return np.empty((0, 2))
     reach = MAX_FRACTION * length if longest is None else min(MAX_FRACTION * length, longest - length)
     body = np.zeros((0, 0)) if D is None else np.ascontiguousarray(D, np.float64)
+    least, most = 0.0, np.inf
     tail = bilinear(contrast, curve[len(curve) // 2:]) if share else np.zeros(0)
-    tail = float(np.nanmedian(tail)) if np.isfinite(tail).any() else np.inf
-    least, most = (share * tail, DEBRIS * tail) if np.isfinite(tail) else (0.0, np.inf)
+    if np.isfinite(tail).any():  # the check: a share of the tail's contrast, and no more than DEBRIS times it
+        least, most = share * float(np.nanmedian(tail)), DEBRIS * float(np.nanmedian(tail))
     return _trace(np.ascontiguousarray(contrast, np.float64), float(curve[-1, 0]), float(curve[-1, 1]),
                   float(np.arctan2(heading[1], heading[0])), body, float(corner[0]), float(corner[1]),
                   int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, max(STOP * sigma, least),
@@ -108,7 +109,7 @@ def _trace(contrast, x, y, angle, D, dx, dy, steps, turns, ray, max_turn, step, 
     """The trace of :func:`trace_faint_end` from (x, y) heading ``angle``: each step the direction
     within ``turns`` of the last (and ``max_turn`` of the first) whose ``ray`` averages the most; it
     goes on while its last ``window`` values average ``stop`` or more, up to a point outside the body
-    (``D`` 0 or less) above ``most``, and keeps them up to its last value of ``keep`` or more."""
+    (no deeper than 0 in ``D``) above ``most``, and keeps them up to its last value of ``keep`` or more."""
     start = angle
     points, values = np.empty((steps, 2)), np.empty(steps)
     n = 0
