@@ -91,12 +91,14 @@ def sheets(run: Path, video, out: Path, per_sheet: int = 24, columns: int = 6) -
     return written
 
 
-def score(run: Path, recording: str) -> dict:
-    """The verdicts of AUDIT for the ok curves of ``run`` (a recording's rows)."""
+def score(run: Path, recording: str, animal: int | None = None) -> dict:
+    """The verdicts of AUDIT for the ok curves of ``run`` (a recording's rows; ``animal``: a one-body
+    run of that animal, e.g. one larva of a dish inside its include rectangle)."""
     audit = pd.read_csv(AUDIT, keep_default_na=False)
     audit = audit[audit.recording == recording].set_index(["animal", "frame"])
     verdicts = []
     for k, f, curve in ok_curves(run):
+        k = animal or k
         row = audit.loc[(k, f)] if (k, f) in audit.index else None
         same = row is not None and max(np.hypot(*(curve[0] - [row.head_x, row.head_y])),
                                        np.hypot(*(curve[-1] - [row.tail_x, row.tail_y]))) <= MOVED
@@ -123,10 +125,11 @@ def main():
     ap.add_argument("-o", "--out", type=Path, default=Path("/tmp/audit"))
     ap.add_argument("--per-sheet", type=int, default=24)
     ap.add_argument("--score", metavar="RECORDING", help="count the audit's verdicts for this recording instead")
+    ap.add_argument("--animal", type=int, help="--score: the run is this animal's alone (its include rectangle)")
     ap.add_argument("--write", metavar="RECORDING", help="add the run's ok curves to the audit as whole")
     args = ap.parse_args()
     if args.score:
-        print(score(args.run, args.score))
+        print(score(args.run, args.score, args.animal))
         return
     if args.write:
         write(args.run, args.write)
