@@ -127,8 +127,9 @@ class Segmenter:
             fg, used = hsv_mask(bgr[y0:y1, x0:x1], p.colour_range["lower"], p.colour_range["upper"]), polarity
         else:
             local_seed = None if seed is None else (seed[0] - x0, seed[1] - y0)
+            inside = self._regions(image.shape)
             fg, used = foreground(self._outside_neutral(image, window), p.threshold, polarity, local_seed,
-                                  p.noise_sigmas, p.adaptive_block)
+                                  p.noise_sigmas, p.adaptive_block, None if inside is None else inside[y0:y1, x0:x1] > 0)
         allowed = self._regions(image.shape)
         if allowed is not None:
             fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)

@@ -12,7 +12,7 @@ from .levels import robust_stats
 
 
 def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None, noise_sigmas: float = 3.0,
-               block: int = 51) -> tuple[np.ndarray, str]:
+               block: int = 51, where: np.ndarray | None = None) -> tuple[np.ndarray, str]:
     """Threshold a frame into foreground (uint8 0/255) and say which polarity was used.
 
     Parameters
@@ -30,6 +30,7 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
     noise_sigmas : hysteresis and adaptive: how many robust standard deviations of the background's
         noise a faint body pixel must stand out by (the core needs twice as many).
     block : adaptive: side of the local window, px (odd).
+    where : adaptive: bool [H, W], the pixels whose local contrast sets the noise (None: all).
     """
     if polarity not in ("auto", "dark", "bright"):
         raise InputError(f"polarity must be auto, dark or bright, got {polarity!r}")
@@ -43,7 +44,7 @@ def foreground(gray: np.ndarray, threshold="otsu", polarity="auto", seed_xy=None
     if threshold == "hysteresis":
         return hysteresis_foreground(gray, polarity, noise_sigmas, bright), polarity
     if threshold == "adaptive":
-        return adaptive_foreground(gray, polarity, noise_sigmas, block), polarity
+        return adaptive_foreground(gray, polarity, noise_sigmas, block, where), polarity
     return (bright if polarity == "bright" else cv2.bitwise_not(bright)), polarity
 
 
