@@ -119,6 +119,7 @@ class Segmenter:
         """(uint8 0/255 foreground of ``window`` (x0, y0, x1, y1; None: the frame), polarity used)."""
         p = self.p
         x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
+        allowed = self._regions(image.shape)  # the include / exclude regions, None without any
         if given is not None:
             fg, used = (given[y0:y1, x0:x1] > 0).astype(np.uint8) * 255, polarity
         elif p.colour_range is not None:
@@ -127,10 +128,8 @@ class Segmenter:
             fg, used = hsv_mask(bgr[y0:y1, x0:x1], p.colour_range["lower"], p.colour_range["upper"]), polarity
         else:
             local_seed = None if seed is None else (seed[0] - x0, seed[1] - y0)
-            inside = self._regions(image.shape)
             fg, used = foreground(self._outside_neutral(image, window), p.threshold, polarity, local_seed,
-                                  p.noise_sigmas, p.adaptive_block, None if inside is None else inside[y0:y1, x0:x1] > 0)
-        allowed = self._regions(image.shape)
+                                  p.noise_sigmas, p.adaptive_block, None if allowed is None else allowed[y0:y1, x0:x1] > 0)
         if allowed is not None:
             fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
         return morphology(fg, p.opening, p.closing), used

@@ -61,18 +61,16 @@ def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
     is body on both sides of the axis; then the stretch from the path's end to the ``near`` point is
     replaced by the straight run along the axis. Any other end is returned as it is.
     """
-    steps = np.hypot(*np.diff(path, axis=0).T)
-    arc = np.concatenate(([0.0], np.cumsum(steps)))
-    if arc[-1] < 8.0:
+    head = _head(path, D, near, far)
+    if head is None:
         return path
-    i_near, i_far = (int(np.searchsorted(arc, f * arc[-1])) for f in (near, far))
+    i_near, i_far, length, half_width = head
     start, axis = path[i_near], path[i_near] - path[i_far]
     if np.hypot(*axis) < 1e-6:
         return path
     axis = axis / np.hypot(*axis)
-    half_width = max(float(bt._bilinear(D, start[0], start[1])), 1.0)
     # the run along the axis: start, then steps of 0.5 px (summed one after another) while inside
-    n_steps = max(int(np.ceil(4 * arc[-1])) - 1, 0)
+    n_steps = max(int(np.ceil(4 * length)) - 1, 0)
     run = np.cumsum(np.vstack((start, np.tile(0.5 * axis, (n_steps, 1)))), axis=0)
     outside = np.flatnonzero(~_inside(D, run[1:]))
     run = run[:1 + (outside[0] if len(outside) else n_steps)]
@@ -100,14 +98,12 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
     :func:`end_on_axis` moves an end into a notch ahead of the trunk's axis; where the front between
     the eyes is flat, or the head is turned from the trunk, only the eyes tell where the midline is.
     """
-    steps = np.hypot(*np.diff(path, axis=0).T)
-    arc = np.concatenate(([0.0], np.cumsum(steps)))
-    if arc[-1] < 8.0:
+    head = _head(path, D, near, far)
+    if head is None:
         return path
-    i_near, i_far = (int(np.searchsorted(arc, f * arc[-1])) for f in (near, far))
+    i_near, i_far, _, half_width = head
     start, end, trunk = path[i_near], path[0], path[i_far]
     body = frame.astype(np.float32) if polarity == "bright" else 255.0 - frame.astype(np.float32)
-    half_width = max(float(bt._bilinear(D, start[0], start[1])), 1.0)
     eyes = _two_eyes(D, body, (start + end) / 2, np.hypot(*(end - start)) / 2 + 2 * half_width, half_width)
     if eyes is None:
         return path
@@ -122,6 +118,17 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
         return path
     snout = run[inside[-1]]
     return np.vstack((_line(snout, middle)[:-1], _line(middle, start), path[i_near + 1:]))
+
+
+def _head(path, D, near: float, far: float):
+    """(index of the ``near`` point, of the ``far`` point, by arc length; the path's length; the
+    body's half-width at the near point, 1 px or more) of a head-first ``path``, or None when it is
+    under 8 px long."""
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))))
+    if arc[-1] < 8.0:
+        return None
+    i_near, i_far = (int(np.searchsorted(arc, f * arc[-1])) for f in (near, far))
+    return i_near, i_far, float(arc[-1]), max(float(bt._bilinear(D, path[i_near, 0], path[i_near, 1])), 1.0)
 
 
 def _line(a, b) -> np.ndarray:
