@@ -106,6 +106,9 @@ class SkeletonParams:
         (always: the video's temporal floor), "off", or the path of an image of the empty floor.
     faint_check : not a setting: the floor image a hysteresis mask's tip end is checked against
         (``faint_extension``), set by the run when ``faint_ends`` is "auto" and nothing is traced.
+    body_area : not a setting: the area, px, of a body of this recording, surveyed by the run over
+        the whole recording (:mod:`sss.run.survey`); the automatic start waits for a body at least
+        half as large (``no_body``). None: the start takes the first body.
     """
 
     arms: int = 1
@@ -150,6 +153,7 @@ class SkeletonParams:
     arena: str = "auto"
     faint_ends: str = "auto"
     faint_check: str | None = None
+    body_area: float | None = None
 
     def __post_init__(self):
         self.validate()
@@ -171,6 +175,8 @@ class SkeletonParams:
              f"must be {', '.join(FAINT_ENDS)} or the path of an image of the empty floor (png, tif, jpg, bmp)")
         need(self.faint_check is None or (isinstance(self.faint_check, str) and
              Path(self.faint_check).suffix.lower() in IMAGE_SUFFIXES), "faint_check", "must be the path of an image")
+        need(self.body_area is None or (_is_number(self.body_area) and self.body_area > 0), "body_area",
+             "must be a positive number of px or null")
         need(self.threshold in THRESHOLDS or (_is_number(self.threshold) and 0 <= self.threshold <= 255),
              "threshold", f"must be {', '.join(repr(m) for m in THRESHOLDS)} or a grey level in [0, 255]")
         # bounds: beyond them the method is meaningless or the numbers overflow (exp(alpha D))

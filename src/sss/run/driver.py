@@ -10,6 +10,7 @@ from ..params import SkeletonParams
 from .choice import resolve
 from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
+from .survey import survey_body
 from .temporal import resolve_faint_ends
 
 
@@ -38,6 +39,8 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
     params, notes, background = resolve(source, params, background)
     params, notes = resolve_faint_ends(source, params, notes, outdir)
+    params, survey = survey_body(source, params, background)
+    notes = {**notes, **survey}
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
         return track_range(source, params, frames.start, frames.stop, outdir, background,

@@ -38,12 +38,15 @@ FLOOR_FILE = "floor.png"
 log = logging.getLogger("sss")
 
 
-def sample_frames(source, params, count: int | None = None, frame_range=None) -> list[np.ndarray]:
-    """Up to ``count`` grey frames spread evenly over ``frame_range`` (None: the whole recording),
+def sample_frames(source, params, count: int | None = None, frame_range=None, channel: str | None = None) \
+        -> list[np.ndarray]:
+    """Up to ``count`` frames (grey, or in ``channel``: None for ``params.channel``) spread evenly over
+    ``frame_range`` (None: the whole recording),
     those that decode: when a cut or damaged file holds fewer frames than its container says, every
     k-th of the frames it does hold. ``count`` None: TEMPORAL_SAMPLE, fewer for frames so large that
     they would hold more than TEMPORAL_BYTES."""
-    frames = open_frames(source, params.roi, frame_range, params.channel)
+    channel = channel or params.channel
+    frames = open_frames(source, params.roi, frame_range, channel)
     if count is None:
         count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
     n = min(len(frames), 10**6)
@@ -54,7 +57,7 @@ def sample_frames(source, params, count: int | None = None, frame_range=None) ->
     out = []
     for pick in picks:
         try:
-            out += [gray for _, gray in open_frames(source, params.roi, (int(pick), int(pick) + 1), params.channel)]
+            out += [gray for _, gray in open_frames(source, params.roi, (int(pick), int(pick) + 1), channel)]
         except InputError:  # announced by the container, not held by the file
             continue
     if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds

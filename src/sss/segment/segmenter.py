@@ -28,10 +28,16 @@ class Segmenter:
     def __init__(self, params, background=None):
         self.p = params
         self.background = background
-        self.polarity = params.polarity
-        self.raw_polarity = None if self.uses_image_threshold() else params.polarity
-        self.last_box = None
         self._allowed = {}  # frame shape -> bool mask of the include / exclude regions
+        self.forget()
+
+    def forget(self) -> None:
+        """Drop what was learned from earlier frames (the polarity decided, the search window): the
+        tracker calls it after every frame it could not start on, so frames without the body (an
+        empty or blurred opening) leave nothing behind."""
+        self.polarity = self.p.polarity
+        self.raw_polarity = None if self.uses_image_threshold() else self.p.polarity
+        self.last_box = None
 
     def uses_image_threshold(self) -> bool:
         """The mask comes from a grey threshold of the frame itself (not a colour range, a background

@@ -19,13 +19,17 @@ from .faint_end import FaintFloor, extend_tip, misses_faint_end
 from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
+from .start import first_points, restart_ends
 
 DEFAULT_EPSILON = SkeletonParams.epsilon
 #: frames in a row with a body shorter than the user's epsilon before that is an error
 TOO_SHORT_FRAMES = 3
 #: good frames whose lengths and areas are kept as the reference of length_change / area_change
 GOOD_MEMORY = 75
-from .start import first_points, restart_ends
+#: the automatic start waits for a body of at least this share of the recording's (``params.body_area``):
+#: a speck of the floor is a few percent of it, the animal half out of view (whose ends would be wrong)
+#: less than half
+START_SHARE = 0.5
 
 
 class Tracker:
@@ -66,6 +70,12 @@ class Tracker:
     def __call__(self, frame: np.ndarray, index: int, given: np.ndarray | None = None) -> FrameResult:
         """Skeletonize one frame (grey uint8 [H, W], or BGR [H, W, 3] for the colour options);
         ``given``: an external mask of the frame that replaces the segmentation."""
+        result = self._frame(frame, index, given)
+        if self.start_points is None:  # a frame the start refused leaves nothing behind (an empty opening)
+            self.segmenter.forget()
+        return result
+
+    def _frame(self, frame, index, given) -> FrameResult:
         p = self.p
         gray, bgr = self.segmenter.grey(frame)
         min_area = max(p.min_area, int(0.25 * statistics.median(self.recent_areas))) if self.recent_areas else None
@@ -78,6 +88,8 @@ class Tracker:
         offset = np.array(seg.box[:2], float)
         mask, D = seg.mask, distance_field(seg.mask)
         if self.start_points is None:
+            if p.body_area is not None and seg.area < START_SHARE * p.body_area:
+                return self.flagged(["no_body"], seg)  # a speck of the floor while the animal is out of view
             if self.mode == "end" and p.epsilon >= flags.body_length(mask.sum(), D):
                 return self._too_short(seg, flags.body_length(mask.sum(), D))
             self._start(mask, D, offset, gray.shape, index)
