@@ -237,11 +237,11 @@ def _summary(path) -> None:
           f"(flagged frames and reasons in frames.csv){_decode_note(frame, params)}")
     choice = params.get("segmentation")
     if choice and not choice["evidence"]:
-        print(f"threshold auto: {choice['chosen']} (no frame with a body among the first frames to decide on)")
+        print(f"threshold auto: {choice['chosen']} (no frame with a body among the decision frames, spread over the recording, to decide on)")
     elif choice:
         said = sum(e["misses_body"] for e in choice["evidence"])
         print(f"threshold auto: {choice['chosen']} (the sensitive mask continues the body beyond the strict one "
-              f"on {said} of {len(choice['evidence'])} first frames with a body; params.segmentation has the evidence)")
+              f"on {said} of {len(choice['evidence'])} frames with a body spread over the recording; params.segmentation has the evidence)")
     if params.get("faint_ends_requested"):
         print(f"faint ends: the tail tips traced beyond the mask against the floor seen through the animals "
               f"({params['faint_ends']}; --faint-ends off to leave them out)")

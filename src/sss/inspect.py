@@ -8,7 +8,7 @@ ends, curve, method, flags); what ``sss skeletonize`` with the row's settings do
 auto``: the ``adaptive`` row traces the faint tail tip, as a run that chooses it does).
 
 The recommendation (the sheet's top line). With the default ``threshold: auto``, the run's own row:
-:func:`sss.run.choice.resolve_threshold` decides on the recording's first frames with a body by the
+:func:`sss.run.choice.resolve_threshold` decides on frames with a body spread over the recording by the
 rule of :mod:`sss.segment.choose` (the ``hysteresis`` and ``adaptive`` rows carry the two candidates'
 exact settings), so sheet and run never disagree. With ``--thresholds`` or a threshold, over the cells:
 
@@ -324,8 +324,8 @@ def recommend_auto(source, params: SkeletonParams, rows: list[Row]) -> tuple[Row
     row = next(r for r in rows if r.label == record["chosen"])
     said = sum(e["misses_body"] for e in record["evidence"])
     return row, (f"recommended: the default (--threshold auto), which runs {row.settings()}  (the sensitive mask "
-                 f"continues the body beyond the strict one on {said} of {len(record['evidence'])} first frames "
-                 "with a body)")
+                 f"continues the body beyond the strict one on {said} of {len(record['evidence'])} frames "
+                 "with a body spread over the recording)")
 
 
 # -- the whole command --------------------------------------------------------------------------

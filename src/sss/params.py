@@ -46,7 +46,7 @@ class SkeletonParams:
     track_point : the keypoint of a DeepLabCut/SLEAP basal track (None: the file's only keypoint).
     track_min_confidence : track entries with a lower confidence count as missing.
     threshold : "auto" (hysteresis, or the adaptive threshold of a lightly blurred frame where the
-        masks say hysteresis misses part of the body, chosen on the first frames with a body:
+        masks say hysteresis misses part of the body, chosen on frames with a body spread over the recording:
         :mod:`sss.segment.choose`), a grey level, "otsu", "triangle", "hysteresis" (a strict core plus
         every faint part connected to it that stands out from the background's noise) or "adaptive"
         (a local threshold for uneven light); see :func:`sss.segment.foreground`.

@@ -1,5 +1,5 @@
 """``threshold: auto`` resolved for a whole video, once, before any tracking: the rule of
-:mod:`sss.segment.choose` on the video's first frames with a body, so that every chunk of a parallel
+:mod:`sss.segment.choose` on frames with a body spread over the whole recording, so that every chunk of a parallel
 run and every animal use one segmentation, and ``sss inspect`` recommends what the run will use.
 
 With a background model (``background: median``, ``temporal`` or an image), each candidate sees the
@@ -11,17 +11,9 @@ import time
 
 from ..io.video import open_frames
 from ..params import SkeletonParams
-from ..segment.choose import (
-    DECISION_FRAMES,
-    DECISION_STEP,
-    DECISION_WINDOW,
-    choose,
-    chooses,
-    decided,
-    frame_evidence,
-    matched,
-)
+from ..segment.choose import DECISION_FRAMES, choose, chooses, decided, frame_evidence, matched
 from .sequential import frame_channel
+from .temporal import spread_frames
 
 log = logging.getLogger("sss")
 
@@ -35,11 +27,10 @@ def resolve_threshold(source, params: SkeletonParams, background=None) -> tuple[
 
 def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonParams, dict, object]:
     """(params with ``threshold: auto`` resolved, notes for the written params, the background model
-    blurred as the chosen params blur) by the rule of :mod:`sss.segment.choose`, on the first
-    DECISION_FRAMES frames with a body among every DECISION_STEP-th of the first DECISION_WINDOW
-    frames of the recording, so that every excerpt of it (``frames``) is segmented alike; of the
-    excerpt when those frames hold no body (frames that do not decode are skipped; it stops as soon
-    as the frames left could not change the outcome). Other thresholds are returned as
+    blurred as the chosen params blur) by the rule of :mod:`sss.segment.choose`, on the frames with a
+    body among DECISION_FRAMES spread over the whole recording, so that every excerpt of it
+    (``frames``) is segmented alike; of the excerpt when those frames hold no body (frames that do
+    not decode are skipped; it stops as soon as the frames left could not change the outcome). Other thresholds are returned as
     they are, with no notes. The choice is logged and recorded with its evidence under
     ``segmentation`` (and ``threshold_requested: auto``)."""
     if not chooses(params):
@@ -56,18 +47,16 @@ def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonPa
 
 
 def decision_evidence(source, params, frame_range, background=None) -> list:
-    """The :class:`sss.segment.choose.Evidence` of the decision frames in ``frame_range`` (None: the
-    whole recording): every DECISION_STEP-th of its first DECISION_WINDOW frames with a body, up to
-    DECISION_FRAMES, until the outcome is settled."""
-    frames = open_frames(source, params.roi, frame_range, frame_channel(params))
+    """The :class:`sss.segment.choose.Evidence` of the DECISION_FRAMES frames spread evenly over
+    ``frame_range`` (None: the whole recording), those with a body, in order, until the outcome is
+    settled. Spread, not the opening's: a strict mask that loses a tail only where a moving pattern
+    or a band of light crosses it, a body that appears late, an opening that is blurred or empty are
+    all seen as the whole recording shows them."""
+    frames = spread_frames(source, params, DECISION_FRAMES, frame_range, frame_channel(params))
     evidence = []
-    for k, (index, frame) in enumerate(frames.with_damaged()):
-        left = min(DECISION_FRAMES - len(evidence), len(range(-(-k // DECISION_STEP) * DECISION_STEP,
-                                                              DECISION_WINDOW, DECISION_STEP)))
-        if k >= DECISION_WINDOW or decided(evidence, left):
+    for k, (index, frame) in enumerate(frames):
+        if decided(evidence, len(frames) - k):
             break
-        if k % DECISION_STEP or frame is None:
-            continue
         if (found := frame_evidence(frame, index, params, background)) is not None:
             evidence.append(found)
     return evidence

@@ -40,11 +40,17 @@ log = logging.getLogger("sss")
 
 def sample_frames(source, params, count: int | None = None, frame_range=None, channel: str | None = None) \
         -> list[np.ndarray]:
-    """Up to ``count`` frames (grey, or in ``channel``: None for ``params.channel``) spread evenly over
-    ``frame_range`` (None: the whole recording),
-    those that decode: when a cut or damaged file holds fewer frames than its container says, every
-    k-th of the frames it does hold. ``count`` None: TEMPORAL_SAMPLE, fewer for frames so large that
-    they would hold more than TEMPORAL_BYTES."""
+    """The frames of :func:`spread_frames`, without their indices."""
+    return [frame for _, frame in spread_frames(source, params, count, frame_range, channel)]
+
+
+def spread_frames(source, params, count: int | None = None, frame_range=None, channel: str | None = None) \
+        -> list[tuple[int, np.ndarray]]:
+    """(index, frame) of up to ``count`` frames (grey, or in ``channel``: None for ``params.channel``)
+    spread evenly over ``frame_range`` (None: the whole recording), those that decode: when a cut or
+    damaged file holds fewer frames than its container says, every k-th of the frames it does hold.
+    ``count`` None: TEMPORAL_SAMPLE, fewer for frames so large that they would hold more than
+    TEMPORAL_BYTES."""
     channel = channel or params.channel
     frames = open_frames(source, params.roi, frame_range, channel)
     if count is None:
@@ -53,16 +59,16 @@ def sample_frames(source, params, count: int | None = None, frame_range=None, ch
     picks = np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
     if len(picks) >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
         wanted = set(picks.tolist())
-        return [gray for index, gray in frames.with_damaged() if index in wanted and gray is not None]
+        return [(index, gray) for index, gray in frames.with_damaged() if index in wanted and gray is not None]
     out = []
     for pick in picks:
         try:
-            out += [gray for _, gray in open_frames(source, params.roi, (int(pick), int(pick) + 1), channel)]
+            out += list(open_frames(source, params.roi, (int(pick), int(pick) + 1), channel))
         except InputError:  # announced by the container, not held by the file
             continue
     if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
         step = max(1, n // count)
-        out = [gray for k, (_, gray) in enumerate(frames) if k % step == 0][:count]
+        out = [item for k, item in enumerate(frames) if k % step == 0][:count]
     return out
 
 

@@ -2,8 +2,8 @@
 
 Two candidates: the strict one (``hysteresis``: a core and its faint parts above the background's
 noise, which keeps edges tight) and a sensitive one (``adaptive`` on a lightly blurred frame at half
-the noise sigmas: a local threshold that joins a grainy, transparent tail). On each of the first
-frames with a body both masks are made, and the sensitive one is evidence that the strict one misses
+the noise sigmas: a local threshold that joins a grainy, transparent tail). On each of the
+decision frames with a body (spread over the recording) both masks are made, and the sensitive one is evidence that the strict one misses
 part of the body when
 
 1. it contains the strict mask (at least CONTAINED of its pixels),
@@ -41,11 +41,10 @@ SENSITIVE_PRESMOOTH = 1.5
 #: camera's white noise is what remains, and a thin tail's pale stretch joins up at this blur (on the
 #: dish, 1.5 px left the resting larva's tail cut at a pale stretch on 2 of its 3 reference frames)
 FLOOR_PRESMOOTH = 2.0
-#: frames with a body the decision is made on, every DECISION_STEP-th frame of the first DECISION_WINDOW
-#: (neighbouring frames of a fast camera are nearly the same picture)
-DECISION_FRAMES = 8
-DECISION_STEP = 5
-DECISION_WINDOW = 80
+#: frames the decision is made on, spread over the whole recording (those with a body count): a
+#: moving pattern that cuts a head-fixed larva's tail on some stretches and not others (7 of 14 frames
+#: with a body) is seen; the recording's first 80 frames showed it on none of 5
+DECISION_FRAMES = 16
 #: the sensitive candidate is chosen when the strict mask misses part of the body on at least this
 #: fraction of the decision frames, and on two of them (one for a single image). A quarter chose the
 #: adaptive threshold for the paper's trout GIF on 2 of 8 frames (its inpainted line and the

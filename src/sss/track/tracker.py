@@ -30,6 +30,10 @@ GOOD_MEMORY = 75
 #: a speck of the floor is a few percent of it, the animal half out of view (whose ends would be wrong)
 #: less than half
 START_SHARE = 0.5
+#: an end may move this share of its curve's recent good length in one frame before that is a jump: a
+#: swap of the ends moves them a whole length, a tail tip beating fast (a head-fixed larva: up to 0.5 of
+#: its length per frame) less
+JUMP_SHARE = 0.5
 
 
 class Tracker:
@@ -112,7 +116,7 @@ class Tracker:
                 if T_raw is not None:
                     result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset, gray), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
-                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self._jump)
+                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self._jump())
                                       if r not in result.reasons[0]]
             self.orientation.judge(result, D, offset)
             ends = [(0, -1)]  # both ends of the one curve
@@ -128,9 +132,14 @@ class Tracker:
         self._update(result)
         return result
 
-    @property
-    def _jump(self) -> float:
-        return self.p.max_tip_jump or self.p.epsilon
+    def _jump(self, arm: int = 0) -> float:
+        """How far an end of ``arm`` may move in one frame before that is a jump: ``max_tip_jump`` when
+        set, else epsilon or JUMP_SHARE of the arm's recent good length, whichever is longer (a fast
+        tail beat of a long body moves its tip farther than a fixed number of pixels)."""
+        if self.p.max_tip_jump:
+            return self.p.max_tip_jump
+        lengths = self.recent_lengths[arm]
+        return max(self.p.epsilon, JUMP_SHARE * statistics.median(lengths)) if lengths else self.p.epsilon
 
     def _start(self, mask, D, offset, frame_shape, index):
         """Check the user's first-frame points, or choose them (see :func:`sss.track.start.first_points`)."""
@@ -183,7 +192,7 @@ class Tracker:
     def _arm_flags(self, arm, length, tip) -> list[str]:
         why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change) \
             else []
-        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self._jump) else [])
+        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self._jump(arm)) else [])
 
     def _arm_curves(self, D, T, source, tips, seg, offset, frame_shape):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
@@ -239,7 +248,7 @@ class Tracker:
         if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
             why.append("tip_at_search_edge")
         why += self._arm_flags(0, length, tip)
-        if self.recovery.moved(basal, self.basal, "basal", self._jump) or flags.basal_hops(curve, self.last_curve):
+        if self.recovery.moved(basal, self.basal, "basal", self._jump()) or flags.basal_hops(curve, self.last_curve):
             why.append("basal_jump")
         if flags.folded(basal, tip, length, self.recent_lengths[0], seg.area, D):
             why.append("folded")
