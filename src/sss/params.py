@@ -107,8 +107,8 @@ class SkeletonParams:
     faint_check : not a setting: the floor image a hysteresis mask's tip end is checked against
         (``faint_extension``), set by the run when ``faint_ends`` is "auto" and nothing is traced.
     body_area : not a setting: the area, px, of a body of this recording, surveyed by the run over
-        the whole recording (:mod:`sss.run.survey`); the automatic start waits for a body at least
-        half as large (``no_body``). None: the start takes the first body.
+        the whole recording (:mod:`sss.run.survey`); the automatic start waits for a body between half
+        and twice as large (``not_the_body``). None: the start takes the first body.
     """
 
     arms: int = 1

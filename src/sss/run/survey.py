@@ -3,10 +3,11 @@ over the whole recording, so that what the run learns comes from frames that hol
 
 A run's first frames are not always the animal's: the camera starts before the animal is put in, the
 lamp warms up, the view is blurred while the camera settles. On such frames the largest thing the
-segmentation finds is a speck of the floor, and a start there outlives them (the search window, the
-ends, the lengths stay on the speck while the animal swims elsewhere). The survey gives the size a body
-of this recording has; the automatic start waits for a frame whose body is at least
-:data:`sss.track.tracker.START_SHARE` of it (``no_body``), so the run after an empty opening is the run that starts where the body appears.
+segmentation finds is a speck of the floor or a blurred smudge, and a start there outlives them (the
+search window, the ends, the lengths stay on the speck while the animal swims elsewhere). The survey
+gives the size a body of this recording has; the automatic start waits for a frame whose body is within
+:data:`sss.track.tracker.START_RATIO` of it (``not_the_body``), so the run after an empty opening is the
+run that starts where the body appears.
 """
 from __future__ import annotations
 

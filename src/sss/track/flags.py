@@ -24,9 +24,10 @@ REASONS = {
     "body_too_short": "before the start: the body is shorter than the search radius epsilon (a speck, a body "
                       "coming into view), so both ends would fall in one disc; the start waits for a longer body "
                       "(give a smaller --epsilon for a body this small)",
-    "no_body": "before the start: the largest body in the frame is under half the size of the recording's "
-               "body (surveyed over frames spread across the whole recording): a speck of the floor while the "
-               "animal is out of view, or the animal half in view; the start waits for the whole body",
+    "not_the_body": "before the start: the frame's largest body is not the recording's, under half or over "
+                    "twice the area of the body surveyed over frames spread across the whole recording (a speck "
+                    "of the floor while the animal is out of view, the animal half in view, the smudge of a "
+                    "blurred opening); the start waits for the body",
     "basal_lost": "the basal point rule found no body pixel (or the annotated track has no entry)",
     "tip_lost": "no tip within epsilon of the previous one",
     "tip_at_search_edge": "the tip sits on the search disc's rim (the end moved farther than epsilon)",

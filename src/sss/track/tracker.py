@@ -26,10 +26,10 @@ DEFAULT_EPSILON = SkeletonParams.epsilon
 TOO_SHORT_FRAMES = 3
 #: good frames whose lengths and areas are kept as the reference of length_change / area_change
 GOOD_MEMORY = 75
-#: the automatic start waits for a body of at least this share of the recording's (``params.body_area``):
+#: the automatic start waits for a body within this ratio of the recording's area (``params.body_area``):
 #: a speck of the floor is a few percent of it, the animal half out of view (whose ends would be wrong)
-#: less than half
-START_SHARE = 0.5
+#: less than half, the smudge of a blurred opening more than twice
+START_RATIO = 2.0
 #: an end may move this share of its curve's recent good length in one frame before that is a jump: a
 #: swap of the ends moves them a whole length, a tail tip beating fast (a head-fixed larva: up to 0.5 of
 #: its length per frame) less
@@ -92,8 +92,8 @@ class Tracker:
         offset = np.array(seg.box[:2], float)
         mask, D = seg.mask, distance_field(seg.mask)
         if self.start_points is None:
-            if p.body_area is not None and seg.area < START_SHARE * p.body_area:
-                return self.flagged(["no_body"], seg)  # a speck of the floor while the animal is out of view
+            if p.body_area is not None and abs(np.log(seg.area / p.body_area)) > np.log(START_RATIO):
+                return self.flagged(["not_the_body"], seg)  # a speck of the floor, a blurred opening's smudge
             if self.mode == "end" and p.epsilon >= flags.body_length(mask.sum(), D):
                 return self._too_short(seg, flags.body_length(mask.sum(), D))
             self._start(mask, D, offset, gray.shape, index)
