@@ -9,7 +9,6 @@ from __future__ import annotations
 import logging
 import time
 
-from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment.choose import DECISION_FRAMES, choose, chooses, decided, frame_evidence, matched
 from .sequential import frame_channel
@@ -25,18 +24,19 @@ def resolve_threshold(source, params: SkeletonParams, background=None) -> tuple[
     return chosen, notes
 
 
-def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonParams, dict, object]:
+def resolve(source, params: SkeletonParams, background=None, sample=None) -> tuple[SkeletonParams, dict, object]:
     """(params with ``threshold: auto`` resolved, notes for the written params, the background model
     blurred as the chosen params blur) by the rule of :mod:`sss.segment.choose`, on the frames with a
     body among DECISION_FRAMES spread over the whole recording, so that every excerpt of it
     (``frames``) is segmented alike; of the excerpt when those frames hold no body (frames that do
-    not decode are skipped; it stops as soon as the frames left could not change the outcome). Other thresholds are returned as
-    they are, with no notes. The choice is logged and recorded with its evidence under
+    not decode are skipped; it stops as soon as the frames left could not change the outcome).
+    ``sample``: those frames of the whole recording, when the caller has read them already
+    (:func:`recording_sample`). Other thresholds are returned as they are, with no notes. The choice is logged and recorded with its evidence under
     ``segmentation`` (and ``threshold_requested: auto``)."""
     if not chooses(params):
         return params, {}, background
     tick = time.perf_counter()
-    evidence = decision_evidence(source, params, None, background)  # the recording's, for every excerpt
+    evidence = decision_evidence(source, params, None, background, sample)  # the recording's, for every excerpt
     if not evidence and params.frames is not None:  # no body there: the excerpt's own first frames
         evidence = decision_evidence(source, params, params.frames, background)
     chosen, record = choose(params, evidence)
@@ -46,13 +46,20 @@ def resolve(source, params: SkeletonParams, background=None) -> tuple[SkeletonPa
     return chosen, {"threshold_requested": "auto", "segmentation": record}, matched(background, chosen)
 
 
-def decision_evidence(source, params, frame_range, background=None) -> list:
+def recording_sample(source, params) -> list:
+    """(index, frame) of the DECISION_FRAMES frames spread over the whole recording, in the channel the
+    run reads (what the decision and the survey of the body look at)."""
+    return spread_frames(source, params, DECISION_FRAMES, None, frame_channel(params))
+
+
+def decision_evidence(source, params, frame_range, background=None, sample=None) -> list:
     """The :class:`sss.segment.choose.Evidence` of the DECISION_FRAMES frames spread evenly over
     ``frame_range`` (None: the whole recording), those with a body, in order, until the outcome is
     settled. Spread, not the opening's: a strict mask that loses a tail only where a moving pattern
     or a band of light crosses it, a body that appears late, an opening that is blurred or empty are
-    all seen as the whole recording shows them."""
-    frames = spread_frames(source, params, DECISION_FRAMES, frame_range, frame_channel(params))
+    all seen as the whole recording shows them. ``sample``: those frames, read already."""
+    frames = sample if sample is not None else spread_frames(source, params, DECISION_FRAMES, frame_range,
+                                                             frame_channel(params))
     evidence = []
     for k, (index, frame) in enumerate(frames):
         if decided(evidence, len(frames) - k):

@@ -7,10 +7,11 @@ from pathlib import Path
 from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
-from .choice import resolve
+from ..segment.choose import chooses
+from .choice import recording_sample, resolve
 from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
-from .survey import survey_body
+from .survey import survey_body, surveys
 from .temporal import resolve_faint_ends
 
 
@@ -37,9 +38,10 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
         from .animals import track_animals
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
-    params, notes, background = resolve(source, params, background)
+    sample = recording_sample(source, params) if chooses(params) or surveys(params) else None
+    params, notes, background = resolve(source, params, background, sample)
     params, notes = resolve_faint_ends(source, params, notes, outdir)
-    params, survey = survey_body(source, params, background)
+    params, survey = survey_body(source, params, background, sample)
     notes = {**notes, **survey}
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
