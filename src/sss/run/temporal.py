@@ -12,6 +12,7 @@ default the floor only serves the faint tail tip's trace.
 """
 from __future__ import annotations
 
+import itertools
 import logging
 import time
 from dataclasses import replace
@@ -58,18 +59,41 @@ def spread_frames(source, params, count: int | None = None, frame_range=None, ch
     n = min(len(frames), 10**6)
     picks = np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
     if len(picks) >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
-        wanted = set(picks.tolist())
-        return [(index, gray) for index, gray in frames.with_damaged() if index in wanted and gray is not None]
-    out = []
-    for pick in picks:
+        return _in_one_pass(frames, picks)
+    # a seek decodes from the keyframe before it, which in some files is the file's start: when the
+    # seeks left would cost more (at the last seek's cost) than one pass over the frames left, that
+    # pass reads the rest
+    per_frame, out = _seconds_per_frame(frames), []
+    for k, pick in enumerate(picks):
+        tick = time.perf_counter()
         try:
             out += list(open_frames(source, params.roi, (int(pick), int(pick) + 1), channel))
         except InputError:  # announced by the container, not held by the file
-            continue
+            pass
+        left = picks[k + 1:]
+        end = frames.start + n
+        if len(left) and (time.perf_counter() - tick) * len(left) > (end - pick) * per_frame:
+            out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
+            break
     if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
         step = max(1, n // count)
         out = [item for k, item in enumerate(frames) if k % step == 0][:count]
     return out
+
+
+def _in_one_pass(frames, picks) -> list[tuple[int, np.ndarray]]:
+    """(index, frame) of the frames of ``frames`` whose index is in ``picks``, read in one pass."""
+    wanted = set(np.asarray(picks).tolist())
+    return [(index, gray) for index, gray in frames.with_damaged() if index in wanted and gray is not None]
+
+
+def _seconds_per_frame(frames, probe: int = 3) -> float:
+    """Seconds one frame of ``frames`` takes to decode in a pass: the time between the first
+    ``probe`` frames read one after another (opening the file is not counted)."""
+    times = []
+    for _ in itertools.islice(frames.with_damaged(), probe):
+        times.append(time.perf_counter())
+    return (times[-1] - times[0]) / (len(times) - 1) if len(times) > 1 else 0.0
 
 
 def temporal_background(params, source, polarity: str | None = None) -> TemporalBackground:
