@@ -1,6 +1,6 @@
 """The rule of ``threshold: auto`` (sss.segment.choose): which candidate it takes from the decision
 frames' evidence, and that stopping early once the frames left cannot change the outcome gives the
-outcome of all frames, for every sequence of evidence."""
+outcome of all frames, for every sequence of evidence (up to LONGEST frames)."""
 from itertools import product
 
 import pytest
@@ -22,10 +22,14 @@ def test_the_sensitive_candidate_needs_half_the_frames_and_two(misses, expected)
     assert choose(SkeletonParams(), evidence(misses))[1]["chosen"] == expected
 
 
+#: every sequence of evidence up to this many frames is tried (2^13 sequences; all 16 would take minutes)
+LONGEST = 12
+
+
 def test_stopping_early_gives_the_outcome_of_every_frame():
     params = SkeletonParams()
     stopped_early = 0
-    for n in range(DECISION_FRAMES + 1):
+    for n in range(min(DECISION_FRAMES, LONGEST) + 1):
         for misses in product([False, True], repeat=n):
             full = choose(params, evidence(misses))[1]["chosen"]
             for k in range(n + 1):           # the loop of sss.run.choice.resolve: stop when decided

@@ -132,7 +132,9 @@ def test_a_hysteresis_mask_that_misses_a_faint_tail_is_flagged(tmp_path, faint_t
         off = np.load(skeletonize_video(folder, tmp_path / "off", SkeletonParams(threshold="hysteresis",
                                                                                  faint_ends="off"),
                                         progress=False, preview=False))
-        assert flagged == 0 and data["ok"].mean() >= 0.5 and (data["ok"] == off["ok"]).all()
+        # (a frame flagged for another reason may be flagged faint_extension too: the check adds no flag)
+        assert not (reasons == "faint_extension").any()
+        assert data["ok"].mean() >= 0.5 and (data["ok"] == off["ok"]).all()
 
 
 def test_faint_ends_resolution(tmp_path):

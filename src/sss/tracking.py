@@ -138,7 +138,8 @@ def local_maxima(field: np.ndarray, mask: np.ndarray, size: int = 5):
 
 
 def track_tips(T, mask, previous_tips, epsilon):
-    """Tip points: the maximum of T within ``epsilon`` of each previous tip, arm identity kept.
+    """Tip points: the maximum of T within ``epsilon`` (px; one radius, or one per tip) of each
+    previous tip, arm identity kept.
 
     Each arm takes the maximum of its own neighbourhood. When two arms would share a point (their
     neighbourhoods overlap), the candidates become the local maxima of T plus each neighbourhood's
@@ -149,10 +150,11 @@ def track_tips(T, mask, previous_tips, epsilon):
     """
     previous_tips = np.asarray(previous_tips, float)
     arms = len(previous_tips)
-    found = [argmax_in_disc(T, mask, p, epsilon) for p in previous_tips]
+    radii = np.broadcast_to(np.asarray(epsilon, float), (arms,))
+    found = [argmax_in_disc(T, mask, p, r) for p, r in zip(previous_tips, radii)]
     tips = np.array([np.full(2, np.nan) if t is None else t for t in found])
     if arms > 1 and _any_shared(tips):
-        tips = _assign_tips(T, mask, previous_tips, epsilon)
+        tips = _assign_tips(T, mask, previous_tips, radii)
     return tips
 
 
@@ -164,13 +166,14 @@ def _any_shared(tips, distance: float = 2.0) -> bool:
     return bool((gaps[np.triu_indices(len(tips), 1)] < distance).any())
 
 
-def _assign_tips(T, mask, previous_tips, epsilon):
-    """One candidate per arm (local maxima of T and each neighbourhood's maximum), by assignment."""
+def _assign_tips(T, mask, previous_tips, radii):
+    """One candidate per arm (local maxima of T and each neighbourhood's maximum, ``radii`` [arms]
+    px), by assignment."""
     arms = len(previous_tips)
     rows, cols = local_maxima(T, mask)
     candidates = {(r, c) for r, c in zip(rows, cols)}
-    for p in previous_tips:
-        best = argmax_in_disc(T, mask, p, epsilon)
+    for p, r in zip(previous_tips, radii):
+        best = argmax_in_disc(T, mask, p, r)
         if best is not None:
             candidates.add((int(round(best[1])), int(round(best[0]))))
     tips = np.full((arms, 2), np.nan)
@@ -181,7 +184,7 @@ def _assign_tips(T, mask, previous_tips, epsilon):
     dist = np.hypot(*(xy[None] - previous_tips[:, None]).transpose(2, 0, 1))
     value = T[candidates[:, 0], candidates[:, 1]]
     scale = np.nanmax(value) if np.nanmax(value) > 0 else 1.0
-    cost = np.where(dist < epsilon, -value / scale + 1e-3 * dist / epsilon, 1e6)
+    cost = np.where(dist < radii[:, None], -value / scale + 1e-3 * dist / radii[:, None], 1e6)
     from scipy.optimize import linear_sum_assignment  # rare (arms sharing a tip): not at start-up
 
     arm_idx, cand_idx = linear_sum_assignment(cost)

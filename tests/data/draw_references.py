@@ -1,12 +1,15 @@
-"""Check sheets for the by-eye reference frames (real_references.csv): each referenced frame cropped
-around the body, zoomed, with the midline polyline (green), the head (red) and the tail (blue).
+"""Check sheets for the by-eye reference frames (real_references.csv and new_real_references.csv): each
+referenced frame cropped around the body, zoomed, with the midline polyline (green), the head (red) and
+the tail (blue).
 
     python tests/data/draw_references.py [--out DIR] [--zoom 4] [RECORDING_PREFIX ...]
 
 e.g. ``python tests/data/draw_references.py zebrafish_dish zebrafish_larva`` writes
 DIR/zebrafish_dish.png and DIR/zebrafish_larva.png (default DIR: /tmp/sss_reference_sheets; the sheets
 are a few MB, too big for the repository). A recording ``zebrafish_dish/larva1`` reads its frames from
-``../shared/realdata/zebrafish_dish``. The grey is stretched around the frame's median (display only).
+``../shared/realdata/zebrafish_dish``; ``planaria_dish/worm1`` from ``planaria_dish/flatworms_example.mp4``.
+The grey is stretched around the frame's median (display only; over a narrower range for the faint
+planarians).
 """
 from __future__ import annotations
 
@@ -19,14 +22,19 @@ import pandas as pd
 
 HERE = Path(__file__).resolve().parent
 REAL = HERE.parents[2] / "shared" / "realdata"
-FOLDERS = ("zebrafish_dish", "zebrafish_larva")  # image folders: frame i is NNN.png
+FOLDERS = ("zebrafish_dish", "zebrafish_larva", "headfixed_larva", "drosophila_chambers")  # frame i is NNN.png
+#: recordings named by their folder whose frames are in one video file in it (one animal: folder/animalK)
+VIDEOS = {"planaria_dish": "planaria_dish/flatworms_example.mp4"}
+#: display stretch (grey below the crop's median, range) per recording folder; default (110, 135)
+STRETCH = {"planaria_dish": (30, 38)}
+TABLES = ("real_references.csv", "new_real_references.csv")
 
 
 def read_frame(recording: str, frame: int) -> np.ndarray:
     folder = recording.split("/")[0]
     if folder in FOLDERS:
         return cv2.imread(str(REAL / folder / f"{frame:03d}.png"), cv2.IMREAD_GRAYSCALE)
-    cap = cv2.VideoCapture(str(REAL / recording))
+    cap = cv2.VideoCapture(str(REAL / VIDEOS.get(folder, recording)))
     cap.set(cv2.CAP_PROP_POS_FRAMES, frame)
     ok, image = cap.read()
     if not ok:
@@ -41,7 +49,8 @@ def panel(row, zoom: int, margin: int = 15) -> np.ndarray:
     x1, y1 = np.minimum(np.ceil(points.max(0) + margin).astype(int), [image.shape[1] - 1, image.shape[0] - 1])
     crop = cv2.GaussianBlur(image, (0, 0), 1.0)[y0:y1 + 1, x0:x1 + 1]
     median = float(np.median(crop))
-    crop = np.clip((crop - (median - 110)) / 135 * 255, 0, 255).astype(np.uint8)
+    below, span = STRETCH.get(row.recording.split("/")[0], (110, 135))
+    crop = np.clip((crop - (median - below)) / span * 255, 0, 255).astype(np.uint8)
     big = cv2.cvtColor(cv2.resize(crop, None, fx=zoom, fy=zoom, interpolation=cv2.INTER_NEAREST), cv2.COLOR_GRAY2BGR)
 
     def px(p):  # pixel centres at integers
@@ -75,7 +84,7 @@ def main(argv=None):
     parser.add_argument("--out", type=Path, default=Path("/tmp/sss_reference_sheets"))
     parser.add_argument("--zoom", type=int, default=4)
     args = parser.parse_args(argv)
-    table = pd.read_csv(HERE / "real_references.csv")
+    table = pd.concat([pd.read_csv(HERE / name) for name in TABLES if (HERE / name).exists()], ignore_index=True)
     args.out.mkdir(parents=True, exist_ok=True)
     for prefix in args.prefixes:
         rows = table[(table.recording == prefix) | table.recording.str.startswith(prefix + "/")]

@@ -51,6 +51,19 @@ def within_arena(params, arena):
     return replace(params, include=[r.outline.tolist() for r in arena.regions]) if arena.kind != "frame" else params
 
 
+def resolve_arena(params, sample) -> tuple:
+    """(``params``, a record): one body with ``arena: auto`` and no ``include`` regions is kept inside
+    the arena found in the median of ``sample`` ((index, frame) spread over the recording) when that
+    is a dish, a tank or wells: a dark outside, the walls, a rim or drawn chamber lines are never the
+    body, and they would be the largest dark region of the frame. A frame without one is the arena."""
+    if params.arena != "auto" or params.include or not sample:
+        return params, {}
+    arena = find_arena_in([frame for _, frame in sample])
+    if arena.kind == "frame":
+        return params, {}
+    return within_arena(params, arena), {"arena": arena_summary(arena)}
+
+
 def first_frames(source, params, frames, count=COUNT_FRAMES):
     stop = min(frames.start + count, frames.start + max(len(frames), 1))
     return [gray for _, gray in open_frames(source, params.roi, (frames.start, stop), frame_channel(params))]

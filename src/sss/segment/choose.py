@@ -91,7 +91,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     if strict is None or strict.low_contrast:
         return None
     S = _in_frame(strict, gray.shape)
-    length, end_a, end_b = longest_path(S)
+    length, end_a, end_b = _longest_path(S)
     if length < params.epsilon:
         return None
     sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
@@ -157,7 +157,7 @@ def _crop(mask, *others, grow: int = 4):
     return [a[y0:y1, x0:x1] for a in (mask,) + others], np.array([x0, y0], float)
 
 
-def longest_path(mask) -> tuple[float, np.ndarray, np.ndarray]:
+def _longest_path(mask) -> tuple[float, np.ndarray, np.ndarray]:
     """(geodesic length px, end a, end b (x, y) in frame px) of the longest path through ``mask``:
     the farthest point (at unit speed) from the deepest point, and the farthest point from that."""
     (m,), corner = _crop(mask)

@@ -17,6 +17,8 @@ FAINT_CONTRAST = 0.25
 
 #: faint_extension: extra Gaussian smoothing, px, of the reference it checks the mask against
 REFERENCE_SMOOTH = 1.5
+#: faint_extension: px from the end within which a region leaves it
+NEAR_END = 6.0
 
 
 #: hysteresis: px around the core within which the lenient level adds nothing (see hysteresis_foreground)
@@ -69,8 +71,10 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
     even where the mask's own threshold lost it), connects a region to the mask ``seg`` that starts
     at the end and reaches that far ahead (a larva's tail that a global threshold dropped).
 
-    Regions beside the body (fins) do not count, nor regions as contrasted as the body itself
-    (debris that the lenient level merely joins to it). Computed on a square around the end only.
+    Regions beside the body (fins) do not count, nor debris that the lenient level merely joins to it:
+    a region whose contrast rises again away from the end, by ``noise_sigmas`` of the smoothed
+    window's noise above where it leaves the end (a body's faint part fades or stays level as it goes
+    out; a speck beyond a faint bridge is darker than the bridge). Computed on a square around the end only.
     """
     end, direction = np.asarray(end, float), np.asarray(direction, float)
     if not (np.isfinite(end).all() and np.isfinite(direction).all()):
@@ -95,20 +99,21 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
     extra = region & ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
     if not extra.any():
         return False
-    values = window.astype(np.float32)
-    contrast = values - float(np.median(values[~region])) if (~region).any() else values
-    contrast = contrast if polarity == "bright" else -contrast
-    faint_limit = 0.5 * float(np.median(contrast[body.view(bool)]))
     _, labels = cv2.connectedComponents(extra.view(np.uint8), connectivity=8)
     ys, xs = np.nonzero(extra)
     pieces = labels[ys, xs]
     ex, ey = end[0] - X0, end[1] - Y0
-    for label in np.unique(pieces[np.hypot(xs - ex, ys - ey) < 6.0]):
+    near_end = np.hypot(xs - ex, ys - ey) < NEAR_END
+    for label in np.unique(pieces[near_end]):
         piece = pieces == label
-        if np.percentile(contrast[ys[piece], xs[piece]], 90) >= faint_limit:
+        if ((xs[piece] - ex) * direction[0] + (ys[piece] - ey) * direction[1]).max() <= reach:
             continue
-        if ((xs[piece] - ex) * direction[0] + (ys[piece] - ey) * direction[1]).max() > reach:
-            return True
+        # its ridge (the top tenth of its values) where it leaves the end and farther out
+        values = smoother[ys[piece], xs[piece]].astype(np.float32)
+        join, away = values[near_end[piece]], values[~near_end[piece]]
+        if away.size and np.percentile(away, 90) > np.percentile(join, 90) + noise_sigmas * spread:
+            continue  # debris beyond a faint bridge
+        return True
     return False
 
 

@@ -50,7 +50,14 @@ def smooth_curve(path_from_basal, offset, params):
     return curve, curve_length(curve)
 
 
-def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
+#: a path's end that turns this far from the trunk's axis within its last half-width hooks along the rim:
+#: more than a body bent on a radius of three half-widths (a tight bend of a fish's trunk) turns there
+HOOK_TURN = np.deg2rad(20)
+#: a head is this many times as wide as the tail, each measured a fifth of the way to the middle
+HEAD_RATIO = 2.0
+
+
+def end_on_axis(path, D, tail=None, near: float = 0.2, far: float = 0.5):
     """``path`` [n, 2] (from a thick end, e.g. a fish's head, towards the body's middle) with its end
     moved onto the body's axis where the end splits into two lobes (a larva's eyes) and the path ran
     into one of them: the end is then the point between the lobes on the axis.
@@ -58,8 +65,12 @@ def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
     The axis is the line through the path's points at ``far`` and ``near`` of its arc length (the
     trunk behind the head); along it from the ``near`` point, the last point inside the body
     (D > BOUNDARY_D). It is a notch between two lobes when, within a body half-width beyond it, there
-    is body on both sides of the axis; then the stretch from the path's end to the ``near`` point is
-    replaced by the straight run along the axis. Any other end is returned as it is.
+    is body on both sides of the axis. The end of a head (at least HEAD_RATIO times as wide as the
+    ``tail`` path, from the other end towards the middle, at its ``near`` point) is moved there too
+    when the path hooks off the axis on the same round cap (its last half-width turns by more than
+    HOOK_TURN and ends within a half-width of that point): the maximum of the travel time may lie
+    anywhere on a blunt nose's rim. (The ends of a worm are alike, and bent ends bend.) Then the stretch from the path's end to the ``near`` point is replaced by the
+    straight run along the axis. Any other end is returned as it is.
     """
     head = _head(path, D, near, far)
     if head is None:
@@ -74,9 +85,22 @@ def end_on_axis(path, D, near: float = 0.2, far: float = 0.5):
     run = np.cumsum(np.vstack((start, np.tile(0.5 * axis, (n_steps, 1)))), axis=0)
     outside = np.flatnonzero(~_inside(D, run[1:]))
     run = run[:1 + (outside[0] if len(outside) else n_steps)]
-    if not _lobes_beyond(run[-1], axis, half_width, D):
+    other = None if tail is None else _head(tail, D, near, far)
+    is_head = other is not None and half_width >= HEAD_RATIO * other[3]
+    if not _lobes_beyond(run[-1], axis, half_width, D) and not (is_head and _hooks(path, axis, run[-1], half_width)):
         return path
     return np.vstack((run[::-1], path[i_near + 1:]))
+
+
+def _hooks(path, axis, exit_point, half_width: float) -> bool:
+    """The path's last half-width turns more than HOOK_TURN from the ``axis`` and ends within a
+    half-width of where the axis leaves the body: it ran along the rim of the round cap there."""
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))))
+    back = path[min(int(np.searchsorted(arc, half_width)), len(path) - 1)]
+    last = path[0] - back
+    if np.hypot(*last) < 1e-6 or np.hypot(*(exit_point - path[0])) > half_width:
+        return False
+    return bool(last @ axis < np.cos(HOOK_TURN) * np.hypot(*last))
 
 
 #: eyes: the head's most contrasted EYE_SHARE of pixels, two compact blobs holding EYE_HOLD of them

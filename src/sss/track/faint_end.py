@@ -59,10 +59,12 @@ BODY_SHARE = 0.25
 #: ... and stops at a point outside the body DEBRIS times as contrasted as the tail or more (specks of
 #: debris beyond Tierpsy's worm: 1.10-1.29 times; a trunk the mask missed: 1.00-1.03)
 DEBRIS = 1.1
+#: a tip is completed (:func:`complete_tip`) down to EDGE_SHARE of its contrast over the curve's last TIP_PX
+EDGE_SHARE, TIP_PX = 0.5, 6.0
 
 
 def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=None, corner=(0.0, 0.0),
-                    longest: float | None = None, share: float = 0.0) -> np.ndarray:
+                    longest: float | None = None, share: float = 0.0, least: float = 0.0) -> np.ndarray:
     """The points [k, 2] (x, y, pixels of ``contrast``, k >= 0) that continue ``curve`` [n, 2] beyond
     its last point along a faint line of ``contrast`` (the body positive, the floor about 0, noise
     ``sigma``).
@@ -71,7 +73,8 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
     where it is deeper than INSIDE px; ``longest``: the longest the body may become (px), else the
     curve's length and MAX_FRACTION; ``share``: the least fraction of the contrast along the curve's
     tail half that the line must hold as well, and then it stops at a point outside the body DEBRIS
-    times as contrasted as the tail (a speck of debris beyond the tip is no faint end).
+    times as contrasted as the tail (a speck of debris beyond the tip is no faint end); ``least``:
+    the least contrast the line holds, whatever the noise.
     """
     steps = np.hypot(*np.diff(curve, axis=0).T)
     length = float(steps.sum())
@@ -85,10 +88,10 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
         return np.empty((0, 2))
     reach = MAX_FRACTION * length if longest is None else min(MAX_FRACTION * length, longest - length)
     body = np.zeros((0, 0)) if D is None else np.ascontiguousarray(D, np.float64)
-    least, most = 0.0, np.inf
+    most = np.inf
     tail = bilinear(contrast, curve[len(curve) // 2:]) if share else np.zeros(0)
     if np.isfinite(tail).any():  # the check: a share of the tail's contrast, and no more than DEBRIS times it
-        least, most = share * float(np.nanmedian(tail)), DEBRIS * float(np.nanmedian(tail))
+        least, most = max(least, share * float(np.nanmedian(tail))), DEBRIS * float(np.nanmedian(tail))
     return _trace(np.ascontiguousarray(contrast, np.float64), float(curve[-1, 0]), float(curve[-1, 1]),
                   float(np.arctan2(heading[1], heading[0])), body, float(corner[0]), float(corner[1]),
                   int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, max(STOP * sigma, least),
@@ -155,6 +158,38 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     if not len(extension):
         return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))
+    return curve, curve_length(curve)
+
+
+def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, polarity: str,
+                 reach: float) -> tuple:
+    """(``curve`` [N, 2] (frame px, tip last) with its tip continued along the faint end of the body
+    that the mask left out, resampled to N points; its length): the trace of :func:`trace_faint_end`
+    in the frame itself, against the window's own floor (its median grey level; the body is a thin
+    part of it), down to EDGE_SHARE of the highest contrast along the curve's last TIP_PX (a threshold
+    that cut a thin, faint tip; the half-maximum of a blurred tip is where its edge lies), at most
+    ``reach`` px. As it is when nothing continues it (the mask held the whole tip)."""
+    if polarity not in ("dark", "bright") or not reach > 0:
+        return curve, length
+    size = int(np.ceil(reach + 4 * BLUR + RAY[-1]))
+    h, w = gray.shape
+    x0, y0 = (max(int(v) - size, 0) for v in curve[-1])
+    x1, y1 = min(int(curve[-1, 0]) + size + 1, w), min(int(curve[-1, 1]) + size + 1, h)
+    window = cv2.GaussianBlur(gray[y0:y1, x0:x1].astype(np.float32), (0, 0), BLUR)
+    level, spread = robust_stats(window)
+    contrast = level - window if polarity == "dark" else window - level
+    corner = np.array([x0, y0], float)
+    tip = curve - corner
+    from_end = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(tip[::-1], axis=0).T))))
+    last = tip[::-1][from_end <= TIP_PX]
+    edge = EDGE_SHARE * float(np.nanmax(bilinear(contrast, last), initial=0.0))
+    if not edge > 0:
+        return curve, length
+    extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, length + reach,
+                                least=edge)
+    if not len(extension):
+        return curve, length
+    curve = resample(np.vstack((curve, extension + corner)), len(curve))
     return curve, curve_length(curve)
 
 

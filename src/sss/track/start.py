@@ -7,7 +7,9 @@ import numpy as np
 from .. import backtrack as bt
 from ..errors import InputError
 from ..fields import extend_outside, travel_time
+from ..params import SkeletonParams
 from ..tracking import argmax_in, farthest_tips, snap_inside
+from .flags import body_length
 
 
 def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
@@ -113,3 +115,38 @@ def restart_ends(mask, D, offset, alpha, last_basal, last_tip):
     if told and swapped < straight:  # else no telling by position: the thicker end is basal, as on the
         basal, tip = tip, basal      # first frame, to be confirmed over the next frames (sss.track.orientation)
     return basal, tip, anchor, told
+
+
+#: the automatic start waits for a body within this ratio of the recording's area (``params.body_area``):
+#: a speck of the floor is a few percent of it, the animal half out of view (whose ends would be wrong)
+#: less than half, the smudge of a blurred opening more than twice
+START_RATIO = 2.0
+#: frames in a row with a body shorter than the user's epsilon before that is an error
+TOO_SHORT_FRAMES = 3
+
+
+class StartGate:
+    """Whether the automatic start may start on a frame's body, for the parameters ``params``."""
+
+    def __init__(self, params):
+        self.p = params
+        self.too_short = 0  # frames in a row with a body shorter than epsilon
+
+    def __call__(self, seg, D, mode: str) -> list[str]:
+        """The reasons (empty: none) the start refuses the body ``seg`` (its distance field ``D``):
+        ``not_the_body`` when its area is not within START_RATIO of the recording's (a speck of the
+        floor, a blurred opening's smudge); mode "end", ``body_too_short`` when it is shorter than
+        epsilon (both its ends would fall in one search disc). With an epsilon the user set,
+        TOO_SHORT_FRAMES such frames in a row mean the body is known and epsilon is wrong for it."""
+        p = self.p
+        if p.body_area is not None and abs(np.log(seg.area / p.body_area)) > np.log(START_RATIO):
+            return ["not_the_body"]
+        length = body_length(seg.mask.sum(), D)
+        if mode != "end" or p.epsilon < length:
+            return []
+        self.too_short += 1
+        if p.epsilon != SkeletonParams.epsilon and self.too_short >= TOO_SHORT_FRAMES:
+            raise InputError(f"epsilon = {p.epsilon:g} px is longer than the body (about {length:.0f} px in "
+                             f"{self.too_short} frames): both ends would fall in one search disc; give a smaller "
+                             "--epsilon")
+        return ["body_too_short"]

@@ -9,31 +9,20 @@ import numpy as np
 
 from .. import backtrack as bt
 from ..errors import InputError
-from ..params import SkeletonParams
 from ..fields import distance_field, extend_outside
 from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, travel_time_from
-from .faint_end import FaintFloor, extend_tip, misses_faint_end
+from .faint_end import FaintFloor, complete_tip, extend_tip, misses_faint_end
+from .motion import EndMotion
 from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
-from .start import first_points, restart_ends
+from .start import StartGate, first_points, restart_ends
 
-DEFAULT_EPSILON = SkeletonParams.epsilon
-#: frames in a row with a body shorter than the user's epsilon before that is an error
-TOO_SHORT_FRAMES = 3
 #: good frames whose lengths and areas are kept as the reference of length_change / area_change
 GOOD_MEMORY = 75
-#: the automatic start waits for a body within this ratio of the recording's area (``params.body_area``):
-#: a speck of the floor is a few percent of it, the animal half out of view (whose ends would be wrong)
-#: less than half, the smudge of a blurred opening more than twice
-START_RATIO = 2.0
-#: an end may move this share of its curve's recent good length in one frame before that is a jump: a
-#: swap of the ends moves them a whole length, a tail tip beating fast (a head-fixed larva: up to 0.5 of
-#: its length per frame) less
-JUMP_SHARE = 0.5
 
 
 class Tracker:
@@ -58,10 +47,12 @@ class Tracker:
         self.recent_areas = deque(maxlen=GOOD_MEMORY)
         self.recovery = Recovery(params)  # several arms: lost arms searched for afresh
         self.orientation = Orientation()  # mode "end": decided over a stretch after a restart
+        self.motion = EndMotion(params.epsilon, params.max_tip_jump, self.mode == "end", self.recent_lengths)
         self.start_points = None
         self.last_curve = None  # mode "end": the previous frame's curve, when it was good
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
-        self.too_short, self.last_folded = 0, False  # frames shorter than epsilon before the start; mode "end"
+        self.gate = StartGate(params)  # the automatic start waits for the body
+        self.last_folded = False  # mode "end"
 
     @property
     def polarity(self) -> str:
@@ -92,10 +83,9 @@ class Tracker:
         offset = np.array(seg.box[:2], float)
         mask, D = seg.mask, distance_field(seg.mask)
         if self.start_points is None:
-            if p.body_area is not None and abs(np.log(seg.area / p.body_area)) > np.log(START_RATIO):
-                return self.flagged(["not_the_body"], seg)  # a speck of the floor, a blurred opening's smudge
-            if self.mode == "end" and p.epsilon >= flags.body_length(mask.sum(), D):
-                return self._too_short(seg, flags.body_length(mask.sum(), D))
+            refused = self.gate(seg, D, self.mode)
+            if refused:
+                return self.flagged(refused, seg)
             self._start(mask, D, offset, gray.shape, index)
         before = self.basal.copy(), self.tips.copy()
         source = self._basal_source(mask, D, offset, index)
@@ -116,30 +106,21 @@ class Tracker:
                 if T_raw is not None:
                     result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset, gray), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
-                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self._jump())
+                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self.motion.jump(0), self.motion.jump(1))
                                       if r not in result.reasons[0]]
             self.orientation.judge(result, D, offset)
             ends = [(0, -1)]  # both ends of the one curve
         else:
-            tips = self.recovery.tips(T_raw, mask, track_tips(T_raw, mask, self.tips - offset, p.epsilon), offset,
+            tips = self.recovery.tips(T_raw, mask, track_tips(T_raw, mask, self.tips - offset, self.motion.radii()), offset,
                                       source + offset, self.tips)  # a recovered arm's tip is its reference
             result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset, gray.shape)
             ends = [(-1,)] * p.arms
-        if not (self.segmenter.p.threshold == "hysteresis" and self.segmenter.uses_image_threshold()):
-            # a hysteresis of the frame itself already holds what the lenient reference connects
-            flags.faint_extensions(result, gray, seg, ends, p.max_extension, self.segmenter.frame_polarity(gray, seed),
-                                   self.segmenter.p.noise_sigmas)
+        # every mask, a hysteresis of the frame too: its lenient level holds a quarter of the core's
+        # contrast, and a tail may fade below that while it stands out of the noise
+        flags.faint_extensions(result, gray, seg, ends, p.max_extension, self.segmenter.frame_polarity(gray, seed),
+                               self.segmenter.p.noise_sigmas)
         self._update(result)
         return result
-
-    def _jump(self, arm: int = 0) -> float:
-        """How far an end of ``arm`` may move in one frame before that is a jump: ``max_tip_jump`` when
-        set, else epsilon or JUMP_SHARE of the arm's recent good length, whichever is longer (a fast
-        tail beat of a long body moves its tip farther than a fixed number of pixels)."""
-        if self.p.max_tip_jump:
-            return self.p.max_tip_jump
-        lengths = self.recent_lengths[arm]
-        return max(self.p.epsilon, JUMP_SHARE * statistics.median(lengths)) if lengths else self.p.epsilon
 
     def _start(self, mask, D, offset, frame_shape, index):
         """Check the user's first-frame points, or choose them (see :func:`sss.track.start.first_points`)."""
@@ -153,17 +134,6 @@ class Tracker:
         if anchor is not None:
             self.anchor = anchor
         self.start_points = {"basal": np.round(self.basal, 2).tolist(), "tips": np.round(self.tips, 2).tolist()}
-
-    def _too_short(self, seg, length: float) -> FrameResult:
-        """No start on a body shorter than epsilon (a speck, a body coming into view): both its ends
-        would fall in one search disc. Flagged, and the start waits; with an epsilon the user set,
-        TOO_SHORT_FRAMES such frames in a row mean the body is known and epsilon is wrong for it."""
-        self.too_short += 1
-        if self.p.epsilon != DEFAULT_EPSILON and self.too_short >= TOO_SHORT_FRAMES:
-            raise InputError(f"epsilon = {self.p.epsilon:g} px is longer than the body (about {length:.0f} px in "
-                             f"{self.too_short} frames): both ends would fall in one search disc; give a smaller "
-                             "--epsilon")
-        return self.flagged(["body_too_short"], seg)
 
     def _restart(self, mask, D, offset):
         """Mode "end": both ends found afresh (:func:`sss.track.start.restart_ends`); the source in box
@@ -192,7 +162,8 @@ class Tracker:
     def _arm_flags(self, arm, length, tip) -> list[str]:
         why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change) \
             else []
-        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self._jump(arm)) else [])
+        end = 1 if self.mode == "end" else arm
+        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self.motion.jump(end)) else [])
 
     def _arm_curves(self, D, T, source, tips, seg, offset, frame_shape):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
@@ -212,7 +183,7 @@ class Tracker:
                 continue
             points[arm], lengths[arm] = smooth_curve(path[::-1], offset, p)
             out_tips[arm] = path[0] + offset
-            if flags.at_search_edge(out_tips[arm], self.tips[arm], p.epsilon):
+            if flags.at_search_edge(out_tips[arm], self.tips[arm], self.motion.radii()[arm]):
                 why.append("tip_at_search_edge")
             reasons.append(why + self._arm_flags(arm, lengths[arm], out_tips[arm]))
         flags.share_tips(out_tips, reasons, max(5.0, p.stop_distance))
@@ -229,7 +200,8 @@ class Tracker:
         """
         p = self.p
         T = extend_outside(T_raw, mask)
-        ends = track_tips(T_raw, mask, np.vstack((self.basal, self.tips[0])) - offset, p.epsilon)
+        radii = self.motion.radii()
+        ends = track_tips(T_raw, mask, np.vstack((self.basal, self.tips[0])) - offset, radii)
         why = flags.mask_flags(seg, self.recent_areas, p.max_area_change)
         if np.isnan(ends).any():
             return self.flagged(why + ["tip_lost"], seg)
@@ -240,15 +212,18 @@ class Tracker:
                 return self.flagged(why + [failure], seg)
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
-        halves[0] = end_on_axis(halves[0], D)  # the basal end is the thicker one: a head between its eyes
+        halves[0] = end_on_axis(halves[0], D, halves[1])  # the basal end is the thicker one: a head between its eyes
         halves[0] = end_between_eyes(halves[0], D, gray[seg.box[1]:seg.box[3], seg.box[0]:seg.box[2]], self.polarity)
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
+        mask_end = curve[-1].copy()
         curve, length = extend_tip(self.floor, curve, length, gray, D, offset, self.polarity, self.recent_lengths[0])
+        if self.floor is None or not self.floor.trace:  # the tip a threshold cut short, from the frame itself
+            curve, length = complete_tip(gray, curve, length, D, offset, self.polarity, p.max_extension * length)
         basal, tip = halves[0][0] + offset, halves[1][0] + offset  # followed: the mask's ends
-        if flags.at_search_edge(basal, self.basal, p.epsilon) or flags.at_search_edge(tip, self.tips[0], p.epsilon):
+        if flags.at_search_edge(basal, self.basal, radii[0]) or flags.at_search_edge(tip, self.tips[0], radii[1]):
             why.append("tip_at_search_edge")
         why += self._arm_flags(0, length, tip)
-        if self.recovery.moved(basal, self.basal, "basal", self._jump()) or flags.basal_hops(curve, self.last_curve):
+        if self.recovery.moved(basal, self.basal, "basal", self.motion.jump(0)) or flags.basal_hops(curve, self.last_curve):
             why.append("basal_jump")
         if flags.folded(basal, tip, length, self.recent_lengths[0], seg.area, D):
             why.append("folded")
@@ -256,8 +231,8 @@ class Tracker:
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
         if not why and misses_faint_end(self.floor, curve, length, gray, D, offset, self.polarity, p.max_extension):
             why.append("faint_extension")
-        traced = self.floor is not None and self.floor.trace  # the reported tip: the traced one
-        shown, followed = (curve[-1:].copy(), tip[None]) if traced else (tip[None], None)
+        continued = not np.array_equal(curve[-1], mask_end)  # the reported tip: the traced or completed one
+        shown, followed = (curve[-1:].copy(), tip[None]) if continued else (tip[None], None)
         return FrameResult(curve[None], basal, shown, [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box, tracked=followed)
 
@@ -268,6 +243,7 @@ class Tracker:
         next frame (the body did move there, e.g. the automatic start's end was a fork of a fin):
         else a real move would stay flagged for ever."""
         why = set(result.reasons[0])
+        before = np.array([self.basal, *self.tips] if self.mode == "end" else self.tips, float)
         # mode "end": the basal point is an end like the tip, held on the same failures (a fold)
         lost = self.mode == "end" and bool((flags.LOST - {"tip_at_search_edge", "basal_jump", "tip_jump"}) & why)
         # an end that jumped onto where the other end was is a swap, never adopted
@@ -286,6 +262,8 @@ class Tracker:
             if not why:
                 self.recent_lengths[arm].append(result.lengths[arm])
         self.recovery.update(result, self.tips, self.basal)
+        # the ends carried on (a jump held back is no step)
+        self.motion.carried(before, [self.basal, *self.tips] if self.mode == "end" else self.tips)
         good = not any(result.reasons)
         if good:
             self.recent_areas.append(result.mask_area)

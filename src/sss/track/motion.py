@@ -1,0 +1,57 @@
+"""How far an end may move in one frame, from the body's own size and the ends' own recent motion.
+
+The paper searches each tip within a disc of radius epsilon around the previous one. A fixed radius
+is right for one speed and one size only: a long body's tail beating fast leaves the disc on every
+frame (``tip_at_search_edge``), while a larger disc lets a slow end reach a side branch (a fish's
+pectoral fin near its head). So each end's disc follows that end: epsilon, or MARGIN times the
+median step the end took over its last STEPS frames, whichever is longer, but never more than
+JUMP_SHARE of the body's recent length. A step beyond the disc is a jump (``tip_jump`` /
+``basal_jump``; beyond ``max_tip_jump`` when that is given): a slow worm that moves 40 px at once has
+jumped, a tail tip beating 40 px a frame has not.
+"""
+from __future__ import annotations
+
+import statistics
+from collections import deque
+
+import numpy as np
+
+#: an end may move this share of its curve's recent good length in one frame before that is a jump: a
+#: swap of the ends moves them a whole length, a tail tip beating fast (a head-fixed larva: up to 0.5 of
+#: its length per frame) less
+JUMP_SHARE = 0.5
+#: an end's search disc: MARGIN times its median step over its last STEPS frames (a steady end moves
+#: about as far as it did; a beat's fastest step is about 1.6 times its mean; one slip of a blunt end
+#: along its rim does not widen the disc)
+MARGIN, STEPS = 2.0, 5
+
+
+class EndMotion:
+    """The recent steps of a tracker's ends: mode "end" (``one_curve``), 0 the basal end and 1 the
+    tip, both of the one curve whose recent good lengths are ``lengths[0]``; else each arm's tip, on
+    the curve of ``lengths[arm]``."""
+
+    def __init__(self, epsilon: float, max_tip_jump: float | None, one_curve: bool, lengths: list):
+        self.epsilon, self.max_tip_jump = float(epsilon), max_tip_jump
+        self.lengths = [lengths[0], lengths[0]] if one_curve else lengths
+        self.steps = [deque(maxlen=STEPS) for _ in self.lengths]
+
+    def radius(self, end: int) -> float:
+        """The search disc of ``end``, px."""
+        wanted = MARGIN * statistics.median(self.steps[end]) if self.steps[end] else 0.0
+        if self.lengths[end]:
+            wanted = min(wanted, JUMP_SHARE * statistics.median(self.lengths[end]))
+        return max(self.epsilon, float(wanted))
+
+    def radii(self) -> list[float]:
+        return [self.radius(end) for end in range(len(self.steps))]
+
+    def jump(self, end: int) -> float:
+        """How far ``end`` may move in one frame before that is a jump, px."""
+        return float(self.max_tip_jump) if self.max_tip_jump else self.radius(end)
+
+    def carried(self, before, after) -> None:
+        """The ends were carried from ``before`` to ``after`` (frame px [ends, 2], None unknown)."""
+        for end, (old, new) in enumerate(zip(before, after)):
+            if old is not None and new is not None and np.isfinite(old).all() and np.isfinite(new).all():
+                self.steps[end].append(float(np.hypot(*(np.asarray(new) - np.asarray(old)))))
