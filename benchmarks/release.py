@@ -20,7 +20,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 #: the release before this one (update when a release lands)
-PREVIOUS = "a9b02381822604a4060a225880a891eb5f23ed00"
+PREVIOUS = "a0ced1c309c30691ca9720abd5084cd017056a94"
 
 
 def release_src(ref: str = PREVIOUS, cache: Path | None = None) -> Path:

@@ -273,9 +273,10 @@ def test_item6_pure_noise_frames_are_never_ok(name, rng):
 
 
 def test_item6_jump_across_an_end_mode_restart_is_flagged(rng):
-    """The worm jumps 43 px in one frame (beyond epsilon): the tracker restarts, and the jump is flagged
-    against the last good ends, then tracking goes on from there."""
-    truths = [worm(k) for k in range(5)] + [[(c + [15.0, 40.0], r) for c, r in worm(k)] for k in range(5, 10)]
+    """The worm (114 px) jumps 62 px in one frame (beyond epsilon and half its length, farther than a
+    tail beats): the tracker restarts, and the jump is flagged against the last good ends, then tracking
+    goes on from there."""
+    truths = [worm(k) for k in range(5)] + [[(c + [15.0, 60.0], r) for c, r in worm(k)] for k in range(5, 10)]
     results = track([render(arms, rng) for arms in truths])
     assert [r.ok[0] for r in results[:5]] == [True] * 5
     assert not results[5].ok[0] and {"basal_jump", "tip_jump"} & set(results[5].reasons[0]), results[5].reasons

@@ -180,6 +180,9 @@ FINDINGS: dict[tuple[str, int], str] = {
     ("headfixed_larva", 80): LINE + "curve 3.5 104.8 -> 106.1 113.6, 180 px from the snout",
     ("headfixed_larva", 200): LINE + "curve 5.3 104.3 -> 105.4 113.8, 178 px from the snout",
     ("headfixed_larva", 240): LINE + "curve 115.5 115.5 -> 162.8 117.6, 77 px from the snout, 0.42 of the length",
+    ("headfixed_larva", 320): "issue 27/28: the excerpt (frames 312-320) starts on frame 316 on the larva joined to "
+                              "the dark line (230-327 px against its 112), reported ok: curve 192.3 175.3 -> 236.5 "
+                              "141.0, 101 px from the snout",
 }
 
 

@@ -61,7 +61,6 @@ FINDINGS = {
     ("trackter/sunfish_pect.avi", 30): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/sunfish_pect.avi", 60): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/sunfish_pect.avi", 119): "the head end slides 12 px down the blunt nose's rim, off the midline",
-    ("trackter/trout.avi", 28): "the pale last 14 px of the thin caudal-fin lobe are not in the mask (tail 15 px short)",
     ("wormtracer/WT_grayscale.avi", 50): "the curve's end folds back 9 px inside the hooked end (length +14 %)",
     ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
                                   "short; faint_extension, skipped for a hysteresis mask, would flag it)",

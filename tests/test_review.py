@@ -134,10 +134,12 @@ def test_blank_frames_are_one_stretch_and_its_line_fixes_it(blanked):
 
 
 def test_a_jump_is_fixed_by_its_restart_line(tmp_path):
-    """The body jumps 60 px down at frame 15: one jump stretch, whose restart line (the points
-    found right after it) makes every frame ok."""
+    """The body (the S shape at 0.4 of its size, 207 px) jumps 150 px down at frame 15, farther than
+    half its length: one jump stretch, whose restart line (the points found right after it) makes
+    every frame ok."""
     rng = np.random.default_rng(2)
-    truth = [[(c + [0.0, 60.0 * (i >= 15)], r) for c, r in shapes.s_shape(2 * np.pi * i / 120)] for i in range(24)]
+    truth = [[(0.4 * c + [150.0, 40.0 + 150.0 * (i >= 15)], r) for c, r in shapes.s_shape(2 * np.pi * i / 120)]
+             for i in range(24)]
     path = write_video(tmp_path / "jump.mp4", [shapes.render(t, rng) for t in truth])
     skeletonize_video(path, tmp_path / "run", PARAMS, progress=False)
     stretches = find_stretches(Run.load(tmp_path / "run"))

@@ -120,14 +120,9 @@ CELLS = {
     "worm": v.default_recording("worm", FRAMES),
     "bright larva on a dark floor": replace(LARVA, polarity="bright"),
     "larva between dark walls": replace(LARVA, background="walls"),
+    "larva in a dish with a dark rim": replace(LARVA, background="rim"),
 }
-FAILING = {
-    "larva after 5 empty frames": pytest.mark.xfail(strict=True, reason=(
-        "issue 27: 1 of 24 ok frames (frame 20) ends its tail 5.2 px short of the true tail end (3 px + its "
-        "1.8 px half-width allowed) on a tail 23 noise sigmas dark; the run from frame 5 has the same frame")),
-    "larva between dark walls": pytest.mark.xfail(strict=True, reason=(
-        "issue 27: 0 % ok, travel_time_failed on all 24 frames (a larva 23 sigmas dark between dark walls)")),
-}
+FAILING: dict = {}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=FAILING[n]) if n in FAILING else n for n in CELLS])

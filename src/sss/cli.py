@@ -178,7 +178,8 @@ def add_skeleton_options(parser) -> None:
     sk.add_argument("--animals", type=_animals,
                     help="number of animals (each with --arms curves), or auto: counted on the first frames (default 1)")
     sk.add_argument("--arena", choices=["auto", "find", "none"],
-                    help="the dish, wells or tank the animals live in: auto (found for several animals), find, none")
+                    help="the dish, wells or tank the animals live in: auto (found; for one body only a dark-walled "
+                         "dish, tank or wells count), find, none")
     sk.add_argument("--faint-ends", metavar="auto|floor|off|IMAGE",
                     help="continue the tail along its faint end, traced against the floor seen through the animals: "
                          "auto (when --threshold auto finds faint body; default), floor (always), off, or an image "

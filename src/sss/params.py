@@ -76,7 +76,8 @@ class SkeletonParams:
     smooth_ends : "reflect" (the curve keeps its end points exactly) or "clamp" (eq. 5 as printed,
         which pulls both ends of the curve inwards by about a pixel; see :func:`sss.curve.moving_average`).
     n_points : points per curve, N_dim.
-    epsilon : search radius for s(t) and d^n(t) around their previous positions, px.
+    epsilon : search radius for s(t) and d^n(t) around their previous positions, px: the least one;
+        each end's disc grows with its own recent steps (:mod:`sss.track.motion`).
     frames : (start, stop) frame range, or None for all.
     roi : (x, y, w, h) region of interest, or None.
     channel : "gray", "blue", "green" or "red".
@@ -84,7 +85,8 @@ class SkeletonParams:
         components under a quarter of its recent area).
     max_length_change : flag a curve whose length differs from the median of the last 9 good frames by
         more than this fraction (a sudden change: an end lost or a coil; slow growth passes).
-    max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: epsilon).
+    max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: half
+        the body's recent length, at least epsilon).
     max_area_change : flag the frame ("area_change") when the mask's area differs from the median of
         the last 9 good frames by more than this fraction (bodies merging, a body half lost).
     max_extension : flag the frame ("faint_extension") when the body's faint continuation beyond an end
@@ -97,7 +99,8 @@ class SkeletonParams:
     refine_ends : move each tip from the raw maximum of T to where the ridge of D leaves the body.
     animals : how many animals (bodies, each with ``arms`` curves) the frame holds, or "auto" (counted
         on the first frames); 1 is the single body of the paper (see :mod:`sss.track.animals`).
-    arena : "auto" (found in the frames when there are several animals, none for one), "find"
+    arena : "auto" (found in frames spread over the recording; for one body only a dish, a tank or
+        wells with a dark outside limit where it may be), "find"
         (always found) or "none"; everything outside the arena is never body, and a plate's wells (or
         several ``include`` regions) hold one animal each (:mod:`sss.segment.arena`).
     faint_ends : the tip end (mode "end": a fish's tail) continued along its faint end, traced against

@@ -27,6 +27,8 @@ from .temporal import resolve_faint_ends
 
 #: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
 ARENA_FRAMES, COUNT_FRAMES = 9, 5
+#: one body's arena covers at least this share of the frame (the floor it moves over, not a body)
+ONE_BODY_FLOOR = 0.1
 
 
 def find_run_arena(params, source, frames):
@@ -55,11 +57,14 @@ def resolve_arena(params, sample) -> tuple:
     """(``params``, a record): one body with ``arena: auto`` and no ``include`` regions is kept inside
     the arena found in the median of ``sample`` ((index, frame) spread over the recording) when that
     is a dish, a tank or wells: a dark outside, the walls, a rim or drawn chamber lines are never the
-    body, and they would be the largest dark region of the frame. A frame without one is the arena."""
+    body, and they would be the largest dark region of the frame. A frame without one is the arena, and
+    so is one whose floor covers less than ONE_BODY_FLOOR of the frame (the bright body itself on a
+    dark floor, which a bright-field arena's floor would be)."""
     if params.arena != "auto" or params.include or not sample:
         return params, {}
     arena = find_arena_in([frame for _, frame in sample])
-    if arena.kind == "frame":
+    H, W = arena.shape
+    if arena.kind == "frame" or sum(r.area for r in arena.regions) < ONE_BODY_FLOOR * H * W:
         return params, {}
     return within_arena(params, arena), {"arena": arena_summary(arena)}
 

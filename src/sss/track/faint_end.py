@@ -161,6 +161,17 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     return curve, curve_length(curve)
 
 
+def continue_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, recent,
+                 max_extension: float) -> tuple:
+    """(``curve`` [N, 2], its length) with its tip continued beyond the mask: traced against ``floor``
+    when it traces (:func:`extend_tip`), else completed from the frame itself by up to
+    ``max_extension`` of its length (:func:`complete_tip`). The same ``curve`` object when nothing
+    continues it."""
+    if floor is not None and floor.trace:
+        return extend_tip(floor, curve, length, gray, D, offset, polarity, recent)
+    return complete_tip(gray, curve, length, D, offset, polarity, max_extension * length)
+
+
 def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, polarity: str,
                  reach: float) -> tuple:
     """(``curve`` [N, 2] (frame px, tip last) with its tip continued along the faint end of the body

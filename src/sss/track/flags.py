@@ -29,11 +29,12 @@ REASONS = {
                     "of the floor while the animal is out of view, the animal half in view, the smudge of a "
                     "blurred opening); the start waits for the body",
     "basal_lost": "the basal point rule found no body pixel (or the annotated track has no entry)",
-    "tip_lost": "no tip within epsilon of the previous one",
-    "tip_at_search_edge": "the tip sits on the search disc's rim (the end moved farther than epsilon)",
-    "tip_jump": "a tip moved farther than `max_tip_jump` (default epsilon) since the last good frame (also "
-                "across a restart after lost ends)",
-    "basal_jump": "the basal end moved farther than `max_tip_jump`; or, in mode `end`, it hopped sideways "
+    "tip_lost": "no tip within the search disc around the previous one",
+    "tip_at_search_edge": "the tip sits on the search disc's rim (the end moved farther than its disc: epsilon, "
+                          "or twice the end's median step over its last 5 frames, up to half the body's length)",
+    "tip_jump": "a tip moved farther than `max_tip_jump` (default: half the body's recent length, at least "
+                "epsilon) since the last good frame (also across a restart after lost ends)",
+    "basal_jump": "the basal end moved farther than `max_tip_jump` (as for `tip_jump`); or, in mode `end`, it hopped sideways "
                   "by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
     "folded": "both ends found on the same end of the body: they lie within a tenth of the recent length, "
               "or the curve is under half of it",
@@ -46,8 +47,8 @@ REASONS = {
                    "two bodies merged, a body half lost",
     "faint_extension": "a faint part of the body continues beyond an end by more than `max_extension` (10 %) "
                        "of the curve's length (a tail the threshold dropped): connected to the mask under a "
-                       "lenient hysteresis; on a hysteresis mask, which holds what that connects, a faint "
-                       "tail found beyond the tip against the video's floor (`faint_ends: auto`, mode end)",
+                       "lenient hysteresis of the frame, whatever the threshold; on a hysteresis mask also a "
+                       "faint tail found beyond the tip against the video's floor (`faint_ends: auto`, mode end)",
     "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
                     "itself (a coiled worm)",
     "touches_border": "the body reaches the frame's edge, so an end may be cut off (several arms: only the arms "

@@ -5,9 +5,9 @@ is right for one speed and one size only: a long body's tail beating fast leaves
 frame (``tip_at_search_edge``), while a larger disc lets a slow end reach a side branch (a fish's
 pectoral fin near its head). So each end's disc follows that end: epsilon, or MARGIN times the
 median step the end took over its last STEPS frames, whichever is longer, but never more than
-JUMP_SHARE of the body's recent length. A step beyond the disc is a jump (``tip_jump`` /
-``basal_jump``; beyond ``max_tip_jump`` when that is given): a slow worm that moves 40 px at once has
-jumped, a tail tip beating 40 px a frame has not.
+JUMP_SHARE of the body's recent length. An end that moved farther than that share of the length
+(or ``max_tip_jump`` when given) has jumped (``tip_jump`` / ``basal_jump``): no tail beat moves a tip
+that far; a swap of the ends, an end on another body, moves it about a whole length.
 """
 from __future__ import annotations
 
@@ -48,7 +48,10 @@ class EndMotion:
 
     def jump(self, end: int) -> float:
         """How far ``end`` may move in one frame before that is a jump, px."""
-        return float(self.max_tip_jump) if self.max_tip_jump else self.radius(end)
+        if self.max_tip_jump:
+            return float(self.max_tip_jump)
+        lengths = self.lengths[end]
+        return max(self.epsilon, JUMP_SHARE * statistics.median(lengths)) if lengths else self.epsilon
 
     def carried(self, before, after) -> None:
         """The ends were carried from ``before`` to ``after`` (frame px [ends, 2], None unknown)."""

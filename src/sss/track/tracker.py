@@ -14,7 +14,7 @@ from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, travel_time_from
-from .faint_end import FaintFloor, complete_tip, extend_tip, misses_faint_end
+from .faint_end import FaintFloor, continue_tip, misses_faint_end
 from .motion import EndMotion
 from .orientation import Orientation
 from .recovery import Recovery
@@ -48,11 +48,9 @@ class Tracker:
         self.recovery = Recovery(params)  # several arms: lost arms searched for afresh
         self.orientation = Orientation()  # mode "end": decided over a stretch after a restart
         self.motion = EndMotion(params.epsilon, params.max_tip_jump, self.mode == "end", self.recent_lengths)
-        self.start_points = None
-        self.last_curve = None  # mode "end": the previous frame's curve, when it was good
+        self.start_points, self.gate = None, StartGate(params)  # the automatic start waits for the body
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
-        self.gate = StartGate(params)  # the automatic start waits for the body
-        self.last_folded = False  # mode "end"
+        self.last_curve, self.last_folded = None, False  # mode "end": the previous good frame's curve; a fold
 
     @property
     def polarity(self) -> str:
@@ -215,10 +213,9 @@ class Tracker:
         halves[0] = end_on_axis(halves[0], D, halves[1])  # the basal end is the thicker one: a head between its eyes
         halves[0] = end_between_eyes(halves[0], D, gray[seg.box[1]:seg.box[3], seg.box[0]:seg.box[2]], self.polarity)
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
-        mask_end = curve[-1].copy()
-        curve, length = extend_tip(self.floor, curve, length, gray, D, offset, self.polarity, self.recent_lengths[0])
-        if self.floor is None or not self.floor.trace:  # the tip a threshold cut short, from the frame itself
-            curve, length = complete_tip(gray, curve, length, D, offset, self.polarity, p.max_extension * length)
+        mask_curve, mask_length = curve, length
+        curve, length = continue_tip(self.floor, curve, length, gray, D, offset, self.polarity, self.recent_lengths[0],
+                                     p.max_extension)
         basal, tip = halves[0][0] + offset, halves[1][0] + offset  # followed: the mask's ends
         if flags.at_search_edge(basal, self.basal, radii[0]) or flags.at_search_edge(tip, self.tips[0], radii[1]):
             why.append("tip_at_search_edge")
@@ -229,10 +226,11 @@ class Tracker:
             why.append("folded")
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
-        if not why and misses_faint_end(self.floor, curve, length, gray, D, offset, self.polarity, p.max_extension):
+        if not why and misses_faint_end(self.floor, mask_curve, mask_length, gray, D, offset, self.polarity,
+                                        p.max_extension):
             why.append("faint_extension")
-        continued = not np.array_equal(curve[-1], mask_end)  # the reported tip: the traced or completed one
-        shown, followed = (curve[-1:].copy(), tip[None]) if continued else (tip[None], None)
+        # the reported tip: the traced or completed one
+        shown, followed = (curve[-1:].copy(), tip[None]) if curve is not mask_curve else (tip[None], None)
         return FrameResult(curve[None], basal, shown, [why], np.array([length]), seg.area,
                            mask=seg.mask, box=seg.box, tracked=followed)
 
