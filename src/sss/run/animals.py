@@ -21,14 +21,13 @@ from ..segment.arena import arena_from_include, find_arena_in
 from ..segment.arena_regions import frame_arena
 from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
+from .arena import arena_summary, within_arena
 from .choice import resolve
 from .sequential import frame_channel, prefetch
 from .temporal import resolve_faint_ends
 
 #: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
 ARENA_FRAMES, COUNT_FRAMES = 9, 5
-#: one body's arena covers at least this share of the frame (the floor it moves over, not a body)
-ONE_BODY_FLOOR = 0.1
 
 
 def find_run_arena(params, source, frames):
@@ -47,39 +46,9 @@ def find_run_arena(params, source, frames):
     return find_arena_in(sample)
 
 
-def within_arena(params, arena):
-    """``params`` whose include regions are the arena's (where the bodies are: the threshold is
-    chosen from them, and nothing outside is body), or ``params`` when the arena is the whole frame."""
-    return replace(params, include=[r.outline.tolist() for r in arena.regions]) if arena.kind != "frame" else params
-
-
-def resolve_arena(params, sample) -> tuple:
-    """(``params``, a record): one body with ``arena: auto`` and no ``include`` regions is kept inside
-    the arena found in the median of ``sample`` ((index, frame) spread over the recording) when that
-    is a dish, a tank or wells: a dark outside, the walls, a rim or drawn chamber lines are never the
-    body, and they would be the largest dark region of the frame. A frame without one is the arena, and
-    so is one whose floor covers less than ONE_BODY_FLOOR of the frame (the bright body itself on a
-    dark floor, which a bright-field arena's floor would be)."""
-    if params.arena != "auto" or params.include or not sample:
-        return params, {}
-    arena = find_arena_in([frame for _, frame in sample])
-    H, W = arena.shape
-    if arena.kind == "frame" or sum(r.area for r in arena.regions) < ONE_BODY_FLOOR * H * W:
-        return params, {}
-    return within_arena(params, arena), {"arena": arena_summary(arena)}
-
-
 def first_frames(source, params, frames, count=COUNT_FRAMES):
     stop = min(frames.start + count, frames.start + max(len(frames), 1))
     return [gray for _, gray in open_frames(source, params.roi, (frames.start, stop), frame_channel(params))]
-
-
-def arena_summary(arena) -> dict:
-    """What ``params`` records of the arena: its kind, grid and each region's box (and circle)."""
-    return {"kind": arena.kind, "grid": list(arena.grid) if arena.grid else None,
-            "regions": [{"bbox": [int(v) for v in r.bbox],
-                         "circle": None if r.circle is None else [round(float(v), 1) for v in r.circle]}
-                        for r in arena.regions]}
 
 
 def track_animals(source, params, outdir, background=None, progress=True, preview=True) -> Path:

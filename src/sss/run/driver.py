@@ -8,7 +8,7 @@ from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment.choose import chooses
-from .animals import resolve_arena, track_animals
+from .arena import resolve_arena
 from .choice import recording_sample, resolve
 from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
@@ -37,6 +37,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     background = background_model(params, source)
     remove_stale_chunks(outdir)
     if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
+        from .animals import track_animals
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
     reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include)
     sample = recording_sample(source, params) if reads_sample else None

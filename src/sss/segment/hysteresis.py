@@ -95,6 +95,10 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
     smoother = body_bright(window, polarity, np.hypot(1.0, REFERENCE_SMOOTH))
     level, spread = robust_stats(smoother, ~body.view(bool))
     lenient = smoother > level + noise_sigmas * spread
+    ex, ey = end[0] - X0, end[1] - Y0
+    ahead = (np.arange(X1 - X0)[None, :] - ex) * direction[0] + (np.arange(Y1 - Y0)[:, None] - ey) * direction[1]
+    if not (lenient & (ahead > reach)).any():
+        return False  # nothing lenient that far ahead: no region can reach it (the common case, cheaply)
     region = keep_connected(lenient | body.view(bool), body.view(bool)) > 0
     extra = region & ~cv2.dilate(body, np.ones((5, 5), np.uint8)).view(bool)
     if not extra.any():
@@ -102,7 +106,6 @@ def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, dire
     _, labels = cv2.connectedComponents(extra.view(np.uint8), connectivity=8)
     ys, xs = np.nonzero(extra)
     pieces = labels[ys, xs]
-    ex, ey = end[0] - X0, end[1] - Y0
     near_end = np.hypot(xs - ex, ys - ey) < NEAR_END
     for label in np.unique(pieces[near_end]):
         piece = pieces == label
