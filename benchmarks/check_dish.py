@@ -24,7 +24,7 @@ from sss.io.video import open_frames
 from sss.params import SkeletonParams
 from sss.plots.animals import draw_animals, sheet
 from sss.run import skeletonize_video
-from sss.run.animals import find_run_arena
+from sss.run.arena import find_run_arena
 
 ROOT = Path(__file__).resolve().parents[1]
 DISH = ROOT.parent / "shared" / "realdata" / "zebrafish_dish"

@@ -42,8 +42,7 @@ from .io.tracks import read_track
 from .io.video import open_frames
 from .params import SkeletonParams
 from .plots.preview import draw_skeleton
-from .run.animals import find_run_arena
-from .run.arena import within_arena
+from .run.arena import find_run_arena, within_arena
 from .run.choice import resolve_threshold
 from .run.temporal import resolve_faint_ends
 from .run.sequential import background_model, frame_channel

@@ -11,39 +11,19 @@ import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import InputError
 from ..io.animal_output import AnimalWriter
 from ..io.output import SkeletonWriter
 from ..io.video import open_frames
-from ..segment.arena import arena_from_include, find_arena_in
-from ..segment.arena_regions import frame_arena
 from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
-from .arena import arena_summary, within_arena
+from .arena import arena_summary, find_run_arena, within_arena
 from .choice import resolve
 from .sequential import frame_channel, prefetch
 from .temporal import resolve_faint_ends
 
-#: frames (spread over the video) whose median the arena is found in; first frames animals are counted on
-ARENA_FRAMES, COUNT_FRAMES = 9, 5
-
-
-def find_run_arena(params, source, frames):
-    """The arena of a run: the ``include`` regions when given, none for ``arena: none``, else found
-    in the median of frames spread over the video."""
-    shape = tuple(frames.shape[:2])
-    if params.include and params.arena != "none":
-        return arena_from_include(shape, params.include)
-    if params.arena == "none":
-        return frame_arena(shape, 0.0)
-    picks = np.unique(np.linspace(frames.start, frames.start + max(len(frames), 1) - 1, ARENA_FRAMES).astype(int))
-    sample = [gray for pick in picks
-              for _, gray in open_frames(source, params.roi, (int(pick), int(pick) + 1), frame_channel(params))]
-    if not sample:
-        raise InputError(f"no frame of {source} could be read to find the arena")
-    return find_arena_in(sample)
+#: the first frames animals are counted on
+COUNT_FRAMES = 5
 
 
 def first_frames(source, params, frames, count=COUNT_FRAMES):

@@ -4,10 +4,34 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ..segment.arena import find_arena_in
+import numpy as np
 
+from ..errors import InputError
+from ..io.video import open_frames
+from ..segment.arena import arena_from_include, find_arena_in
+from ..segment.arena_regions import frame_arena
+from .sequential import frame_channel
+
+#: frames (spread over the video) whose median a several-animal run's arena is found in
+ARENA_FRAMES = 9
 #: one body's arena covers at least this share of the frame (the floor it moves over, not a body)
 ONE_BODY_FLOOR = 0.1
+
+
+def find_run_arena(params, source, frames):
+    """The arena of a run: the ``include`` regions when given, none for ``arena: none``, else found
+    in the median of frames spread over the video."""
+    shape = tuple(frames.shape[:2])
+    if params.include and params.arena != "none":
+        return arena_from_include(shape, params.include)
+    if params.arena == "none":
+        return frame_arena(shape, 0.0)
+    picks = np.unique(np.linspace(frames.start, frames.start + max(len(frames), 1) - 1, ARENA_FRAMES).astype(int))
+    sample = [gray for pick in picks
+              for _, gray in open_frames(source, params.roi, (int(pick), int(pick) + 1), frame_channel(params))]
+    if not sample:
+        raise InputError(f"no frame of {source} could be read to find the arena")
+    return find_arena_in(sample)
 
 
 def within_arena(params, arena):
