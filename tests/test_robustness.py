@@ -10,12 +10,14 @@ of the walls, lines and rims drawn round it. The full grid is benchmarks/bench_r
 """
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import cv2
 import numpy as np
 import pytest
 
+from sss.io.skeleton_file import params_from_skeleton
 from sss.synth import variations as v
 
 FRAMES = 24
@@ -162,3 +164,14 @@ def test_empty_frames_at_the_start_change_nothing_after_them(tmp_path):
     assert np.array_equal(whole["ok"][after], cut["ok"])
     both = whole["ok"][after, 0] | cut["ok"][:, 0]
     assert np.abs(whole["points"][after][both] - cut["points"][both]).max() <= 0.01
+
+
+def test_a_body_kept_inside_a_found_dish_writes_params_that_load_back(tmp_path):
+    # the arena one body is kept inside is recorded beside the user's ``arena`` setting, never over it
+    rec = replace(LARVA, background="rim", frames=6)
+    data, error = v.run_sss(v.write_recording(rec, tmp_path / "clip"), tmp_path / "run")
+    assert error == ""
+    npz = tmp_path / "run" / "skeleton.npz"
+    written = json.loads(str(np.load(npz)["params"]))
+    assert written["arena"] == "auto" and written["arena_found"]["kind"] == "dish" and written["include"]
+    assert params_from_skeleton(npz).arena == "auto"

@@ -185,6 +185,7 @@ def _assign_tips(T, mask, previous_tips, radii):
     value = T[candidates[:, 0], candidates[:, 1]]
     scale = np.nanmax(value) if np.nanmax(value) > 0 else 1.0
     cost = np.where(dist < radii[:, None], -value / scale + 1e-3 * dist / radii[:, None], 1e6)
+    cost = np.where(np.isfinite(cost), cost, 1e6)  # a candidate where T is undefined (NaN) is no tip
     from scipy.optimize import linear_sum_assignment  # rare (arms sharing a tip): not at start-up
 
     arm_idx, cand_idx = linear_sum_assignment(cost)

@@ -53,7 +53,7 @@ def resolve_arena(params, sample) -> tuple:
     H, W = arena.shape
     if arena.kind == "frame" or sum(r.area for r in arena.regions) < ONE_BODY_FLOOR * H * W:
         return params, {}
-    return within_arena(params, arena), {"arena": arena_summary(arena)}
+    return within_arena(params, arena), {"arena_found": arena_summary(arena)}
 
 
 def arena_summary(arena) -> dict:
