@@ -178,8 +178,10 @@ def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, 
     that the mask left out, resampled to N points; its length): the trace of :func:`trace_faint_end`
     in the frame itself, against the window's own floor (its median grey level; the body is a thin
     part of it), down to EDGE_SHARE of the highest contrast along the curve's last TIP_PX (a threshold
-    that cut a thin, faint tip; the half-maximum of a blurred tip is where its edge lies), at most
-    ``reach`` px. As it is when nothing continues it (the mask held the whole tip)."""
+    that cut a thin, faint tip; the half-maximum of a blurred tip is where its edge lies). As it is
+    when nothing continues it (the mask held the whole tip), and when the faint end goes on for
+    ``reach`` px or more: that is a dropped part of the body, for the checks to flag, not a tip to
+    finish."""
     if polarity not in ("dark", "bright") or not reach > 0:
         return curve, length
     size = int(np.ceil(reach + 4 * BLUR + RAY[-1]))
@@ -196,9 +198,9 @@ def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, 
     edge = EDGE_SHARE * float(np.nanmax(bilinear(contrast, last), initial=0.0))
     if not edge > 0:
         return curve, length
-    extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, length + reach,
+    extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, length + reach + STEP,
                                 least=edge)
-    if not len(extension):
+    if not len(extension) or curve_length(np.vstack((tip[-1:], extension))) >= reach:
         return curve, length
     curve = resample(np.vstack((curve, extension + corner)), len(curve))
     return curve, curve_length(curve)

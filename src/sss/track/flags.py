@@ -200,8 +200,7 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
     """faint_extension: add it to each ok arm of ``result`` whose curve a faint part of the body
     continues beyond: the region a lenient, smoother hysteresis of the frame ``gray`` connects to
     the mask reaches farther than ``reach`` (a fraction of the curve's length) ahead of an end
-    (``ends``: per arm, the indices of the curve's points that are body ends; the tip end is judged
-    from the mask's end, the tip the tracker follows, before a completed faint tip)."""
+    (``ends``: per arm, the indices of the curve's points that are body ends)."""
     for arm, why in enumerate(result.reasons):
         if why or result.lengths[arm] <= 0:
             continue
@@ -210,8 +209,7 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
         for i in ends[arm]:
             outward = curve[i] - curve[k if i == 0 else -1 - k]
             outward = outward / max(float(np.hypot(*outward)), 1e-9)
-            end = curve[i] if i == 0 else result.followed[arm]
-            if faint_extension(gray, seg, end, outward, result.lengths[arm] * reach, polarity, noise_sigmas):
+            if faint_extension(gray, seg, curve[i], outward, result.lengths[arm] * reach, polarity, noise_sigmas):
                 why.append("faint_extension")
                 break
 
