@@ -69,8 +69,9 @@ def end_on_axis(path, D, tail=None, near: float = 0.2, far: float = 0.5):
     ``tail`` path, from the other end towards the middle, at its ``near`` point) is moved there too
     when the path hooks off the axis on the same round cap (its last half-width turns by more than
     HOOK_TURN and ends within a half-width of that point): the maximum of the travel time may lie
-    anywhere on a blunt nose's rim. (The ends of a worm are alike, and bent ends bend.) Then the stretch from the path's end to the ``near`` point is replaced by the
-    straight run along the axis. Any other end is returned as it is.
+    anywhere on a blunt nose's rim. (The ends of a worm are alike, and its bent ends stay bent.) Then
+    the stretch from the path's end to the ``near`` point is replaced by the straight run along the
+    axis. Any other end is returned as it is.
     """
     head = _head(path, D, near, far)
     if head is None:

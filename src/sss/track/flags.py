@@ -34,8 +34,8 @@ REASONS = {
                           "or twice the end's median step over its last 5 frames, up to half the body's length)",
     "tip_jump": "a tip moved farther than `max_tip_jump` (default: half the body's recent length, at least "
                 "epsilon) since the last good frame (also across a restart after lost ends)",
-    "basal_jump": "the basal end moved farther than `max_tip_jump` (as for `tip_jump`); or, in mode `end`, it hopped sideways "
-                  "by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
+    "basal_jump": "the basal end moved farther than `max_tip_jump` (as for `tip_jump`); or, in mode `end`, it "
+                  "hopped sideways by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
     "folded": "both ends found on the same end of the body: they lie within a tenth of the recent length, "
               "or the curve is under half of it",
     "orientation_unsure": "mode `end`, a body with a thick end, after a restart the last ends could not orient "

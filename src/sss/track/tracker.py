@@ -104,13 +104,13 @@ class Tracker:
                 if T_raw is not None:
                     result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset, gray), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
-                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self.motion.jump(0), self.motion.jump(1))
+                result.reasons[0] += [r for r in self.recovery.jumps(result, before, *map(self.motion.jump, (0, 1)))
                                       if r not in result.reasons[0]]
             self.orientation.judge(result, D, offset)
             ends = [(0, -1)]  # both ends of the one curve
         else:
-            tips = self.recovery.tips(T_raw, mask, track_tips(T_raw, mask, self.tips - offset, self.motion.radii()), offset,
-                                      source + offset, self.tips)  # a recovered arm's tip is its reference
+            found = track_tips(T_raw, mask, self.tips - offset, self.motion.radii())
+            tips = self.recovery.tips(T_raw, mask, found, offset, source + offset, self.tips)  # a recovered arm's tip is its reference
             result = self._arm_curves(D, extend_outside(T_raw, mask), source, tips, seg, offset, gray.shape)
             ends = [(-1,)] * p.arms
         # every mask, a hysteresis of the frame too: its lenient level holds a quarter of the core's
