@@ -63,7 +63,8 @@ FINDINGS = {
     ("trackter/sunfish_pect.avi", 119): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("wormtracer/WT_grayscale.avi", 50): "the curve's end folds back 9 px inside the hooked end (length +14 %)",
     ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
-                                  "short; faint_extension, skipped for a hysteresis mask, would flag it)",
+                                  "short; the lenient check, which now runs on hysteresis masks too, does not reach the fin "
+                                  "across the inpainted gap on this excerpt)",
     ("inoue/dead_trout.gif", 132): "the head end sits 8 px off the snout, on the side of the blunt head",
     # the larvae's faint tail tips are traced against the floor (faint_ends); on these excerpts not right
     ("zebrafish_dish/larva1", 0): "a one-frame excerpt: the adaptive mask's tail end hooks into a grain blob "
