@@ -17,6 +17,11 @@ noise is a fraction of a grey level, and 2 sigmas of it are the floor's texture,
 worm's track on agar holds a tenth) and stopping at a point outside the body more contrasted than
 the tail by DEBRIS (debris beyond the tip).
 
+Where nothing is traced, a tip that a threshold cut short is completed from the frame itself
+(:func:`complete_tip`): the same trace against the window's own median grey level, down to half the
+tip's contrast, kept only where it stops within ``max_extension`` of the body (a faint end that goes
+on is a dropped part, for the checks to flag).
+
 Only the tip end (mode "end": the thin end, a fish's tail) is traced. The floor is an image file
 (``faint_ends`` resolved by the video driver, :func:`sss.run.temporal.resolve_faint_ends`); the
 contrast is taken around the end, on the frame and the floor blurred BLUR px, less its median there
