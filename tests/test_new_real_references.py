@@ -38,7 +38,7 @@ from sss.errors import InputError
 from sss.io.skeleton_file import load_animals
 from sss.params import SkeletonParams
 from sss.run import skeletonize_video
-from test_real_references import CUT_TAIL, END_TOLERANCE, LENGTH_TOLERANCE, REAL, curve_length
+from test_real_references import CUT_TAIL, REAL, assert_right, curve_length, reference_cases
 
 REFERENCES = pd.read_csv(Path(__file__).parent / "data" / "new_real_references.csv")
 #: the reference recording names (``folder/animalK`` for one animal of several) by the shared recording
@@ -164,15 +164,6 @@ def matched(recording: str, row, run: dict):
     return run["ok"][best], run["reasons"][best], run["curves"][best]
 
 
-def end_errors(curve, row, head_known: bool):
-    """(head error, tail error) px of the curve's ends; either orientation unless the head is known."""
-    head, tail = np.array([row.head_x, row.head_y]), np.array([row.tail_x, row.tail_y])
-    straight = (float(np.hypot(*(curve[0] - head))), float(np.hypot(*(curve[-1] - tail))))
-    if head_known:
-        return straight
-    return min(straight, (float(np.hypot(*(curve[-1] - head))), float(np.hypot(*(curve[0] - tail)))), key=max)
-
-
 #: (reference recording, frame) -> what sss does wrong there although the frame is reported ok (measured)
 LINE = ("issue 27/28: the excerpt's start takes the thin dark line that crosses the frame at head level for the "
         "body and tracks it, reported ok: ")
@@ -186,26 +177,14 @@ FINDINGS: dict[tuple[str, int], str] = {
 }
 
 
-def _cases():
-    for row in REFERENCES.itertuples():
-        finding = FINDINGS.get((row.recording, int(row.frame)))
-        marks = [pytest.mark.xfail(strict=True, reason=finding)] if finding else []
-        yield pytest.param(row.recording, int(row.frame), id=f"{row.recording}-{row.frame}", marks=marks)
-
-
-@pytest.mark.parametrize("name, frame", list(_cases()))
+@pytest.mark.parametrize("name, frame", list(reference_cases(REFERENCES, FINDINGS, name=str)))
 def test_reference_frame_is_flagged_or_right(runs, name, frame):
     recording = group_of(name)
     row = next(r for r in REFERENCES.itertuples() if r.recording == name and r.frame == frame)
     ok, reasons, curve = matched(recording, row, runs(recording)[frame])
     if not ok:
         return  # flagged (or not found, or the run stopped): sss says it does not know, which is allowed
-    head_error, tail_error = end_errors(curve, row, recording in HEAD_KNOWN)
-    tolerance = END_TOLERANCE * row.uncertainty_px
-    assert head_error <= tolerance and tail_error <= tolerance, \
-        f"ok frame {frame}: head end {head_error:.1f} px, tail end {tail_error:.1f} px from the reference (> {tolerance:g})"
-    ratio = curve_length(curve) / row.length_px
-    assert abs(ratio - 1) <= LENGTH_TOLERANCE, f"ok frame {frame}: length {ratio:.3f} of the reference"
+    assert_right(curve, row, recording in HEAD_KNOWN)
 
 
 #: recordings with an ok reference frame whose tail is cut off (measured)

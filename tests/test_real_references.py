@@ -145,25 +145,33 @@ def end_errors(curve, row, head_known: bool):
     return min(straight, errors(curve[-1], curve[0]), key=max)
 
 
-def _cases():
-    for row in REFERENCES.itertuples():
-        finding = FINDINGS.get((row.recording, int(row.frame)))
+def reference_cases(references: pd.DataFrame, findings: dict, name=lambda recording: Path(recording).stem):
+    """(recording, frame) per reference row, a strict xfail where ``findings`` says what goes wrong."""
+    for row in references.itertuples():
+        finding = findings.get((row.recording, int(row.frame)))
         marks = [pytest.mark.xfail(strict=True, reason=finding)] if finding else []
-        yield pytest.param(row.recording, int(row.frame), id=f"{Path(row.recording).stem}-{row.frame}", marks=marks)
+        yield pytest.param(row.recording, int(row.frame), id=f"{name(row.recording)}-{row.frame}", marks=marks)
 
 
-@pytest.mark.parametrize("recording, frame", list(_cases()))
+def assert_right(curve, row, head_known: bool) -> None:
+    """An ok ``curve``: both ends within END_TOLERANCE x the reading's uncertainty of the reference
+    ``row``'s ends, its length within LENGTH_TOLERANCE of the reference length."""
+    head_error, tail_error = end_errors(curve, row, head_known)
+    tolerance = END_TOLERANCE * row.uncertainty_px
+    assert head_error <= tolerance and tail_error <= tolerance, \
+        f"ok frame {row.frame}: head end {head_error:.1f} px, tail end {tail_error:.1f} px from the reference " \
+        f"(> {tolerance:g})"
+    ratio = curve_length(curve) / row.length_px
+    assert abs(ratio - 1) <= LENGTH_TOLERANCE, f"ok frame {row.frame}: length {ratio:.3f} of the reference"
+
+
+@pytest.mark.parametrize("recording, frame", list(reference_cases(REFERENCES, FINDINGS)))
 def test_reference_frame_is_flagged_or_right(results, recording, frame):
     ok, reasons, curve = results(recording)[frame]
     if not ok:
         return  # flagged: sss says it does not know, which is allowed
     row = next(r for r in reference_rows(recording).itertuples() if r.frame == frame)
-    head_error, tail_error = end_errors(curve, row, recording in HEAD_KNOWN)
-    tolerance = END_TOLERANCE * row.uncertainty_px
-    assert head_error <= tolerance and tail_error <= tolerance, \
-        f"ok frame {frame}: head end {head_error:.1f} px, tail end {tail_error:.1f} px from the reference (> {tolerance:g})"
-    ratio = curve_length(curve) / row.length_px
-    assert abs(ratio - 1) <= LENGTH_TOLERANCE, f"ok frame {frame}: length {ratio:.3f} of the reference"
+    assert_right(curve, row, recording in HEAD_KNOWN)
 
 
 #: recordings with an ok reference frame whose tail is cut off (findings)
