@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import cv2
 import numpy as np
 
 from ..errors import InputError
 from ..io.video import open_frames
 from ..segment.arena import arena_from_include, find_arena_in
 from ..segment.arena_regions import frame_arena
+from ..segment.choose import make_segmenter
 from .sequential import frame_channel
 
 #: frames (spread over the video) whose median a several-animal run's arena is found in
@@ -46,14 +48,34 @@ def resolve_arena(params, sample) -> tuple:
     is a dish, a tank or wells: a dark outside, the walls, a rim or drawn chamber lines are never the
     body, and they would be the largest dark region of the frame. A frame without one is the arena, and
     so is one whose floor covers less than ONE_BODY_FLOOR of the frame (the bright body itself on a
-    dark floor, which a bright-field arena's floor would be)."""
+    dark floor, which a bright-field arena's floor would be), and one whose largest body lies along its
+    edge on half the sample's frames with a body or more (:func:`hugs_the_edge`: a wall's shading
+    inside the floor, not an animal moving over it)."""
     if params.arena != "auto" or params.include or not sample:
         return params, {}
     arena = find_arena_in([frame for _, frame in sample])
     H, W = arena.shape
     if arena.kind == "frame" or sum(r.area for r in arena.regions) < ONE_BODY_FLOOR * H * W:
         return params, {}
-    return within_arena(params, arena), {"arena_found": arena_summary(arena)}
+    inside = within_arena(params, arena)
+    if hugs_the_edge(inside, arena, sample):
+        return params, {}
+    return inside, {"arena_found": arena_summary(arena)}
+
+
+def hugs_the_edge(params, arena, sample) -> bool:
+    """The largest body that ``params`` (kept inside ``arena``) finds touches the arena's edge on half
+    or more of the ``sample``'s frames with a body."""
+    edge = ~cv2.erode(arena.mask().view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
+    touching = []
+    for _, frame in sample:
+        segmenter = make_segmenter(params)
+        gray, bgr = segmenter.grey(frame)
+        seg = segmenter.segment(gray, bgr)
+        if seg is not None and not seg.low_contrast:
+            x0, y0, x1, y1 = seg.box
+            touching.append(bool((seg.mask & edge[y0:y1, x0:x1]).any()))
+    return bool(touching) and np.mean(touching) >= 0.5
 
 
 def arena_summary(arena) -> dict:
