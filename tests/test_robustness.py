@@ -123,6 +123,8 @@ CELLS = {
     "bright larva on a dark floor": replace(LARVA, polarity="bright"),
     "larva between dark walls": replace(LARVA, background="walls"),
     "larva in a dish with a dark rim": replace(LARVA, background="rim"),
+    "orange arm on a grey-green plate of its grey level": replace(v.default_recording("arm", FRAMES), colour=True,
+                                                                  background="clutter"),
 }
 FAILING: dict = {}
 

@@ -174,7 +174,7 @@ def add_skeleton_options(parser) -> None:
     sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"),
                     help="region of interest, px; every coordinate in and out (--basal, --tip, the basal track, "
                          "regions, skeleton.npz, frames.csv) is then relative to its top-left corner (X, Y)")
-    sk.add_argument("--channel", choices=["gray", "blue", "green", "red"])
+    sk.add_argument("--channel", choices=["auto", "gray", "blue", "green", "red"])
     sk.add_argument("--animals", type=_animals,
                     help="number of animals (each with --arms curves), or auto: counted on the first frames (default 1)")
     sk.add_argument("--arena", choices=["auto", "find", "none"],

@@ -80,7 +80,8 @@ class SkeletonParams:
         each end's disc grows with its own recent steps (:mod:`sss.track.motion`).
     frames : (start, stop) frame range, or None for all.
     roi : (x, y, w, h) region of interest, or None.
-    channel : "gray", "blue", "green" or "red".
+    channel : "auto" (the grey level, or the colour channel in which the body stands out twice as much:
+        :mod:`sss.segment.channel`), "gray", "blue", "green" or "red".
     min_area : smallest body, px; smaller components are specks (and, once the body is known,
         components under a quarter of its recent area).
     max_length_change : flag a curve whose length differs from the median of the last 9 good frames by
@@ -142,7 +143,7 @@ class SkeletonParams:
     epsilon: float = 20.0
     frames: tuple[int | None, int | None] | None = None
     roi: tuple[int, int, int, int] | None = None
-    channel: str = "gray"
+    channel: str = "auto"
     min_area: int = 50
     max_length_change: float = 0.25
     max_tip_jump: float | None = None

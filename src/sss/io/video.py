@@ -25,7 +25,8 @@ from ..errors import InputError
 from ..params import IMAGE_SUFFIXES
 from .avi import avi_mjpeg_index, indexed_jpeg_frames
 
-CHANNELS = {"gray": None, "blue": 0, "green": 1, "red": 2, "bgr": "all three (colour frames)"}
+#: "auto" reads the grey level wherever the run has not resolved it (sss.run.choice.resolve_channel)
+CHANNELS = {"gray": None, "auto": None, "blue": 0, "green": 1, "red": 2, "bgr": "all three (colour frames)"}
 #: frame count of a stream that does not report one (raw MJPEG, some network streams)
 UNKNOWN_COUNT = 2**62
 #: consecutive unreadable frames after which an FFmpeg stream counts as ended
@@ -308,6 +309,11 @@ def _prepare(frame: np.ndarray, roi, channel: str) -> np.ndarray:
         frame = frame[y:y + h, x:x + w]
     if frame.ndim == 3 and frame.shape[2] == 4:
         frame = frame[:, :, :3]
+    return in_channel(frame, channel)
+
+
+def in_channel(frame: np.ndarray, channel: str) -> np.ndarray:
+    """``frame`` (grey, or BGR) as uint8 in ``channel`` (one of CHANNELS: [H, W], "bgr" [H, W, 3])."""
     if channel == "bgr":
         frame = frame if frame.ndim == 3 else cv2.cvtColor(_to_uint8(frame), cv2.COLOR_GRAY2BGR)
     elif frame.ndim == 3:

@@ -9,7 +9,11 @@ from __future__ import annotations
 import logging
 import time
 
+from dataclasses import replace
+
+from ..io.video import in_channel, open_frames
 from ..params import SkeletonParams
+from ..segment.channel import choose_channel, is_colour
 from ..segment.choose import DECISION_FRAMES, choose, chooses, decided, frame_evidence, matched
 from .sequential import frame_channel
 from .temporal import spread_frames
@@ -46,9 +50,29 @@ def resolve(source, params: SkeletonParams, background=None, sample=None) -> tup
     return chosen, {"threshold_requested": "auto", "segmentation": record}, matched(background, chosen)
 
 
-def recording_sample(source, params) -> list:
+def resolve_channel(source, params: SkeletonParams) -> tuple[SkeletonParams, dict, list | None]:
+    """(params with ``channel: auto`` resolved, notes for the written params, the (index, BGR frame)
+    it was judged on or None): the grey level, or the colour channel in which the body stands out
+    (:mod:`sss.segment.channel`), judged on DECISION_FRAMES frames spread over a colour recording; the
+    grey level at once for grey frames, a colour range (which reads the colours themselves) and
+    external masks."""
+    if params.channel != "auto":
+        return params, {}, None
+    first = [frame for _, frame in open_frames(source, params.roi, (0, 1), "bgr")]
+    if params.colour_range or params.masks or not is_colour(first):
+        return replace(params, channel="gray"), {}, None
+    sample = spread_frames(source, params, DECISION_FRAMES, None, "bgr")
+    channel, record = choose_channel([frame for _, frame in sample], params)
+    log.info("channel auto: %s", channel)
+    return replace(params, channel=channel), {"channel_requested": "auto", "channel_choice": record}, sample
+
+
+def recording_sample(source, params, colour=None) -> list:
     """(index, frame) of the DECISION_FRAMES frames spread over the whole recording, in the channel the
-    run reads (what the decision and the survey of the body look at)."""
+    run reads (what the decision and the survey of the body look at); from ``colour``, the same frames
+    in BGR, when :func:`resolve_channel` read them already."""
+    if colour is not None:
+        return [(index, in_channel(frame, frame_channel(params))) for index, frame in colour]
     return spread_frames(source, params, DECISION_FRAMES, None, frame_channel(params))
 
 

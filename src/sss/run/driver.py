@@ -9,7 +9,7 @@ from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment.choose import chooses
 from .arena import resolve_arena
-from .choice import recording_sample, resolve
+from .choice import recording_sample, resolve, resolve_channel
 from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
 from .survey import survey_body, surveys
@@ -34,16 +34,17 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     frames = open_frames(source, params.roi, params.frames, params.channel)
     if params.resolved_mode() == "track":
         read_track(params.basal_track, params.track_point, params.track_min_confidence)  # fail early
+    params, channel, colour_sample = resolve_channel(source, params)
     background = background_model(params, source)
     remove_stale_chunks(outdir)
     if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
         from .animals import track_animals
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
     reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include)
-    sample = recording_sample(source, params) if reads_sample else None
+    sample = recording_sample(source, params, colour_sample) if reads_sample else None
     params, arena = resolve_arena(params, sample)
     params, notes, background = resolve(source, params, background, sample)
-    notes = {**arena, **notes}
+    notes = {**channel, **arena, **notes}
     params, notes = resolve_faint_ends(source, params, notes, outdir)
     params, survey = survey_body(source, params, background, sample)
     notes = {**notes, **survey}

@@ -24,6 +24,8 @@ class Segmentation:
     touches_border : the body reaches the edge of the frame.
     low_contrast : the body's grey level hardly differs from the background around it (set by the
         tracker; a noise blob or a blank frame, not a body).
+    contrast : how much it differs, in robust standard deviations of the background's noise around
+        it (NaN where it is not judged: external masks, colour ranges, background models).
     partial : the frame itself shows a body much larger than the mask (set by the tracker for
         background models, whose image may hold part of the body: :func:`part_of_a_larger_body`).
     """
@@ -36,6 +38,7 @@ class Segmentation:
     self_contact: bool = False
     low_contrast: bool = False
     partial: bool = False
+    contrast: float = float("nan")
 
 
 def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,

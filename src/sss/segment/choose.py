@@ -13,6 +13,11 @@ part of the body when
    standard deviations of that background's noise, on the sensitive candidate's own blurred frame
    (a tail, not a halo of noise).
 
+A frame where the strict mask holds no body at all is evidence that it misses the whole body when the
+sensitive mask finds one longer than epsilon that stands out from the pixels around it by twice the
+noise sigmas (the strict core's bar, which it applies to the whole frame's spread: a strong gradient
+of light widens that spread until no core is left).
+
 The sensitive segmentation is chosen when the strict mask misses part of the body on half the decision
 frames (and on two of them); else the strict one. The
 choice depends only on what the masks say about the body, never on how many frames end up flagged,
@@ -88,13 +93,13 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     strict_seg = Segmenter(cands["hysteresis"], matched(background, cands["hysteresis"]))
     gray, bgr = strict_seg.grey(frame)
     strict = strict_seg.segment(gray, bgr)
+    sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     if strict is None or strict.low_contrast:
-        return None
+        return _missed_whole(frame, index, params, sensitive_seg)
     S = _in_frame(strict, gray.shape)
     length, end_a, end_b = _longest_path(S)
     if length < params.epsilon:
         return None
-    sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     smooth, sbgr = sensitive_seg.grey(frame)
     sensitive = sensitive_seg.segment(smooth, sbgr, seed=argmax_in(distance_field(S), S))
     if sensitive is None:
@@ -108,6 +113,21 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     sigmas = _extension_sigmas(smooth, S, A, "bright" if subtracted else strict_seg.polarity)
     misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
     return Evidence(index, length, reach, contained, sigmas, bool(misses))
+
+
+def _missed_whole(frame, index: int, params, sensitive_seg) -> Evidence | None:
+    """The evidence of a frame where the strict mask holds no body: that it misses the whole body
+    when the sensitive mask finds one longer than epsilon that stands out from the pixels around it
+    by 2 ``noise_sigmas`` (what the strict core asks of the whole frame's spread, which a gradient
+    of light widens: :func:`sss.segment.hysteresis.hysteresis_foreground`); else None (no body)."""
+    smooth, sbgr = sensitive_seg.grey(frame)
+    sensitive = sensitive_seg.segment(smooth, sbgr)
+    if sensitive is None or not sensitive.contrast >= 2 * params.noise_sigmas:
+        return None
+    length = _longest_path(_in_frame(sensitive, smooth.shape))[0]
+    if length < params.epsilon:
+        return None
+    return Evidence(index, 0.0, length, 1.0, float(sensitive.contrast), True)
 
 
 def matched(background, params):

@@ -189,7 +189,8 @@ class Segmenter:
         counts = np.cumsum(cv2.calcHist([region], [0], body, [256], [0, 256]).ravel())
         quantile = lambda q: float(np.searchsorted(counts, q * counts[-1]))  # noqa: E731
         contrast = level - quantile(0.2) if polarity == "dark" else quantile(0.8) - level
-        seg.low_contrast = bool(contrast < self.p.noise_sigmas * spread)
+        seg.contrast = float(contrast / spread)
+        seg.low_contrast = bool(seg.contrast < self.p.noise_sigmas)
         return seg
 
     def _search_window(self, shape):
