@@ -121,7 +121,7 @@ $defs:
       epsilon: {type: number, exclusiveMinimum: 0, maximum: 10000}
       frames: {anyOf: [{type: array, items: {type: [integer, "null"]}, minItems: 2, maxItems: 2}, {type: "null"}]}
       roi: {anyOf: [{type: array, items: {type: integer}, minItems: 4, maxItems: 4}, {type: "null"}]}
-      channel: {type: string, enum: [gray, blue, green, red]}
+      channel: {type: string, enum: [auto, gray, blue, green, red]}
       min_area: {type: integer, minimum: 1, maximum: 100000000}
       max_length_change: {type: number, exclusiveMinimum: 0, maximum: 10}
       max_area_change: {type: number, exclusiveMinimum: 0, maximum: 100}
