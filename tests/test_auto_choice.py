@@ -40,3 +40,21 @@ def test_stopping_early_gives_the_outcome_of_every_frame():
     assert stopped_early > 100   # it does stop early on clear cases (e.g. 5 frames without a miss of 8)
     assert decided(evidence([False] * 5), 3) and not decided(evidence([False] * 4), 4)
     assert decided(evidence([True] * 4), 4) and not decided(evidence([True] * 3), 5)
+
+
+def test_a_body_whose_frame_a_strong_gradient_leaves_without_a_core_is_a_miss():
+    # a generated larva (ground truth: the body is there, 25 noise sigmas at its faint part) under a
+    # 60 % gradient of light: the strict mask's core needs 6 sigmas of the whole frame's spread, which
+    # the gradient widens, so it holds nothing; the sensitive mask finds the body, which stands out
+    # from the pixels around it by more than that. The same floor without the body is no evidence.
+    from dataclasses import replace
+
+    from sss.segment.choose import frame_evidence
+    from sss.synth import variations as v
+
+    rec = replace(v.default_recording("larva", 2), gradient=0.6, empty_start=1)
+    empty, with_body = (v.recorded_frame(rec, v.clean_frame(rec, k), k) for k in (0, 1))
+    evidence = frame_evidence(with_body, 1, SkeletonParams())
+    assert evidence is not None and evidence.misses_body and evidence.strict_length == 0
+    assert evidence.reach_beyond == pytest.approx(v.truth(rec)["length"][1], rel=0.15)
+    assert frame_evidence(empty, 0, SkeletonParams()) is None

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import logging
 import time
-
 from dataclasses import replace
 
 from ..io.video import in_channel, open_frames
