@@ -45,6 +45,8 @@ def test_grey_frames_stored_in_colour_are_grey():
     frames = [np.repeat(f.mean(axis=2, keepdims=True).astype(np.uint8), 3, axis=2) for f in frames]
     assert not is_colour(frames)
     assert choose_channel(frames, SkeletonParams())[0] == "gray"
+    cast = [np.clip(f.astype(np.int16) + [0, 3, -2], 0, 255).astype(np.uint8) for f in frames]
+    assert not is_colour(cast)  # a colour cast (a decoder's YUV offset) shifts every pixel alike
 
 
 @pytest.mark.parametrize("channel", ["gray", "red"])

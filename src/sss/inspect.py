@@ -43,7 +43,7 @@ from .io.video import open_frames
 from .params import SkeletonParams
 from .plots.preview import draw_skeleton
 from .run.arena import find_run_arena, within_arena
-from .run.choice import resolve_threshold
+from .run.choice import resolve_channel, resolve_threshold
 from .run.temporal import resolve_faint_ends
 from .run.sequential import background_model, frame_channel
 from .segment import METHODS
@@ -343,13 +343,13 @@ def read_frame(source, index: int, params: SkeletonParams, channel: str | None =
 def inspect_video(source, outdir=".", params: SkeletonParams | None = None, thresholds=None,
                   columns: int = DEFAULT_COLUMNS, cell_size: int = DEFAULT_CELL_SIZE, zoom: bool = False):
     """Write ``outdir``/inspect.png (the contact sheet) and ``outdir``/inspect.csv (:func:`write_table`)
-    for any input ``sss skeletonize``
-    reads. ``zoom``: each column shows only the part of its frame that holds the bodies found
+    for any input ``sss skeletonize`` reads, in the channel the run segments. ``zoom``: each column shows only the part of its frame that holds the bodies found
     (:func:`zoom_box`). Returns (png path, csv path, recommended Row or None, the recommendation line)."""
     params = params or SkeletonParams()
     if columns < 1 or cell_size < 32:
         raise InputError(f"inspect needs at least 1 column and cells of 32 px or more, got {columns} "
                          f"column(s) of {cell_size} px")
+    params, _, _ = resolve_channel(source, params)  # the channel the run segments
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     count = len(frames) if frames.count_known else columns
     sampled = [(i, f) for i in pick_frames(frames.start, count, columns)

@@ -27,19 +27,23 @@ CANDIDATES = ("gray", "blue", "green", "red")
 #: a colour channel is chosen where the body stands out COLOUR_GAIN times as much in it as in the grey
 #: level (a body that differs in brightness alone stands out 1.5 times as much in the grey level)
 COLOUR_GAIN = 2.0
-#: frames whose three channels differ by at most this many grey levels (the 99th percentile) are grey
-GREY_TOLERANCE = 2
+#: frames whose channels' differences (blue less green, red less green) vary over the frame by at
+#: most this many grey levels (1st to 99th percentile) are grey: a colour cast shifts them alike
+#: everywhere, a grey picture's compression moves them by 1-3 levels; a hue varies them by tens
+GREY_TOLERANCE = 6
 #: the longest side, px, of the frames the channels are judged on
 CHANNEL_SIDE = 640
 
 
 def is_colour(frames) -> bool:
-    """Some BGR frame [H, W, 3] of ``frames`` has channels that differ (not a grey picture stored in colour)."""
+    """Some BGR frame [H, W, 3] of ``frames`` shows hues (not a grey picture stored in colour)."""
     for frame in frames:
         if frame.ndim == 3:
-            spread = frame.max(axis=2).astype(np.int16) - frame.min(axis=2)
-            if np.percentile(spread, 99) > GREY_TOLERANCE:
-                return True
+            bgr = frame.astype(np.int16)
+            for difference in (bgr[..., 0] - bgr[..., 1], bgr[..., 2] - bgr[..., 1]):
+                low, high = np.percentile(difference, [1, 99])
+                if high - low > GREY_TOLERANCE:
+                    return True
     return False
 
 

@@ -39,7 +39,7 @@ class EndMotion:
     def radius(self, end: int) -> float:
         """The search disc of ``end``, px."""
         wanted = MARGIN * statistics.median(self.steps[end]) if self.steps[end] else 0.0
-        if self.lengths[end]:
+        if self.lengths[end] and wanted > self.epsilon:
             wanted = min(wanted, JUMP_SHARE * statistics.median(self.lengths[end]))
         return max(self.epsilon, float(wanted))
 

@@ -181,7 +181,7 @@ class Tracker:
                 continue
             points[arm], lengths[arm] = smooth_curve(path[::-1], offset, p)
             out_tips[arm] = path[0] + offset
-            if flags.at_search_edge(out_tips[arm], self.tips[arm], self.motion.radii()[arm]):
+            if flags.at_search_edge(out_tips[arm], self.tips[arm], self.motion.radius(arm)):
                 why.append("tip_at_search_edge")
             reasons.append(why + self._arm_flags(arm, lengths[arm], out_tips[arm]))
         flags.share_tips(out_tips, reasons, max(5.0, p.stop_distance))
