@@ -185,3 +185,29 @@ def test_a_floor_image_given_is_traced_against(tmp_path):
     tips = centreline(0.0)[479] + [1.0, 0.0] + np.stack((np.zeros(ok.sum()), 2.5 * data["frame"][ok] - 60), axis=1)
     error = np.minimum(np.hypot(*(data["points"][ok, 0, -1] - tips).T), np.hypot(*(data["points"][ok, 0, 0] - tips).T))
     assert ok.any() and np.median(error) <= 3.0
+
+
+def test_the_taper_of_a_wedge_is_the_ratio_of_its_widths_a_fifth_of_the_way_in():
+    # a straight body 200 px long whose half-width falls linearly from 12 px (head) to 4 px (tail):
+    # a fifth of the way in from each end it is 10.4 and 5.6 px wide, a ratio of 1.857
+    from sss.fields import distance_field
+    from sss.track.curves import taper
+
+    mask = np.zeros((60, 240), np.uint8)
+    cv2.fillPoly(mask, [np.array([[20, 30 - 12], [220, 30 - 4], [220, 30 + 4], [20, 30 + 12]], np.int32)], 1)
+    D = distance_field(mask.astype(bool))
+    head = np.column_stack((np.linspace(20, 120, 201), np.full(201, 30.0)))
+    tail = np.column_stack((np.linspace(220, 120, 201), np.full(201, 30.0)))
+    assert taper(head, tail, D) == pytest.approx(10.4 / 5.6, rel=0.08)
+    assert taper(tail, head, D) == pytest.approx(5.6 / 10.4, rel=0.08)
+    assert np.isnan(taper(head[:5], tail, D))  # a path under 8 px has no width to measure
+
+
+def test_the_floor_check_looks_for_a_faint_tail_only_on_a_body_that_tapers_to_it():
+    floor = FaintFloor(np.full((8, 8), 200, np.uint8), trace=False)
+    assert all(floor.tapers_to_its_tip(1.0) for _ in range(4))  # too few frames known: checked
+    assert not floor.tapers_to_its_tip(1.0)  # ends alike (a worm): what continues an end is its track
+    assert not floor.tapers_to_its_tip(float("nan"))
+    for _ in range(25):
+        answer = floor.tapers_to_its_tip(2.2)  # a larva's head is twice as wide as its tail
+    assert answer

@@ -86,11 +86,18 @@ def end_on_axis(path, D, tail=None, near: float = 0.2, far: float = 0.5):
     run = np.cumsum(np.vstack((start, np.tile(0.5 * axis, (n_steps, 1)))), axis=0)
     outside = np.flatnonzero(~_inside(D, run[1:]))
     run = run[:1 + (outside[0] if len(outside) else n_steps)]
-    other = None if tail is None else _head(tail, D, near, far)
-    is_head = other is not None and half_width >= HEAD_RATIO * other[3]
+    is_head = tail is not None and taper(path, tail, D, near, far) >= HEAD_RATIO
     if not _lobes_beyond(run[-1], axis, half_width, D) and not (is_head and _hooks(path, axis, run[-1], half_width)):
         return path
     return np.vstack((run[::-1], path[i_near + 1:]))
+
+
+def taper(path, tail, D, near: float = 0.2, far: float = 0.5) -> float:
+    """How many times as wide the body is near the end of ``path`` as near the end of ``tail`` (the
+    paths from each end towards the middle, as :func:`end_on_axis`; each width at its ``near``
+    point); NaN when either is under 8 px long."""
+    head, other = _head(path, D, near, far), _head(tail, D, near, far)
+    return head[3] / other[3] if head is not None and other is not None else float("nan")
 
 
 def _hooks(path, axis, exit_point, half_width: float) -> bool:

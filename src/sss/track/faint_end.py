@@ -15,7 +15,8 @@ Where the segmentation found no faint body (a hysteresis mask), the floor serves
 of the body, counting only a line that holds BODY_SHARE of the tail's own contrast (a clean floor's
 noise is a fraction of a grey level, and 2 sigmas of it are the floor's texture, not a fin; a
 worm's track on agar holds a tenth) and stopping at a point outside the body more contrasted than
-the tail by DEBRIS (debris beyond the tip).
+the tail by DEBRIS (debris beyond the tip). It looks only on a body that tapers to its tip (TAPER):
+a faint part is a thin one, and what continues a worm's end (its ends alike) is its own track.
 
 Where nothing is traced, a tip that a threshold cut short is completed from the frame itself
 (:func:`complete_tip`): the same trace against the window's own median grey level, down to half the
@@ -29,6 +30,8 @@ contrast is taken around the end, on the frame and the floor blurred BLUR px, le
 """
 from __future__ import annotations
 
+import statistics
+from collections import deque
 from functools import lru_cache
 
 import cv2
@@ -64,6 +67,11 @@ BODY_SHARE = 0.25
 #: ... and stops at a point outside the body DEBRIS times as contrasted as the tail or more (specks of
 #: debris beyond Tierpsy's worm: 1.10-1.29 times; a trunk the mask missed: 1.00-1.03)
 DEBRIS = 1.1
+#: the check looks for a faint tail only on a body that tapers to it: its head end TAPER times as wide as
+#: its tail end or more, in the median of its last TAPER_FRAMES checked frames once it has TAPER_LEAST
+#: of them (a faint part is a thin, transparent one: a larva's fin fold 1.8-2.5, a fish's tail 2.5-4;
+#: a worm's ends are alike, 0.9-1.0, and what continues them on agar is its own track)
+TAPER, TAPER_FRAMES, TAPER_LEAST = 1.5, 25, 5
 #: a tip is completed (:func:`complete_tip`) down to EDGE_SHARE of its contrast over the curve's last TIP_PX
 EDGE_SHARE, TIP_PX = 0.5, 6.0
 
@@ -211,11 +219,13 @@ def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, 
     return curve, curve_length(curve)
 
 
-def misses_faint_end(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, reach: float) -> bool:
-    """True when ``floor`` only checks and its faint end (:meth:`FaintFloor.extend`, holding BODY_SHARE
-    of the tail's contrast) continues ``curve`` beyond its tip by more than ``reach`` times ``length``:
-    the mask missed a faint tail."""
-    if floor is None or floor.trace:
+def misses_faint_end(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, reach: float,
+                     taper: float = float("nan")) -> bool:
+    """True when ``floor`` only checks, the body tapers to its tip (``taper``: this frame's head to tail
+    width ratio, :func:`sss.track.curves.taper`; :meth:`FaintFloor.tapers_to_its_tip`) and its faint
+    end (:meth:`FaintFloor.extend`, holding BODY_SHARE of the tail's contrast) continues ``curve``
+    beyond its tip by more than ``reach`` times ``length``: the mask missed a faint tail."""
+    if floor is None or floor.trace or not floor.tapers_to_its_tip(taper):
         return False
     extension = floor.extend(gray, curve, polarity, D, offset, share=BODY_SHARE)
     return bool(len(extension)) and curve_length(np.vstack((curve[-1:], extension))) > reach * length
@@ -230,6 +240,14 @@ class FaintFloor:
         self.floor = cv2.GaussianBlur(floor.astype(np.float32), (0, 0), BLUR)
         self.extra = float(np.sqrt(max(BLUR ** 2 - frame_blur ** 2, 0.0)))
         self.trace = trace
+        self.tapers = deque(maxlen=TAPER_FRAMES)
+
+    def tapers_to_its_tip(self, taper: float) -> bool:
+        """``taper`` (a checked frame's head to tail width ratio) recorded; whether the body tapers to
+        its tip: TAPER or more in the median of the recent ones (yes until TAPER_LEAST are known)."""
+        if np.isfinite(taper):
+            self.tapers.append(float(taper))
+        return len(self.tapers) < TAPER_LEAST or statistics.median(self.tapers) >= TAPER
 
     @classmethod
     def of(cls, params, frame_blur: float = 0.0) -> "FaintFloor | None":
