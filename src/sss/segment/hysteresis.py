@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 
 from .body import Segmentation
-from .levels import body_bright, keep_connected, local_background, robust_stats
+from .levels import body_bright, keep_connected, local_background, quick_median, robust_stats
 
 #: hysteresis: a faint part stands out from the background by at least this fraction of the
 #: core's median contrast (else a clean background's low noise would admit the halo that blur and
@@ -48,7 +48,7 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
     body = body.astype(np.float32)
     residual = body - local_background(body, near_core, level)
     r_level, r_spread = robust_stats(residual, ~near_core) if (~near_core).any() else (0.0, spread)
-    contrast = float(np.median(residual[core])) - r_level if core.any() else 0.0
+    contrast = float(quick_median(residual[core])) - r_level if core.any() else 0.0
     lenient = (residual > r_level + max(noise_sigmas * r_spread, FAINT_CONTRAST * contrast)) | core
     connected = keep_connected(lenient, core) > 0
     # the core keeps its own outline: the lenient level adds only what reaches beyond a band of

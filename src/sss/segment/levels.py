@@ -21,8 +21,20 @@ def robust_stats(values: np.ndarray, where: np.ndarray | None = None) -> tuple[f
     values = values[where] if where is not None else values.ravel()
     if values.size == 0:
         return 0.0, 0.5
-    median = float(np.median(values))
-    return median, max(1.4826 * float(np.median(np.abs(values - median))), 0.5)
+    median = float(quick_median(values))
+    return median, max(1.4826 * float(quick_median(np.abs(values - median))), 0.5)
+
+
+def quick_median(values: np.ndarray):
+    """``np.median`` of a 1-D float array, the same number, without its overheads (several times
+    faster on the few thousand values of a subsampled window)."""
+    if np.isnan(values).any():
+        return np.median(values)
+    k = values.size // 2
+    if values.size % 2:
+        return np.partition(values, k)[k]
+    middle = np.partition(values, [k - 1, k])
+    return (middle[k - 1] + middle[k]) / 2
 
 
 def _histogram_stats(histogram: np.ndarray) -> tuple[float, float]:

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..curve import count_near, curve_length
 from ..segment import faint_extension
+from ..segment.levels import quick_median
 
 #: reason -> what it means (the README's table of quality flags)
 REASONS = {
@@ -48,7 +49,8 @@ REASONS = {
     "faint_extension": "a faint part of the body continues beyond an end by more than `max_extension` (10 %) "
                        "of the curve's length (a tail the threshold dropped): connected to the mask under a "
                        "lenient hysteresis of the frame, whatever the threshold; on a hysteresis mask also a "
-                       "faint tail found beyond the tip against the video's floor (`faint_ends: auto`, mode end)",
+                       "faint tail found beyond the tip of a body that tapers to it, against the video's floor "
+                       "(`faint_ends: auto`, mode end)",
     "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
                     "itself (a coiled worm)",
     "touches_border": "the body reaches the frame's edge, so an end may be cut off (several arms: only the arms "
@@ -141,7 +143,7 @@ def basal_hops(curve, last_curve) -> bool:
     more than 6 % of the body's length (and 3 px), while the curve as a whole moved less than 1.5 px
     (median). Where the body itself moves between frames, a head swinging sideways is ordinary
     motion and only the epsilon jump test applies."""
-    if last_curve is None or np.median(np.hypot(*(curve - last_curve).T)) >= 1.5:
+    if last_curve is None or quick_median(np.hypot(*(curve - last_curve).T)) >= 1.5:
         return False
     k = len(curve) // 10
     axis = curve[k] - curve[0]

@@ -76,8 +76,10 @@ def first_points(mask, D, offset, frame_shape, params, mode, basal, tips, guesse
     x0, y0 = offset.astype(int)
     if guessed_polarity and x0 == 0 and y0 == 0 and mask.shape == tuple(frame_shape):
         raise InputError("the body fills the first frame from edge to edge: the automatic polarity may have "
-                         "taken the background for the body (is the basal point on the body?); set --polarity "
-                         "dark or bright if the body really fills the frame, else a --threshold")
+                         "taken the background for the body (is the basal point on the body?), or the largest "
+                         "thing the threshold holds is the scene (chamber lines, walls, a rim): set --polarity "
+                         "dark or bright if the body really fills the frame, else a --threshold; for several "
+                         "animals --animals N with --background temporal, for one --include X Y W H")
     for name, point in [("basal", basal)] + [(f"tip {i + 1}", t) for i, t in enumerate([] if tips is None else tips)]:
         if point is not None and mode != "track" and snap_inside(D, point - offset, 3.0) is None:
             raise InputError(f"the {name} point ({point[0]:.1f}, {point[1]:.1f}) is outside the body in the "
