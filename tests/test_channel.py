@@ -61,3 +61,20 @@ def test_a_channel_the_user_gives_is_kept(tmp_path, channel):
     assert params.channel == channel and notes == {}
     auto, notes, sample = resolve_channel(tmp_path, SkeletonParams())
     assert auto.channel in ("blue", "red") and notes["channel_requested"] == "auto" and len(sample) == 4
+
+
+def test_inspect_segments_in_the_channel_the_run_chooses(tmp_path):
+    # the orange bar (100 px long) has the plate's grey level: in the run's own channel (red or blue)
+    # the recommended row holds the whole bar on every frame (in grey, half of them are flagged)
+    import cv2
+    import pandas as pd
+
+    from sss.inspect import inspect_video
+
+    for k, frame in enumerate(frames_with(np.array([40.0, 120.0, 235.0]))):
+        cv2.imwrite(str(tmp_path / f"{k:03d}.png"), frame)
+    _, table, best, _ = inspect_video(tmp_path, tmp_path / "auto", SkeletonParams(), columns=4)
+    rows = pd.read_csv(table)
+    mine = rows[rows["method"] == best.label]
+    assert len(mine) == 4 and mine["flags"].isna().all(), rows
+    assert np.allclose(mine["length_px"], 100, atol=5)
