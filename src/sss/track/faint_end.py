@@ -42,7 +42,7 @@ from .. import backtrack as bt
 from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
-from .curves import bilinear
+from .curves import bilinear, taper
 
 #: the blur, px, of frame and floor in which the trace runs (joins a grainy tail's pixels)
 BLUR = 1.5
@@ -220,12 +220,13 @@ def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, 
 
 
 def misses_faint_end(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, reach: float,
-                     taper: float = float("nan")) -> bool:
-    """True when ``floor`` only checks, the body tapers to its tip (``taper``: this frame's head to tail
-    width ratio, :func:`sss.track.curves.taper`; :meth:`FaintFloor.tapers_to_its_tip`) and its faint
-    end (:meth:`FaintFloor.extend`, holding BODY_SHARE of the tail's contrast) continues ``curve``
-    beyond its tip by more than ``reach`` times ``length``: the mask missed a faint tail."""
-    if floor is None or floor.trace or not floor.tapers_to_its_tip(taper):
+                     halves=None) -> bool:
+    """True when ``floor`` only checks, the body tapers to its tip (``halves``: the paths from the head
+    and from the tail end towards the middle in ``D``'s pixels, whose width ratio
+    :func:`sss.track.curves.taper` gives; :meth:`FaintFloor.tapers_to_its_tip`) and its faint end
+    (:meth:`FaintFloor.extend`, holding BODY_SHARE of the tail's contrast) continues ``curve`` beyond
+    its tip by more than ``reach`` times ``length``: the mask missed a faint tail."""
+    if floor is None or floor.trace or not floor.tapers_to_its_tip(taper(*halves, D) if halves else float("nan")):
         return False
     extension = floor.extend(gray, curve, polarity, D, offset, share=BODY_SHARE)
     return bool(len(extension)) and curve_length(np.vstack((curve[-1:], extension))) > reach * length

@@ -13,7 +13,7 @@ from ..fields import distance_field, extend_outside
 from ..segment.choose import make_segmenter
 from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
-from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, taper, travel_time_from
+from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, travel_time_from
 from .faint_end import FaintFloor, continue_tip, misses_faint_end
 from .motion import EndMotion
 from .orientation import Orientation
@@ -227,7 +227,7 @@ class Tracker:
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
         if not why and misses_faint_end(self.floor, mask_curve, mask_length, gray, D, offset, self.polarity,
-                                        p.max_extension, taper(halves[0], halves[1], D)):
+                                        p.max_extension, halves):
             why.append("faint_extension")
         # the reported tip: the traced or completed one
         shown, followed = (curve[-1:].copy(), tip[None]) if curve is not mask_curve else (tip[None], None)
