@@ -198,11 +198,15 @@ def border_arms(reasons, points, frame_shape, margin: float = 2.0) -> None:
                 why.remove("touches_border")
 
 
-def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise_sigmas: float) -> None:
+def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise_sigmas: float,
+                     traced: bool = False) -> None:
     """faint_extension: add it to each ok arm of ``result`` whose curve a faint part of the body
     continues beyond: the region a lenient, smoother hysteresis of the frame ``gray`` connects to
     the mask reaches farther than ``reach`` (a fraction of the curve's length) ahead of an end
-    (``ends``: per arm, the indices of the curve's points that are body ends)."""
+    (``ends``: per arm, the indices of the curve's points that are body ends). A tip end is judged
+    from the curve's own end where its faint tail was ``traced`` against the floor (the trace found
+    it), else from the mask's end, the tip the tracker follows: a tip completed from the frame
+    (:func:`sss.track.faint_end.complete_tip`) must not hide a longer miss beyond it."""
     for arm, why in enumerate(result.reasons):
         if why or result.lengths[arm] <= 0:
             continue
@@ -211,7 +215,8 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
         for i in ends[arm]:
             outward = curve[i] - curve[k if i == 0 else -1 - k]
             outward = outward / max(float(np.hypot(*outward)), 1e-9)
-            if faint_extension(gray, seg, curve[i], outward, result.lengths[arm] * reach, polarity, noise_sigmas):
+            end = curve[i] if i == 0 or traced else result.followed[arm]
+            if faint_extension(gray, seg, end, outward, result.lengths[arm] * reach, polarity, noise_sigmas):
                 why.append("faint_extension")
                 break
 
