@@ -56,6 +56,9 @@ RAY = np.array([1.0, 2.0, 3.0])
 WINDOW, STOP, KEEP = 4, 2.0, 2.0
 #: the heading: from HEADING[1] to HEADING[0] px before the curve's end; the most the trace turns from it
 HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
+#: a trace that ends within HALO times the trace's own blur of the mask's end is that blur's fall-off
+#: beyond the tip's edge (to KEEP sigmas of a strong tip), not a faint part of the body
+HALO = 2.0
 #: the longest trace, as a fraction of the mask's curve; the depth, px, inside the body that stops it
 MAX_FRACTION, INSIDE = 0.5, 1.5
 #: a traced body is at most USUAL times its usual length (the median of its recent good frames')
@@ -168,7 +171,7 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     if floor is None or not floor.trace:
         return curve, length
     extension = floor.extend(gray, curve, polarity, D, offset, USUAL * float(np.median(recent)) if recent else None)
-    if not len(extension):
+    if not len(extension) or curve_length(np.vstack((curve[-1:], extension))) <= HALO * BLUR:
         return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))
     return curve, curve_length(curve)
