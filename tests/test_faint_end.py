@@ -14,7 +14,8 @@ import pytest
 from sss import SkeletonParams, skeletonize_video
 from sss.errors import InputError
 from sss.run.temporal import FLOOR_FILE, resolve_faint_ends
-from sss.track.faint_end import BLUR, FaintFloor
+from sss.curve import curve_length
+from sss.track.faint_end import BLUR, FaintFloor, extend_tip
 
 SHAPE = (260, 240)
 GRAIN, NOISE, TIP_CONTRAST = 8.0, 2.0, 6.0  # grey levels: the floor's grain, the camera's noise, the faint tip
@@ -70,6 +71,19 @@ def test_nothing_is_traced_where_there_is_no_faint_tip():
              for k in range(10)]
     # at most the blurred edge of a body 50 noise sigmas dark: twice the blur and a pixel
     assert max(added) <= 2 * BLUR + 1
+
+
+def test_a_tip_is_continued_only_by_a_faint_part_not_by_its_own_blurred_edge():
+    floor, line = grainy_floor(), centreline(0.0)
+    curve = line[:416]  # ends on the round cap of the mask
+    for k in range(10):
+        # no faint tip: the blurred edge (up to 2 BLUR + 1 px, above) is no part of the body
+        same, _ = extend_tip(FaintFloor(floor), curve, curve_length(curve), frame_of(floor, line, 400, 0, seed=k),
+                             None, (0.0, 0.0), "dark")
+        assert same is curve
+    longer, length = extend_tip(FaintFloor(floor), curve, curve_length(curve), frame_of(floor, line, 400, 480),
+                                None, (0.0, 0.0), "dark")
+    assert np.hypot(*(longer[-1] - line[479])) <= 3.0 and length > curve_length(curve) + 10
 
 
 def test_a_bright_body_is_traced_too():

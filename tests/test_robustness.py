@@ -123,10 +123,15 @@ CELLS = {
     "bright larva on a dark floor": replace(LARVA, polarity="bright"),
     "larva between dark walls": replace(LARVA, background="walls"),
     "larva in a dish with a dark rim": replace(LARVA, background="rim"),
+    # the sensitive mask and the faint-end trace: a trace no longer than its own blur's fall-off is dropped
+    "thin larva (0.6 of the width)": replace(LARVA, width=0.6),
+    "larva under a 60 % gradient of light": replace(LARVA, gradient=0.6),
     "orange arm on a grey-green plate of its grey level": replace(v.default_recording("arm", FRAMES), colour=True,
                                                                   background="clutter"),
 }
-FAILING: dict = {}
+FAILING: dict = {"larva under a 60 % gradient of light": pytest.mark.xfail(strict=True, reason=(
+    "issue 27: 1 of 24 frames (the last) ok 13 % too long, an end 2.4 px beyond the tolerance and a point "
+    "5.6 px off the centreline; 0 of 60 frames in the grid's cell"))}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=FAILING[n]) if n in FAILING else n for n in CELLS])

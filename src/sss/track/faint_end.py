@@ -56,9 +56,6 @@ RAY = np.array([1.0, 2.0, 3.0])
 WINDOW, STOP, KEEP = 4, 2.0, 2.0
 #: the heading: from HEADING[1] to HEADING[0] px before the curve's end; the most the trace turns from it
 HEADING, MAX_TURN = (3.0, 12.0), np.deg2rad(60)
-#: a trace that ends within HALO times the trace's own blur of the mask's end is that blur's fall-off
-#: beyond the tip's edge (to KEEP sigmas of a strong tip), not a faint part of the body
-HALO = 2.0
 #: the longest trace, as a fraction of the mask's curve; the depth, px, inside the body that stops it
 MAX_FRACTION, INSIDE = 0.5, 1.5
 #: a traced body is at most USUAL times its usual length (the median of its recent good frames')
@@ -112,6 +109,21 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
                   float(np.arctan2(heading[1], heading[0])), body, float(corner[0]), float(corner[1]),
                   int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, max(STOP * sigma, least),
                   max(KEEP * sigma, least), most, INSIDE)
+
+
+def tip_contrast(contrast: np.ndarray, tip: np.ndarray) -> float:
+    """The highest ``contrast`` along the last TIP_PX of the curve ``tip`` [n, 2] (its pixels, tip last)."""
+    from_end = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(tip[::-1], axis=0).T))))
+    return float(np.nanmax(bilinear(contrast, tip[::-1][from_end <= TIP_PX]), initial=0.0))
+
+
+def blurred_edge(tip: float, sigma: float) -> float:
+    """How far (px) beyond its edge a tip of contrast ``tip`` stays above KEEP noise ``sigma`` in the trace's
+    blur of BLUR px (a step blurred by a Gaussian falls as its tail: BLUR times the normal quantile of
+    1 - KEEP sigma / tip), and a step of the trace; 0 for a tip within 2 KEEP sigmas."""
+    if not tip > 2 * KEEP * sigma:
+        return 0.0
+    return BLUR * statistics.NormalDist().inv_cdf(1.0 - KEEP * sigma / tip) + STEP
 
 
 @numba.njit(cache=True, nogil=True)
@@ -170,8 +182,9 @@ def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarit
     ``recent`` good frames' lengths). As it is when ``floor`` is None, only checks, or nothing continues it."""
     if floor is None or not floor.trace:
         return curve, length
-    extension = floor.extend(gray, curve, polarity, D, offset, USUAL * float(np.median(recent)) if recent else None)
-    if not len(extension) or curve_length(np.vstack((curve[-1:], extension))) <= HALO * BLUR:
+    extension = floor.extend(gray, curve, polarity, D, offset, USUAL * float(np.median(recent)) if recent else None,
+                             beyond_blur=True)
+    if not len(extension):
         return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))
     return curve, curve_length(curve)
@@ -209,9 +222,7 @@ def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, 
     contrast = level - window if polarity == "dark" else window - level
     corner = np.array([x0, y0], float)
     tip = curve - corner
-    from_end = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(tip[::-1], axis=0).T))))
-    last = tip[::-1][from_end <= TIP_PX]
-    edge = EDGE_SHARE * float(np.nanmax(bilinear(contrast, last), initial=0.0))
+    edge = EDGE_SHARE * tip_contrast(contrast, tip)
     if not edge > 0:
         return curve, length
     extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, length + reach + STEP,
@@ -264,10 +275,12 @@ class FaintFloor:
         return None
 
     def extend(self, gray: np.ndarray, curve: np.ndarray, polarity: str, D=None, offset=(0.0, 0.0),
-               longest=None, share: float = 0.0) -> np.ndarray:
+               longest=None, share: float = 0.0, beyond_blur: bool = False) -> np.ndarray:
         """The points [k, 2] (frame pixels) that continue ``curve`` [n, 2] (frame pixels, ending at the
         end to trace) along its faint end in ``gray`` (:func:`trace_faint_end`; ``D`` the body's
-        distance field, its pixel (0, 0) at frame pixel ``offset``; ``longest`` and ``share`` as there)."""
+        distance field, its pixel (0, 0) at frame pixel ``offset``; ``longest`` and ``share`` as there).
+        ``beyond_blur``: none when the trace ends within the blurred edge of the tip's own contrast
+        (:func:`blurred_edge`): that is the edge's fall-off, not a faint part of the body."""
         if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
             return np.empty((0, 2))
         reach = int(np.ceil(MAX_FRACTION * curve_length(curve) + 4 * BLUR + RAY[-1]))
@@ -282,8 +295,13 @@ class FaintFloor:
             contrast = -contrast
         level, spread = robust_stats(contrast)
         corner = np.array([x0, y0], float)
-        return trace_faint_end(contrast - level, curve - corner, spread, D, np.asarray(offset, float) - corner,
-                               longest, share) + corner
+        contrast -= level
+        tip = curve - corner
+        extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, longest, share)
+        if beyond_blur and len(extension) and \
+                curve_length(np.vstack((tip[-1:], extension))) <= blurred_edge(tip_contrast(contrast, tip), spread):
+            return np.empty((0, 2))
+        return extension + corner
 
 
 @lru_cache(maxsize=4)
