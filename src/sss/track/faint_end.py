@@ -8,7 +8,9 @@ end along its heading: each step takes the direction, within TURN of the last, w
 is the most contrasted, and the trace goes on while the mean contrast of its last WINDOW steps stays
 above STOP noise sigmas; then it is cut back to its last point above KEEP sigmas. A trace stops at
 the frame's edge, on re-entering the body, and where the body would be longer than USUAL times its
-usual length (the median of its recent good frames; MAX_FRACTION of the mask's curve before).
+usual length (the median of its recent good frames; MAX_FRACTION of the mask's curve before). A trace
+that ends within the blurred edge of the tip's own contrast (:func:`blurred_edge`) is that edge's
+fall-off, not a faint part, and is dropped.
 
 Where the segmentation found no faint body (a hysteresis mask), the floor serves a check instead
 (:func:`misses_faint_end`): the frame is flagged when a trace would add more than ``max_extension``
