@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 
 from sss import SkeletonParams, skeletonize_video
+from sss.curve import curve_length
 from sss.errors import InputError
 from sss.run.temporal import FLOOR_FILE, resolve_faint_ends
-from sss.curve import curve_length
 from sss.track.faint_end import BLUR, FaintFloor, extend_tip
 
 SHAPE = (260, 240)

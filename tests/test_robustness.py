@@ -123,7 +123,7 @@ CELLS = {
     "bright larva on a dark floor": replace(LARVA, polarity="bright"),
     "larva between dark walls": replace(LARVA, background="walls"),
     "larva in a dish with a dark rim": replace(LARVA, background="rim"),
-    # the sensitive mask and the faint-end trace: a trace no longer than its own blur's fall-off is dropped
+    # the sensitive mask and the faint-end trace: no trace within the blurred edge of the tip's own contrast
     "thin larva (0.6 of the width)": replace(LARVA, width=0.6),
     "larva under a 60 % gradient of light": replace(LARVA, gradient=0.6),
     "orange arm on a grey-green plate of its grey level": replace(v.default_recording("arm", FRAMES), colour=True,

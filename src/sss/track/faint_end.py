@@ -122,7 +122,8 @@ def tip_contrast(contrast: np.ndarray, tip: np.ndarray) -> float:
 def blurred_edge(tip: float, sigma: float) -> float:
     """How far (px) beyond its edge a tip of contrast ``tip`` stays above KEEP noise ``sigma`` in the trace's
     blur of BLUR px (a step blurred by a Gaussian falls as its tail: BLUR times the normal quantile of
-    1 - KEEP sigma / tip), and a step of the trace; 0 for a tip within 2 KEEP sigmas."""
+    1 - KEEP sigma / tip), and a step of the trace; 0 for a tip of 2 KEEP sigmas or less (whose
+    half-maximum is below KEEP)."""
     if not tip > 2 * KEEP * sigma:
         return 0.0
     return BLUR * statistics.NormalDist().inv_cdf(1.0 - KEEP * sigma / tip) + STEP
