@@ -145,6 +145,20 @@ def test_a_cell_that_stands_out_is_found_whole_on_its_frames(tmp_path, name):
     assert run["fraction_ok"] >= 0.95, run["flags"]
 
 
+def test_a_body_shorter_than_twice_the_default_search_radius_is_tracked_with_half_its_length(tmp_path):
+    # a 25 px larva: a 20 px disc round each end would hold both ends (0 % ok, body_too_short, before)
+    rec = replace(LARVA, length=25.0)
+    result = v.run_cell(v.Cell("small", "test", "", rec), tmp_path, ("auto",), keep=True)
+    run = result["runs"]["auto"]
+    assert run["ok_but_wrong"] == 0 and run["fraction_ok"] >= 0.8, run["flags"]
+    epsilon = params_from_skeleton(next(tmp_path.rglob("skeleton.npz"))).epsilon
+    assert 0.5 * 25 <= epsilon <= 0.5 * 25 * 1.2  # half the surveyed length (its round caps add a little)
+    # a 45 px larva, half of it longer than the default 20 px, keeps the default
+    source = v.write_recording(replace(LARVA, length=45.0), tmp_path / "long")
+    v.run_sss(source, tmp_path / "long_run")
+    assert params_from_skeleton(tmp_path / "long_run" / "skeleton.npz").epsilon == 20.0
+
+
 @pytest.mark.xfail(strict=True, reason=(
     "issue 27: a tail fading to 0.9 noise sigmas (faint 0.02): all 24 frames ok, 22 of them under 90 % of the "
     "true length (median 0.74): the run stops where the tail fades and reports the part as the body"))

@@ -77,7 +77,8 @@ class SkeletonParams:
         which pulls both ends of the curve inwards by about a pixel; see :func:`sss.curve.moving_average`).
     n_points : points per curve, N_dim.
     epsilon : search radius for s(t) and d^n(t) around their previous positions, px: the least one;
-        each end's disc grows with its own recent steps (:mod:`sss.track.motion`).
+        each end's disc grows with its own recent steps (:mod:`sss.track.motion`). Left at its default,
+        at most half the body's length surveyed over the recording (:mod:`sss.run.survey`).
     frames : (start, stop) frame range, or None for all.
     roi : (x, y, w, h) region of interest, or None.
     channel : "auto" (the grey level, or the colour channel in which the body stands out twice as much:

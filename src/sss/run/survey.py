@@ -8,6 +8,10 @@ search window, the ends, the lengths stay on the speck while the animal swims el
 gives the size a body of this recording has; the automatic start waits for a frame whose body is within
 :data:`sss.track.start.START_RATIO` of it (``not_the_body``), so the run after an empty opening is the
 run that starts where the body appears.
+
+The survey also gives the body's length, and a search radius ``epsilon`` left at its default is at most
+half of it (:data:`sss.track.motion.JUMP_SHARE`, the share of its length an end may move in one frame):
+a 20 px disc round each end of a 25 px larva holds both of its ends.
 """
 from __future__ import annotations
 
@@ -15,10 +19,12 @@ import logging
 import time
 from dataclasses import replace
 
+import cv2
 import numpy as np
 
 from ..params import SkeletonParams
-from ..segment.choose import DECISION_FRAMES, make_segmenter
+from ..segment.choose import DECISION_FRAMES, in_frame, longest_path, make_segmenter
+from ..track.motion import JUMP_SHARE
 from .sequential import frame_channel
 from .temporal import spread_frames
 
@@ -38,19 +44,27 @@ def surveys(params: SkeletonParams) -> bool:
         and params.masks is None
 
 
-def largest_area(frame, params: SkeletonParams, background=None) -> int:
-    """The area (px) of the largest body a fresh segmenter finds in the whole ``frame``; 0 for none,
-    or one that hardly stands out from the background (a blank frame's noise)."""
+def largest_body(frame, params: SkeletonParams, background=None, longest: float = np.inf) -> tuple[int, float]:
+    """(area px, length px) of the largest body a fresh segmenter finds in the whole ``frame``; (0, 0.0)
+    for none, or one that hardly stands out from the background (a blank frame's noise). The length is
+    the geodesic one up to ``longest``, and ``longest`` for a body whose half perimeter (the longest
+    any path inside it can be) is longer: the travel times of a large body are not paid for."""
     segmenter = make_segmenter(params, background)
     gray, bgr = segmenter.grey(frame)
     seg = segmenter.segment(gray, bgr)
-    return 0 if seg is None or seg.low_contrast else int(seg.area)
+    if seg is None or seg.low_contrast:
+        return 0, 0.0
+    contours, _ = cv2.findContours(seg.mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if max(cv2.arcLength(c, True) for c in contours) / 2 >= longest:
+        return int(seg.area), float(longest)
+    return int(seg.area), min(longest_path(in_frame(seg, gray.shape))[0], float(longest))
 
 
 def survey_body(source, params: SkeletonParams, background=None, sample=None) -> tuple[SkeletonParams, dict]:
     """(``params`` with ``body_area`` set, a record for the written params): the BODY_QUANTILE of the
     largest body's area over SURVEY_FRAMES frames spread over the whole recording (not only the
-    excerpt ``frames``, so that every excerpt and every chunk of a parallel run waits alike).
+    excerpt ``frames``, so that every excerpt and every chunk of a parallel run waits alike), and a
+    default ``epsilon`` at most JUMP_SHARE of that body's length (the same quantile of its lengths).
     ``sample``: (index, frame) of frames spread over the recording, read already
     (:func:`sss.run.choice.recording_sample`).
     Params that do not :func:`surveys`, or a recording with no body on any surveyed frame, are
@@ -60,11 +74,18 @@ def survey_body(source, params: SkeletonParams, background=None, sample=None) ->
     tick = time.perf_counter()
     if sample is None:
         sample = spread_frames(source, params, SURVEY_FRAMES, channel=frame_channel(params))
-    areas = np.array([largest_area(frame, params, background) for _, frame in sample])
-    if not areas.any():
+    longest = params.epsilon / JUMP_SHARE  # a body this long or longer keeps the default epsilon
+    bodies = np.array([largest_body(frame, params, background, longest) for _, frame in sample],
+                      float).reshape(-1, 2)
+    found = bodies[:, 0] > 0
+    if not found.any():
         return params, {}
-    body_area = float(np.quantile(areas[areas > 0], BODY_QUANTILE))
-    record = {"body_area": round(body_area, 1), "areas": areas.tolist(),
+    body_area, body_length = (float(np.quantile(bodies[found, k], BODY_QUANTILE)) for k in (0, 1))
+    record = {"body_area": round(body_area, 1), "areas": bodies[:, 0].astype(int).tolist(),
               "seconds": round(time.perf_counter() - tick, 3)}
-    log.info("survey: a body of %.0f px over %d frames, %.2f s", body_area, len(areas), record["seconds"])
-    return replace(params, body_area=body_area), {"survey": record}
+    params = replace(params, body_area=body_area)
+    if params.epsilon == SkeletonParams.epsilon and body_length < longest:
+        params = replace(params, epsilon=round(max(JUMP_SHARE * body_length, 1.0), 1))
+        record.update(body_length=round(body_length, 1), epsilon_from_body=params.epsilon)
+    log.info("survey: a body of %.0f px over %d frames, %.2f s", body_area, len(bodies), record["seconds"])
+    return params, {"survey": record}

@@ -96,15 +96,15 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     if strict is None or strict.low_contrast:
         return _missed_whole(frame, index, params, sensitive_seg)
-    S = _in_frame(strict, gray.shape)
-    length, end_a, end_b = _longest_path(S)
+    S = in_frame(strict, gray.shape)
+    length, end_a, end_b = longest_path(S)
     if length < params.epsilon:
         return None
     smooth, sbgr = sensitive_seg.grey(frame)
     sensitive = sensitive_seg.segment(smooth, sbgr, seed=argmax_in(distance_field(S), S))
     if sensitive is None:
         return Evidence(index, length, 0.0, 0.0, 0.0, False)
-    A = _in_frame(sensitive, gray.shape) | S
+    A = in_frame(sensitive, gray.shape) | S
     contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
     reach = _reach_beyond(A, end_a, end_b)
     subtracted = isinstance(sensitive_seg.background, MedianBackground)
@@ -124,7 +124,7 @@ def _missed_whole(frame, index: int, params, sensitive_seg) -> Evidence | None:
     sensitive = sensitive_seg.segment(smooth, sbgr)
     if sensitive is None or not sensitive.contrast >= 2 * params.noise_sigmas:
         return None
-    length = _longest_path(_in_frame(sensitive, smooth.shape))[0]
+    length = longest_path(in_frame(sensitive, smooth.shape))[0]
     if length < params.epsilon:
         return None
     return Evidence(index, 0.0, length, 1.0, float(sensitive.contrast), True)
@@ -160,7 +160,7 @@ def choose(params, evidence: list[Evidence]) -> tuple:
     return candidates(params)[name], record
 
 
-def _in_frame(seg, shape) -> np.ndarray:
+def in_frame(seg, shape) -> np.ndarray:
     """The mask of ``seg`` as a bool array the size of the frame."""
     out = np.zeros(shape, bool)
     x0, y0, x1, y1 = seg.box
@@ -177,7 +177,7 @@ def _crop(mask, *others, grow: int = 4):
     return [a[y0:y1, x0:x1] for a in (mask,) + others], np.array([x0, y0], float)
 
 
-def _longest_path(mask) -> tuple[float, np.ndarray, np.ndarray]:
+def longest_path(mask) -> tuple[float, np.ndarray, np.ndarray]:
     """(geodesic length px, end a, end b (x, y) in frame px) of the longest path through ``mask``:
     the farthest point (at unit speed) from the deepest point, and the farthest point from that."""
     (m,), corner = _crop(mask)

@@ -24,7 +24,8 @@ REASONS = {
     "mask_missing": "the external masks have no mask for this frame",
     "body_too_short": "before the start: the body is shorter than the search radius epsilon (a speck, a body "
                       "coming into view), so both ends would fall in one disc; the start waits for a longer body "
-                      "(give a smaller --epsilon for a body this small)",
+                      "(a default epsilon is at most half the surveyed body's length; a smaller --epsilon for a body "
+                      "this small)",
     "not_the_body": "before the start: the frame's largest body is not the recording's, under half or over "
                     "twice the area of the body surveyed over frames spread across the whole recording (a speck "
                     "of the floor while the animal is out of view, the animal half in view, the smudge of a "
