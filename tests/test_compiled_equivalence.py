@@ -1,12 +1,26 @@
 """The compiled per-frame functions give the same numbers as the NumPy / scikit-fmm computations they
-replace (issue 20: faster, the output unchanged)."""
+replace (issue 20: faster, the output unchanged).
+
+Bit for bit with the C library's exp, pow and hypot, which the compiled functions call. On a CPU with
+AVX-512, NumPy runs its own SIMD kernels of those (its X86_V4 dispatch), which differ from the C
+library's by an ulp; there this module is run in a process with those kernels off
+(tests/test_compiled_equivalence_cpu.py)."""
 import numpy as np
 import pytest
 import skfmm
+from numpy._core._multiarray_umath import __cpu_features__
 
 from sss.curve import resample, resample_numpy
 from sss.fields import MAX_EXPONENT, distance_field, extend_outside, extend_outside_numpy, travel_time
 from sss.synth import shapes
+
+#: the environment in which NumPy runs no AVX-512 kernels
+NUMPY_SIMD_OFF = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+#: NumPy runs its AVX-512 kernels in this process
+NUMPY_AVX512 = bool(__cpu_features__.get("X86_V4"))
+pytestmark = pytest.mark.skipif(NUMPY_AVX512, reason=(
+    "NumPy's AVX-512 exp, pow and hypot differ from the C library's by an ulp: this module runs in a process "
+    "without them (tests/test_compiled_equivalence_cpu.py)"))
 
 
 def _mask(seed=0):
