@@ -196,8 +196,12 @@ def test_old_single_body_files_load_with_an_animal_axis(s_video, tmp_path):
 
 
 def test_parameters_and_reasons():
-    assert SkeletonParams(animals="auto").several_animals() and not SkeletonParams().several_animals()
+    # "auto" (the default) is counted before the run knows whether it tracks several
+    assert SkeletonParams(animals=2).several_animals() and not SkeletonParams().several_animals()
+    assert SkeletonParams().animals == "auto" and not SkeletonParams(animals=1).several_animals()
     assert SkeletonParams(arena="find").several_animals()
+    # points, a basal track or masks are one body's: "auto" takes them, a count does not
+    assert SkeletonParams(basal=(1.0, 2.0)).one_body_given() and not SkeletonParams().one_body_given()
     for bad in (0, "three", 2.5):
         with pytest.raises(InputError, match="animals"):
             SkeletonParams(animals=bad)

@@ -196,6 +196,37 @@ def test_enough_reference_frames_are_ok(results, recording):
         f"{sum(ok)} of {len(ok)} reference frames ok; flags: {[v[1] for v in results(recording).values() if not v[0]]}"
 
 
+#: the dish's reference frames that the run with no options reports ok but wrong (findings)
+DISH_FINDINGS = {("larva2", 97): "the tail traced against the floor hooks 8 px up into the grain past its tip "
+                                 "(tail end 8.03 px from the reference, tolerance 8)",
+                 ("larva3", 48): FINDINGS[("zebrafish_dish/larva3", 48)]}
+
+
+def test_the_dish_with_no_options_finds_its_three_larvae_each_right_on_its_reference_frames(tmp_path):
+    # animals: auto (the default) counts them on frames spread over the recording; each larva of the
+    # references is the animal whose curve lies in its include rectangle on that frame
+    npz = skeletonize_video(REAL / "zebrafish_dish", tmp_path, SkeletonParams(), progress=False, preview=False)
+    with np.load(npz) as data:
+        points, ok, index = data["points"][:, :, 0].astype(float), data["ok"][:, :, 0], data["frame"]
+    assert points.shape[1] == 3 and ok.mean() >= 0.95
+    checked, wrong = 0, {}
+    for name, entry in DISH_LARVAE.items():
+        x, y, w, h = entry["include"][0]
+        for row in reference_rows(f"zebrafish_dish/{name}").itertuples():
+            k = int(np.nonzero(index == row.frame)[0][0])
+            inside = [a for a in range(3) if np.isfinite(points[k, a]).all() and
+                      ((points[k, a] >= (x, y)) & (points[k, a] <= (x + w, y + h))).all()]
+            assert len(inside) == 1, f"{name}, frame {row.frame}: animals {inside} in its rectangle"
+            if ok[k, inside[0]]:
+                try:
+                    assert_right(points[k, inside[0]], row, head_known=True)
+                except AssertionError as error:
+                    wrong[(name, int(row.frame))] = str(error).splitlines()[0]
+                checked += 1
+    assert checked >= 12  # of the 15 reference frames
+    assert set(wrong) == set(DISH_FINDINGS), wrong  # a finding that no longer holds is taken out here
+
+
 def test_references_are_self_consistent():
     """The table itself: the midline runs from head to tail and its length is the one written."""
     for row in REFERENCES.itertuples():

@@ -176,7 +176,8 @@ def add_skeleton_options(parser) -> None:
                          "regions, skeleton.npz, frames.csv) is then relative to its top-left corner (X, Y)")
     sk.add_argument("--channel", choices=["auto", "gray", "blue", "green", "red"])
     sk.add_argument("--animals", type=_animals,
-                    help="number of animals (each with --arms curves), or auto: counted on the first frames (default 1)")
+                    help="number of animals (each with --arms curves), or auto: counted on frames spread over the "
+                         "recording, several when the count is certain, else one (default auto)")
     sk.add_argument("--arena", choices=["auto", "find", "none"],
                     help="the dish, wells or tank the animals live in: auto (found; for one body only a dark-walled "
                          "dish, tank or wells count), find, none")

@@ -99,8 +99,11 @@ class SkeletonParams:
     stop_distance : backtracking stops this close to s(t), px.
     fmm_order : 1 or 2, order of scikit-fmm's travel-time solver.
     refine_ends : move each tip from the raw maximum of T to where the ridge of D leaves the body.
-    animals : how many animals (bodies, each with ``arms`` curves) the frame holds, or "auto" (counted
-        on the first frames); 1 is the single body of the paper (see :mod:`sss.track.animals`).
+    animals : how many animals (bodies, each with ``arms`` curves) the frame holds, or "auto": counted
+        on frames spread over the recording, several when the count is certain (the same on three
+        quarters of the frames with a body), else one (:func:`sss.track.animals.count_animals`); one
+        body when start points, a basal track or masks are given. 1 is the single body of the paper
+        (see :mod:`sss.track.animals`).
     arena : "auto" (found in frames spread over the recording; for one body only a dish, a tank or
         wells with a dark outside limit where it may be), "find"
         (always found) or "none"; everything outside the arena is never body, and a plate's wells (or
@@ -154,7 +157,7 @@ class SkeletonParams:
     stop_distance: float = 2.0
     fmm_order: int = 2
     refine_ends: bool = True
-    animals: int | str = 1
+    animals: int | str = "auto"
     arena: str = "auto"
     faint_ends: str = "auto"
     faint_check: str | None = None
@@ -212,10 +215,9 @@ class SkeletonParams:
         need(self.masks is None or isinstance(self.masks, str), "masks",
              "must be the path of a video, image folder or TIFF of binary masks")
         need(self.animals == "auto" or (_is_int(self.animals) and 1 <= self.animals <= 1000), "animals",
-             "must be an integer in [1, 1000] or auto (counted on the first frames)")
+             "must be an integer in [1, 1000] or auto (counted over the recording)")
         need(self.arena in ARENAS, "arena", f"must be one of {', '.join(ARENAS)}")
-        need(self.animals == 1 or (self.basal is None and self.tips is None and self.basal_mode != "track"
-                                   and self.masks is None), "animals",
+        need(self.animals in (1, "auto") or not self.one_body_given(), "animals",
              "several animals start automatically: leave out basal, tips, basal_track and masks")
         need(self.basal is None or _is_point(self.basal), "basal", "must be [x, y] in pixels")
         if self.tips is not None:
@@ -231,9 +233,14 @@ class SkeletonParams:
         need(self.roi is None or (len(self.roi) == 4 and all(_is_int(v) for v in self.roi)), "roi",
              "must be [x, y, w, h] integers")
 
+    def one_body_given(self) -> bool:
+        """Start points, a basal track or masks are given: they are one body's."""
+        return self.basal is not None or self.tips is not None or self.basal_mode == "track" or self.masks is not None
+
     def several_animals(self) -> bool:
-        """The run tracks animals (an arena, identities, an animal axis in the files), not one body."""
-        return self.animals != 1 or self.arena == "find"
+        """The run tracks animals (an arena, identities, an animal axis in the files), not one body: a
+        count of 2 or more, or ``arena: find`` (``animals: auto`` is counted first)."""
+        return (self.animals != "auto" and self.animals > 1) or self.arena == "find"
 
     def resolved_mode(self) -> str:
         if self.basal_mode != "auto":

@@ -15,27 +15,33 @@ from ..errors import InputError
 from ..io.animal_output import AnimalWriter
 from ..io.output import SkeletonWriter
 from ..io.video import open_frames
+from ..segment.arena import arena_from_include
+from ..segment.arena_regions import frame_arena
 from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
 from .arena import arena_summary, find_run_arena, within_arena
-from .choice import resolve
+from .choice import recording_sample, resolve
 from .sequential import frame_channel, prefetch
 from .temporal import resolve_faint_ends
 
-#: the first frames animals are counted on
-COUNT_FRAMES = 5
+def animals_counted(sample, params, background=None, arena=None) -> dict:
+    """The count of :func:`sss.track.animals.count_animals` on ``sample`` ((index, frame) spread over
+    the recording) with resolved ``params``, inside ``arena`` (None: the ``include`` regions, else the
+    whole frame), as recorded in the written params: ``count``, ``certain``, ``per_frame``, ``frames``."""
+    frames = [frame for _, frame in sample]
+    if arena is None:
+        shape = frames[0].shape[:2]
+        arena = arena_from_include(shape, params.include) if params.include else frame_arena(shape, 0.0)
+    count, certain, counts = count_animals(frames, params, arena, background)
+    return {"count": count, "certain": certain, "per_frame": counts, "frames": [int(i) for i, _ in sample]}
 
 
-def first_frames(source, params, frames, count=COUNT_FRAMES):
-    stop = min(frames.start + count, frames.start + max(len(frames), 1))
-    return [gray for _, gray in open_frames(source, params.roi, (frames.start, stop), frame_channel(params))]
-
-
-def track_animals(source, params, outdir, background=None, progress=True, preview=True) -> Path:
+def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None) -> Path:
     """Track the animals of ``source`` into ``outdir``; returns the skeleton.npz path.
 
     ``points`` has an animal axis ([frames, animals, arms, N, 2]) unless ``params.animals`` is 1 (the
-    arena alone: the single body's format)."""
+    arena alone: the single body's format). ``counted``: the record of :func:`animals_counted` when the
+    driver counted them (``animals: auto``)."""
     from tqdm import tqdm
 
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
@@ -43,8 +49,9 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
     # threshold auto: decided on the bodies inside the arena (its rim and the dark outside are no body)
     chosen, notes, background = resolve(source, within_arena(params, arena), background)
     params, notes = resolve_faint_ends(source, replace(chosen, include=params.include), notes, outdir)
-    count = params.animals if params.animals != "auto" else \
-        count_animals(first_frames(source, params, frames), params, arena, background)
+    if params.animals == "auto" and counted is None:  # arena: find
+        counted = animals_counted(recording_sample(source, params), params, background, arena)
+    count = counted["count"] if params.animals == "auto" else params.animals
     tracker = AnimalTracker(params, arena, count, background)
     count = len(tracker.animals)
     axis = params.animals != 1
@@ -72,7 +79,8 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
         complete = True
     finally:
         used = asdict(params)
-        used.update(animals=count, animals_asked=params.animals, arena_found=arena_summary(arena),
+        used.update(animals=count, animals_asked="auto" if counted is not None else params.animals,
+                    **({"animals_counted": counted} if counted is not None else {}), arena_found=arena_summary(arena),
                     basal_mode=params.resolved_mode(), polarity=tracker.polarity, source=str(source),
                     complete=complete and not frames.cut_short(), **frames.report(), **notes)
         path = writer.close(frames.fps, used)

@@ -9,7 +9,7 @@ import csv
 import json
 import shutil
 import tempfile
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +32,9 @@ def skeletonize_corrected(source, outdir, params: SkeletonParams | None, correct
     (``complete: false``), then the exception is raised again, as in an uncorrected run.
     """
     params = params or SkeletonParams()
-    if params.several_animals():
+    if params.animals == "auto" and (params.one_body_given() or not corrections.animals):
+        params = replace(params, animals=1)  # entries that name no animal are one body's
+    if params.several_animals() or params.animals == "auto":
         return _skeletonize_animals_corrected(source, outdir, params, corrections, progress, preview)
     corrections.check_animals(1)
     frames = open_frames(source, params.roi, params.frames, params.channel)

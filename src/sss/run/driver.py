@@ -2,6 +2,8 @@
 and several workers, the parallel one."""
 from __future__ import annotations
 
+import logging
+from dataclasses import replace
 from pathlib import Path
 
 from ..io.tracks import read_track
@@ -14,6 +16,8 @@ from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
 from .sequential import background_model, track_range
 from .survey import survey_body, surveys
 from .temporal import resolve_faint_ends
+
+log = logging.getLogger("sss")
 
 
 def skeletonize_video(source, outdir, params: SkeletonParams | None = None, progress: bool = True,
@@ -37,13 +41,30 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     params, channel, colour_sample = resolve_channel(source, params)
     background = background_model(params, source)
     remove_stale_chunks(outdir)
+    if params.animals == "auto" and params.one_body_given():
+        params = replace(params, animals=1)
     if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
         from .animals import track_animals
         return track_animals(source, params, outdir, background, progress=progress, preview=preview)
-    reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include)
+    asked, model = params, background  # as asked, and the background model before the threshold blurs it
+    reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include) \
+        or params.animals == "auto"
     sample = recording_sample(source, params, colour_sample) if reads_sample else None
-    params, arena = resolve_arena(params, sample)
+    params, arena = resolve_arena(replace(params, animals=1), sample)
     params, notes, background = resolve(source, params, background, sample)
+    if asked.animals == "auto" and sample:  # several animals when their count is certain, else one body
+        from .animals import animals_counted, track_animals
+        counted = animals_counted(sample, params, background)
+        if counted["certain"] and counted["count"] > 1:
+            log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
+                     len(sample))
+            return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
+                                 preview=preview, counted=counted)
+        if max(counted["per_frame"], default=0) > 1:
+            log.warning("animals auto: %s bodies on the %d frames spread over the recording, not the same on "
+                        "three quarters of them: tracked as one body (give --animals N for several)",
+                        "-".join(map(str, (min(counted["per_frame"]), max(counted["per_frame"])))), len(sample))
+        arena = {**arena, "animals_requested": "auto", "animals_counted": counted}
     notes = {**channel, **arena, **notes}
     params, notes = resolve_faint_ends(source, params, notes, outdir)
     params, survey = survey_body(source, params, background, sample)

@@ -362,13 +362,22 @@ def _union(parts):
     return out, (x0, y0, x1, y1)
 
 
-def count_animals(frames, params, arena, background=None) -> int:
-    """"auto": the number of bodies on the first ``frames`` (grey frames; the median count). A body is
-    a component of the foreground in the arena at least half as large as the frame's largest (dirt
-    and specks are smaller than the animals); a plate's wells hold one animal each."""
-    if len(arena.regions) > 1:
-        return len(arena.regions)
-    counts = []
+#: the count is certain when it is the same on this share of the frames with a body or more (animals
+#: that leave the view lower it on some; a body broken into parts, or static shapes of the background
+#: about an animal's size that only some frames' levels join, change it from frame to frame)
+CERTAIN = 0.75
+
+
+def count_animals(frames, params, arena, background=None) -> tuple[int, bool, list[int]]:
+    """(the number of animals, whether it is certain, the count per frame) on ``frames`` (grey frames
+    spread over the recording): the most frequent count of the frames with a body, certain when it
+    is that of CERTAIN of them. An animal's area is the median of the frames' largest bodies; a body
+    half as large or more holds as many animals as its area holds that area (with a quarter to spare:
+    two that touch are one body of twice the area), smaller ones are dirt and specks; a plate's wells
+    found hold one animal each."""
+    if len(arena.regions) > 1 and arena.kind != "include":
+        return len(arena.regions), True, []
+    areas = []
     for gray in frames:
         if params.presmooth and gray.ndim == 2:
             gray = cv2.GaussianBlur(gray, (0, 0), params.presmooth)
@@ -376,5 +385,12 @@ def count_animals(frames, params, arena, background=None) -> int:
         user = region_mask(gray.shape, params.include if arena.kind != "include" else None, params.exclude)
         allowed = (labels > 0) if user is None else (labels > 0) & user
         bodies, _ = find_bodies(gray, params, allowed, None, params.polarity, background)
-        counts.append(sum(b.area >= 0.5 * bodies[0].area for b in bodies) if bodies else 0)
-    return max(1, int(np.median(counts))) if counts else 1
+        areas.append([b.area for b in bodies])
+    largest = [max(a) for a in areas if a]
+    if not largest:
+        return 1, False, [0] * len(areas)
+    animal = float(np.median(largest))
+    counts = [sum(max(1, int(a / animal + 0.25)) for a in frame if a >= 0.5 * animal) for frame in areas]
+    seen = [c for c in counts if c > 0]
+    values, times = np.unique(seen, return_counts=True)
+    return int(values[np.argmax(times)]), bool(times.max() >= CERTAIN * len(seen)), counts

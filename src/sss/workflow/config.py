@@ -69,7 +69,8 @@ def check_config(config: dict, search_dirs) -> list[str]:
             errors.append(f"{key}.source: 'input'/'sensors' belong to a video source; a synthetic "
                           f"case ({source['synth']}) brings its own")
         try:  # a synthetic case: the overrides on top of what its generator fixes (e.g. arms)
-            params = SkeletonParams.from_dict(skel if "video" in source else {**_synth_stub(source["synth"]), **skel})
+            params = SkeletonParams.from_dict({"animals": 1, **(skel if "video" in source else
+                                                                {**_synth_stub(source["synth"]), **skel})})
         except InputError as exc:
             errors.append(f"{key}.skeletonize: {exc}")
             continue
@@ -272,7 +273,7 @@ def skeleton_params(suggested: dict | None, overrides: dict | None, data_dir=Non
     the point (0, basal_row) snapped onto the body). A user's ``basal_track`` is looked up in
     ``search_dirs``. Overrides win.
     """
-    values = dict(suggested or {})
+    values = {"animals": 1, **(suggested or {})}  # a case is one body unless it says how many
     if values.get("basal_track") and data_dir is not None:
         values["basal_track"] = str(Path(data_dir) / values["basal_track"])
     row = values.pop("basal_row", None)
