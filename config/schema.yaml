@@ -132,7 +132,7 @@ $defs:
       fmm_order: {type: integer, enum: [1, 2]}
       refine_ends: {type: boolean}
       animals: {anyOf: [{type: integer, minimum: 1, maximum: 1000}, {type: string, enum: [auto]}],
-                description: "animals in the frame (each with `arms` curves), or auto (counted on the first frames); the workflow takes 1 so far (several: sss skeletonize --animals)"}
+                description: "animals in the frame (each with `arms` curves); a workflow case takes a number, 1 when left out (auto, which counts them, is sss skeletonize's default)"}
       arena: {type: string, enum: [auto, find, none],
               description: "the dish, wells or tank: auto (found for several animals), find (always), none"}
       faint_ends: {type: string,

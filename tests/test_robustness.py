@@ -159,6 +159,18 @@ def test_a_body_shorter_than_twice_the_default_search_radius_is_tracked_with_hal
     assert params_from_skeleton(tmp_path / "long_run" / "skeleton.npz").epsilon == 20.0
 
 
+def test_one_animal_with_animals_auto_is_the_one_body_run(tmp_path):
+    # the default counts the animals first; one larva (between dark walls, two frames empty) is the
+    # run of animals: 1, the same numbers
+    source = v.write_recording(replace(LARVA, background="walls", empty_start=2), tmp_path / "clip")
+    auto, _ = v.run_sss(source, tmp_path / "auto")
+    one, _ = v.run_sss(source, tmp_path / "one", animals=1)
+    assert auto["points"].shape == one["points"].shape and auto["ok"].any()
+    assert np.array_equal(auto["points"], one["points"], equal_nan=True) and np.array_equal(auto["ok"], one["ok"])
+    counted = params_from_skeleton(tmp_path / "auto" / "skeleton.npz")
+    assert counted.animals == 1
+
+
 @pytest.mark.xfail(strict=True, reason=(
     "issue 27: a tail fading to 0.9 noise sigmas (faint 0.02): all 24 frames ok, 22 of them under 90 % of the "
     "true length (median 0.74): the run stops where the tail fades and reports the part as the body"))

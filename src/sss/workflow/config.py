@@ -224,7 +224,7 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
                    f"this case has {used}")
     if params is not None and params.animals == "auto":
         out.append(f"{key}.skeletonize.animals = 'auto': the workflow makes each animal's figures and needs their "
-                   "number before it runs; count them once (`sss skeletonize VIDEO -o OUT --animals auto` prints it) "
+                   "number before it runs; count them once (`sss skeletonize VIDEO -o OUT` prints the count it finds) "
                    "and give it here")
     elif params is not None and params.several_animals():
         for what, problem in (("agreement", case.get("agreement")), ("temp_skeleton", case.get("temp_skeleton")),
