@@ -39,7 +39,7 @@ CASES = {
                                        "128 x 96"]),
     "animals counted when it runs": (("cases", "tierpsy_worm", "skeletonize", "animals"), "auto",
                                      ["cases.tierpsy_worm.skeletonize.animals = 'auto'", "needs their number",
-                                      "--animals auto"]),
+                                      "prints the count it finds"]),
     "several animals with two cameras": (("cases", "stereo_arm", "skeletonize", "animals"), 2,
                                          ["cases.stereo_arm: source.synth: stereo_arm takes one body",
                                           "animals = 2"]),
