@@ -131,6 +131,28 @@ def test_six_well_plate_one_animal_per_well():
     assert np.mean(errors) <= 0.15
 
 
+def circling(count: int, cols: int, cell: float = 200.0, length: float = 60.0):
+    """``count`` swimmers, each circling in its own ``cell`` px square of a grid ``cols`` wide."""
+    return [sv.Swimmer((cell * (k % cols + 0.5), cell * (k // cols + 0.5)), (1.5, 0.0), turn=0.05, length=length,
+                       thick=5.0, thin=1.5, phase=k) for k in range(count)]
+
+
+@pytest.mark.parametrize("count", [1, 6])
+def test_no_options_count_the_animals_of_a_recording(tmp_path, count):
+    # animals: auto (the default): six circling larvae apart are six; one is the single body's run
+    rng = np.random.default_rng(0)
+    bodies = circling(count, 3)
+    shape = (400, 600)
+    video = write_video(tmp_path / "clip.mp4", [sv.render_frame([sv.body(b, t) for b in bodies], rng, shape)
+                                                  for t in range(30)])
+    npz = skeletonize_video(video, tmp_path / "out", SkeletonParams(), progress=False, preview=False)
+    params = json.loads(str(np.load(npz)["params"]))
+    assert params["animals"] == count and params["animals_counted"]["certain"]
+    assert animal_count(npz) == count
+    ok = np.load(npz)["ok"]
+    assert ok.ndim == (3 if count > 1 else 2) and ok.mean() >= 0.9
+
+
 def test_video_files_and_exports(crossing, tmp_path):
     truth, images, _ = crossing
     video = write_video(tmp_path / "three.mp4", images[:30])
