@@ -169,7 +169,8 @@ def add_skeleton_options(parser) -> None:
                     help="moving average at the curve's ends: reflect (keeps the end points; default) or clamp "
                          "(eq. 5 as printed)")
     sk.add_argument("--n-points", type=int, help="points per curve N_dim (default 1000)")
-    sk.add_argument("--epsilon", type=float, help="search radius, px (default 20, at most half the body's length surveyed over the recording)")
+    sk.add_argument("--epsilon", type=float,
+                    help="search radius, px (default 20, at most half the body's length surveyed over the recording)")
     sk.add_argument("--frames", type=_frame_range, help="frame range START:STOP")
     sk.add_argument("--roi", type=int, nargs=4, metavar=("X", "Y", "W", "H"),
                     help="region of interest, px; every coordinate in and out (--basal, --tip, the basal track, "

@@ -55,7 +55,7 @@ def largest_body(frame, params: SkeletonParams, background=None, longest: float 
     if seg is None or seg.low_contrast:
         return 0, 0.0
     contours, _ = cv2.findContours(seg.mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    if max(cv2.arcLength(c, True) for c in contours) / 2 >= longest:
+    if max((cv2.arcLength(c, True) for c in contours), default=0.0) / 2 >= longest:
         return int(seg.area), float(longest)
     return int(seg.area), min(longest_path(in_frame(seg, gray.shape))[0], float(longest))
 
@@ -74,7 +74,8 @@ def survey_body(source, params: SkeletonParams, background=None, sample=None) ->
     tick = time.perf_counter()
     if sample is None:
         sample = spread_frames(source, params, SURVEY_FRAMES, channel=frame_channel(params))
-    longest = params.epsilon / JUMP_SHARE  # a body this long or longer keeps the default epsilon
+    # a body this long or longer keeps the default epsilon (a user's is the user's: no length needed)
+    longest = params.epsilon / JUMP_SHARE if params.epsilon == SkeletonParams.epsilon else 0.0
     bodies = np.array([largest_body(frame, params, background, longest) for _, frame in sample],
                       float).reshape(-1, 2)
     found = bodies[:, 0] > 0
