@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import InputError
 from ..segment.choose import candidates, chooses
 from ..segment.regions import region_mask
+from ..segment.segmenter import Segmenter
 from ..segment.windows import Body, WindowSegmenter, body_of, find_bodies, masks_touch
 from .faint_end import FaintFloor
 from .result import FrameResult, flagged_result
@@ -370,17 +371,16 @@ CERTAIN = 0.75
 
 def count_animals(frames, params, arena, background=None) -> tuple[int, bool, list[int]]:
     """(the number of animals, whether it is certain, the count per frame) on ``frames`` (grey frames
-    spread over the recording): the most frequent count of the frames with a body, certain when it
+    spread over the recording, grey or BGR): the most frequent count of the frames with a body, certain when it
     is that of CERTAIN of them. An animal's area is the median of the frames' largest bodies; a body
     half as large or more holds as many animals as its area holds that area (with a quarter to spare:
     two that touch are one body of twice the area), smaller ones are dirt and specks; a plate's wells
     found hold one animal each."""
     if len(arena.regions) > 1 and arena.kind != "include":
         return len(arena.regions), True, []
-    areas = []
-    for gray in frames:
-        if params.presmooth and gray.ndim == 2:
-            gray = cv2.GaussianBlur(gray, (0, 0), params.presmooth)
+    areas, grey = [], Segmenter(params).grey  # as the run sees them: colours removed, a channel, smoothed
+    for frame in frames:
+        gray = grey(frame)[0]
         labels = arena.labels(gray.shape)
         user = region_mask(gray.shape, params.include if arena.kind != "include" else None, params.exclude)
         allowed = (labels > 0) if user is None else (labels > 0) & user
