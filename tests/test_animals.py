@@ -131,26 +131,35 @@ def test_six_well_plate_one_animal_per_well():
     assert np.mean(errors) <= 0.15
 
 
-def circling(count: int, cols: int, cell: float = 200.0, length: float = 60.0):
-    """``count`` swimmers, each circling in its own ``cell`` px square of a grid ``cols`` wide."""
-    return [sv.Swimmer((cell * (k % cols + 0.5), cell * (k // cols + 0.5)), (1.5, 0.0), turn=0.05, length=length,
-                       thick=5.0, thin=1.5, phase=k) for k in range(count)]
-
-
-@pytest.mark.parametrize("count", [1, 6])
-def test_no_options_count_the_animals_of_a_recording(tmp_path, count):
-    # animals: auto (the default): six circling larvae apart are six; one is the single body's run
-    rng = np.random.default_rng(0)
-    bodies = circling(count, 3)
-    shape = (400, 600)
-    video = write_video(tmp_path / "clip.mp4", [sv.render_frame([sv.body(b, t) for b in bodies], rng, shape)
-                                                  for t in range(30)])
+@pytest.mark.parametrize("arena, count, touching", [("open", 1, False), ("open", 6, False), ("dish", 3, False),
+                                                     ("wells", 6, False), ("tank", 3, False), ("dish", 2, True)])
+def test_no_options_count_the_animals_of_a_recording(tmp_path, arena, count, touching):
+    # animals: auto (the default), on sss.synth.several.scene's larvae: apart they are tracked; two that
+    # cross are one body of about twice the area on half the frames, and still two animals
+    frames, truth = sv.scene(arena, count, 60.0, 30, touching=touching)
+    video = write_video(tmp_path / "clip.mp4", frames)
     npz = skeletonize_video(video, tmp_path / "out", SkeletonParams(), progress=False, preview=False)
     params = json.loads(str(np.load(npz)["params"]))
-    assert params["animals"] == count and params["animals_counted"]["certain"]
-    assert animal_count(npz) == count
+    assert params["animals"] == truth and params["animals_counted"]["certain"]
+    assert animal_count(npz) == truth
     ok = np.load(npz)["ok"]
-    assert ok.ndim == (3 if count > 1 else 2) and ok.mean() >= 0.9
+    assert ok.ndim == (3 if truth > 1 else 2)
+    assert ok.mean() >= (0.35 if touching else 0.95)  # crossing: both flagged animals_touch while they touch
+
+
+def test_a_count_that_changes_over_the_recording_is_not_certain():
+    from sss.track.animals import count_animals
+
+    two, _ = sv.scene("open", 2, 60.0, 16)  # one larva in each half of the frame
+    one = []
+    for frame in two[8:]:  # the right half's larva painted over with the floor
+        frame = frame.copy()
+        frame[:, frame.shape[1] // 2:] = np.median(frame)
+        one.append(frame)
+    params = SkeletonParams(threshold="hysteresis")
+    assert count_animals(two, params)[:2] == (2, True)
+    _, certain, per_frame = count_animals(two[:8] + one, params)
+    assert not certain and sorted(set(per_frame)) == [1, 2]
 
 
 def test_video_files_and_exports(crossing, tmp_path):

@@ -15,8 +15,6 @@ from ..errors import InputError
 from ..io.animal_output import AnimalWriter
 from ..io.output import SkeletonWriter
 from ..io.video import open_frames
-from ..segment.arena import arena_from_include
-from ..segment.arena_regions import frame_arena
 from ..track.animals import AnimalTracker, count_animals
 from ..track.result import flagged_result
 from .arena import arena_summary, find_run_arena, within_arena
@@ -26,14 +24,15 @@ from .temporal import resolve_faint_ends
 
 def animals_counted(sample, params, background=None, arena=None) -> dict:
     """The count of :func:`sss.track.animals.count_animals` on ``sample`` ((index, frame) spread over
-    the recording) with resolved ``params``, inside ``arena`` (None: the ``include`` regions, else the
-    whole frame), as recorded in the written params: ``count``, ``certain``, ``per_frame``, ``frames``."""
-    frames = [frame for _, frame in sample]
-    if arena is None:
-        shape = frames[0].shape[:2]
-        arena = arena_from_include(shape, params.include) if params.include else frame_arena(shape, 0.0)
-    count, certain, counts = count_animals(frames, params, arena, background)
-    return {"count": count, "certain": certain, "per_frame": counts, "frames": [int(i) for i, _ in sample]}
+    the recording) with resolved ``params`` (their include regions: where the bodies may be), or
+    inside a found ``arena`` (a plate's wells hold one animal each), as recorded in the written
+    params: ``count``, ``certain``, ``per_frame``, ``frames``."""
+    frames = [int(i) for i, _ in sample]
+    if arena is not None and arena.kind == "wells":
+        return {"count": len(arena.regions), "certain": True, "per_frame": [], "frames": frames}
+    inside = params if arena is None else within_arena(params, arena)
+    count, certain, counts = count_animals([frame for _, frame in sample], inside, background)
+    return {"count": count, "certain": certain, "per_frame": counts, "frames": frames}
 
 
 def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None) -> Path:

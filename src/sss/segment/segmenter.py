@@ -79,6 +79,17 @@ class Segmenter:
             self.raw_polarity = auto_polarity(gray, seed, "hysteresis")
         return self.raw_polarity
 
+    def everywhere(self, gray, bgr=None) -> tuple[np.ndarray, tuple]:
+        """(uint8 0/255 foreground, its corner (x, y)) of everywhere a body may be (the box of the
+        include regions, else the frame), thresholded as the first frame's search is: the levels set
+        by those pixels only, after the background model where there is one."""
+        image, polarity = gray, self.polarity
+        if self.background is not None:
+            polarity = self.background.polarity(gray) if polarity == "auto" else polarity
+            image, polarity = self.background(gray, polarity), "bright"
+        window = self._allowed_box(gray.shape)
+        return self._foreground(image, bgr, None, polarity, None, window)[0], window[:2]
+
     def _segment(self, gray, bgr, given, seed, min_area):
         """Searched first in a window around the previous body (fast), else everywhere."""
         p = self.p

@@ -128,6 +128,56 @@ def leaving_pair(frames: int = 100):
     return tubes, who
 
 
+#: the kinds of arena :func:`scene` draws
+ARENAS = ("open", "dish", "tank", "wells")
+
+
+def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: int = 0, touching: bool = False):
+    """(frames uint8 [H, W] list, the number of animals) of ``count`` larvae of ``length`` px, each
+    circling in its own cell of a grid, in an ``arena``: "open" (the lit floor fills the frame), "dish"
+    (one lit disc in a dark frame), "tank" (dark walls at the sides), "wells" (one well per animal,
+    dark plastic between). ``touching``: the first two swim on crossing straight paths instead (they
+    meet mid-way), not in wells."""
+    cols = int(np.ceil(np.sqrt(count * 1.5)))
+    rows = int(np.ceil(count / cols))
+    cell = 3.2 * length
+    margin = 0.25 * cell
+    W, H = int(cols * cell + 2 * margin), int(rows * cell + 2 * margin)
+    if arena == "dish":  # a square frame whose dish holds the whole grid, dark in its corners
+        side = int(np.hypot(cols * cell, rows * cell) + 2 * margin)
+        margin_x, margin_y = (side - cols * cell) / 2, (side - rows * cell) / 2
+        W = H = side
+    else:
+        margin_x = margin_y = margin
+    speed, size = 0.05 * length, dict(length=length, thick=length / 12, thin=length / 40, wave=length / 12)
+    animals = [Swimmer((margin_x + cell * (k % cols + 0.5), margin_y + cell * (k // cols + 0.5)), (speed, 0.0),
+                       turn=speed / (0.5 * length), phase=k, **size) for k in range(count)]
+    if touching and count >= 2 and arena != "wells":
+        mid = np.array([margin_x + 0.5 * cell, margin_y + 0.5 * cell]) + (0.5 * cell, 0.0)
+        step = 1.2 * length / frames
+        animals[0] = Swimmer(tuple(mid - (0.6 * length, 0.0)), (step, 0.0), **size)
+        animals[1] = Swimmer(tuple(mid - (0.0, 0.6 * length)), (0.0, step), phase=1.0, **size)
+    rng = np.random.default_rng(seed)
+    floor = np.ones((H, W), np.float32)
+    if arena == "dish":
+        floor[:] = 0
+        cv2.circle(floor, (W // 2, H // 2), int(0.5 * min(W, H) - 4), 1.0, -1, cv2.LINE_AA)
+    elif arena == "tank":
+        floor[:, :int(0.1 * W)] = floor[:, W - int(0.1 * W):] = 0
+    elif arena == "wells":
+        floor[:] = 0
+        for a in animals:
+            c = np.asarray(a.start) + (0.0, 0.5 * length)
+            cv2.circle(floor, tuple(int(v) for v in c), int(0.48 * cell), 1.0, -1, cv2.LINE_AA)
+    floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
+    out = []
+    for t in range(frames):
+        frame = render_frame([body(a, t) for a in animals], rng, (H, W)).astype(np.float32)
+        dark = 35 + rng.normal(0, STYLE.noise_sigma, (H, W)).astype(np.float32)
+        out.append(np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8))
+    return out, count
+
+
 # -- the workflow's case study (config/config.yaml: swimmers) --------------------------------------
 
 N_FRAMES = 100
