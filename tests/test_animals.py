@@ -148,7 +148,7 @@ def test_no_options_count_the_animals_of_a_recording(tmp_path, arena, count, tou
 
 
 def test_a_count_that_changes_over_the_recording_is_not_certain():
-    from sss.track.animals import count_animals
+    from sss.track.count import count_animals
 
     two, _ = sv.scene("open", 2, 60.0, 16)  # one larva in each half of the frame
     one = []

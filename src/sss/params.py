@@ -101,7 +101,7 @@ class SkeletonParams:
     refine_ends : move each tip from the raw maximum of T to where the ridge of D leaves the body.
     animals : how many animals (bodies, each with ``arms`` curves) the frame holds, or "auto": counted
         on frames spread over the recording, several when the count is certain (the same on three
-        quarters of the frames with a body), else one (:func:`sss.track.animals.count_animals`); one
+        quarters of the frames), else one (:func:`sss.track.count.count_animals`); one
         body when start points, a basal track or masks are given. 1 is the single body of the paper
         (see :mod:`sss.track.animals`).
     arena : "auto" (found in frames spread over the recording; for one body only a dish, a tank or

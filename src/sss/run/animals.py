@@ -15,7 +15,8 @@ from ..errors import InputError
 from ..io.animal_output import AnimalWriter
 from ..io.output import SkeletonWriter
 from ..io.video import open_frames
-from ..track.animals import AnimalTracker, count_animals
+from ..track.animals import AnimalTracker
+from ..track.count import count_animals
 from ..track.result import flagged_result
 from .arena import arena_summary, find_run_arena, within_arena
 from .choice import recording_sample, resolve
@@ -23,7 +24,7 @@ from .sequential import frame_channel, prefetch
 from .temporal import resolve_faint_ends
 
 def animals_counted(sample, params, background=None, arena=None) -> dict:
-    """The count of :func:`sss.track.animals.count_animals` on ``sample`` ((index, frame) spread over
+    """The count of :func:`sss.track.count.count_animals` on ``sample`` ((index, frame) spread over
     the recording) with resolved ``params`` (their include regions: where the bodies may be), or
     inside a found ``arena`` (a plate's wells hold one animal each), as recorded in the written
     params: ``count``, ``certain``, ``per_frame``, ``frames``."""

@@ -1,0 +1,62 @@
+"""How many animals a recording holds (``animals: auto``): counted on frames spread over it, segmented
+as the run segments them, and whether that count is certain enough to track several."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..segment.body import fill_holes
+from ..segment.regions import region_mask
+from ..segment.segmenter import Segmenter
+
+#: the count is certain when it is the same on this share of the frames with a body or more (animals
+#: that leave the view lower it on some; a body broken into parts, or static shapes of the background
+#: about an animal's size that only some frames' levels join, change it from frame to frame)
+CERTAIN = 0.75
+
+
+#: px: the band inside the include regions' edge that is their rim; a body most of which lies in it
+#: follows the edge (the dark outside showing where a found dish is a little larger than its floor)
+RIM = 5
+
+
+def arena_rim(params, shape) -> np.ndarray:
+    """bool [H, W]: the band of RIM px inside the edge of ``params``' include regions (none without)."""
+    inside = region_mask(shape, params.include, None) if params.include else None
+    if inside is None:
+        return np.zeros(shape, bool)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * RIM + 1, 2 * RIM + 1))
+    # the frame's edge is an edge of the regions too (a region cut by it)
+    return inside & ~cv2.erode(inside.view(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0).view(bool)
+
+
+def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]]:
+    """(the number of animals, whether it is certain, the count per frame) on ``frames`` (spread over
+    the recording, grey or BGR, segmented as the run segments them: ``params``' threshold and include
+    regions, :meth:`sss.segment.segmenter.Segmenter.everywhere`): the most frequent count of the
+    frames with a body, certain when it is that of CERTAIN of all the frames (one with no body at all
+    tells nothing for it). A body most of which lies along the
+    edge of the include regions is their rim (:func:`arena_rim`). Bodies under half the median of the
+    frames' largest are dirt and specks; an animal's area is the median of the others (the body most
+    often seen), and on each frame they hold as many animals as their area holds that area, and at
+    least one each (animals that touch or cross are one body of about their summed area)."""
+    segmenter = Segmenter(params, background)
+    areas, rim = [], None
+    for frame in frames:
+        fg, (x0, y0) = segmenter.everywhere(*segmenter.grey(frame))
+        if rim is None:
+            rim = arena_rim(params, frame.shape[:2])[y0:y0 + fg.shape[0], x0:x0 + fg.shape[1]]
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
+        boxes = [(i, *stats[i, :4]) for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= params.min_area]
+        parts = [(labels[y:y + h, x:x + w] == i, rim[y:y + h, x:x + w]) for i, x, y, w, h in boxes]
+        areas.append([int(fill_holes(part).sum()) for part, edge in parts if not (part & edge).sum() * 2 > part.sum()])
+    largest = [max(a) for a in areas if a]
+    if not largest:
+        return 1, False, [0] * len(areas)
+    big = 0.5 * float(np.median(largest))  # smaller ones are dirt and specks
+    animal = float(np.median([a for frame in areas for a in frame if a >= big]))  # the body most often seen
+    bodies = [[a for a in frame if a >= big] for frame in areas]
+    counts = [max(len(b), int(round(sum(b) / animal))) for b in bodies]
+    seen = [c for c in counts if c > 0]
+    values, times = np.unique(seen, return_counts=True)
+    return int(values[np.argmax(times)]), bool(times.max() >= CERTAIN * len(counts)), counts
