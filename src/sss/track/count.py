@@ -35,8 +35,9 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
     the recording, grey or BGR, segmented as the run segments them: ``params``' threshold and include
     regions, :meth:`sss.segment.segmenter.Segmenter.everywhere`): the most frequent count of the
     frames with a body, certain when it is that of CERTAIN of all the frames (one with no body at all
-    tells nothing for it). A body most of which lies along the
-    edge of the include regions is their rim (:func:`arena_rim`). Bodies under half the median of the
+    tells nothing for it). A body cut by the frame's edge is not a whole
+    animal (a grating's stripes, a wall's shading, an animal half out of view), and one most of which
+    lies along the edge of the include regions is their rim (:func:`arena_rim`). Bodies under half the median of the
     frames' largest are dirt and specks; an animal's area is the median of the others (the body most
     often seen), and on each frame they hold as many animals as their area holds that area, and at
     least one each (animals that touch or cross are one body of about their summed area)."""
@@ -47,7 +48,9 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
         if rim is None:
             rim = arena_rim(params, frame.shape[:2])[y0:y0 + fg.shape[0], x0:x0 + fg.shape[1]]
         n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
-        boxes = [(i, *stats[i, :4]) for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= params.min_area]
+        H, W = frame.shape[:2]
+        boxes = [(i, x, y, w, h) for i, (x, y, w, h, area) in enumerate(stats[1:], 1) if area >= params.min_area
+                 and x + x0 > 0 and y + y0 > 0 and x + x0 + w < W and y + y0 + h < H]  # cut by the frame: not whole
         parts = [(labels[y:y + h, x:x + w] == i, rim[y:y + h, x:x + w]) for i, x, y, w, h in boxes]
         areas.append([int(fill_holes(part).sum()) for part, edge in parts if not (part & edge).sum() * 2 > part.sum()])
     largest = [max(a) for a in areas if a]

@@ -229,6 +229,8 @@ def run_sss(source, outdir, threshold: str = "auto", **options):
     except Exception as error:  # a run that stops is a result of the grid, recorded with its message
         return None, f"{type(error).__name__}: {error}".splitlines()[0][:300]
     with np.load(npz) as data:
+        if data["ok"].ndim == 3:  # animals: auto took one body for several: a wrong count, scored as an error
+            return None, f"counted {data['ok'].shape[1]} animals in a one-body recording"
         return {key: data[key] for key in ("points", "ok", "frame")}, ""
 
 
