@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from sss.io.skeleton_file import params_from_skeleton
+from sss.params import SkeletonParams
 from sss.synth import variations as v
 
 FRAMES = 24
@@ -169,6 +170,16 @@ def test_one_animal_with_animals_auto_is_the_one_body_run(tmp_path):
     assert np.array_equal(auto["points"], one["points"], equal_nan=True) and np.array_equal(auto["ok"], one["ok"])
     counted = params_from_skeleton(tmp_path / "auto" / "skeleton.npz")
     assert counted.animals == 1
+
+
+def test_the_stripes_of_a_projected_grating_are_no_animals():
+    from sss.track.count import count_animals
+
+    # Otsu's threshold cuts the moving grating into stripes about a larva's size on every frame; they
+    # run across the frame, so they are cut by its edge: one body, not five animals
+    frames = list(v.frames(replace(LARVA, background="projected")))[::2]
+    count, certain, per_frame = count_animals(frames, SkeletonParams(threshold="otsu"))
+    assert not (certain and count > 1), per_frame
 
 
 @pytest.mark.xfail(strict=True, reason=(
