@@ -172,14 +172,12 @@ def test_one_animal_with_animals_auto_is_the_one_body_run(tmp_path):
     assert counted.animals == 1
 
 
-def test_the_stripes_of_a_projected_grating_are_no_animals():
-    from sss.track.count import count_animals
-
+def test_the_stripes_of_a_projected_grating_are_no_animals(tmp_path):
     # Otsu's threshold cuts the moving grating into stripes about a larva's size on every frame; they
     # run across the frame, so they are cut by its edge: one body, not five animals
-    frames = list(v.frames(replace(LARVA, background="projected")))[::2]
-    count, certain, per_frame = count_animals(frames, SkeletonParams(threshold="otsu"))
-    assert not (certain and count > 1), per_frame
+    source = v.write_recording(replace(LARVA, frames=60, background="projected"), tmp_path / "clip")
+    data, error = v.run_sss(source, tmp_path / "run", threshold="otsu")
+    assert error == "" and data["ok"].ndim == 2, error
 
 
 @pytest.mark.xfail(strict=True, reason=(
