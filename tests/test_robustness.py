@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 from sss.io.skeleton_file import params_from_skeleton
-from sss.params import SkeletonParams
 from sss.synth import variations as v
 
 FRAMES = 24
