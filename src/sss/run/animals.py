@@ -23,6 +23,7 @@ from .choice import recording_sample, resolve
 from .sequential import frame_channel, prefetch
 from .temporal import resolve_faint_ends
 
+
 def animals_counted(sample, params, background=None, arena=None) -> dict:
     """The count of :func:`sss.track.count.count_animals` on ``sample`` ((index, frame) spread over
     the recording) with resolved ``params`` (their include regions: where the bodies may be), or
