@@ -5,7 +5,8 @@ Usage: python benchmarks/bench_count.py [--frames 30] [--jobs 2] [--write-docs]
 
 Each recording is :func:`sss.synth.several.scene`: ``count`` larvae of ``length`` px circling in their
 own cells, in an open floor, a dish in a dark frame, a tank with dark walls or a plate with one well
-per animal; "touching" variants send the first two across each other mid-way. It is written as a PNG
+per animal; "touching" variants send the first two across each other mid-way, and a few are drawn
+noisier, blurrier or with a fainter body (LOOKS, the robustness grid's variations). It is written as a PNG
 folder and run through ``sss.run.skeletonize_video`` with ``SkeletonParams()`` (``animals: auto``),
 one worker; the table gives the count found, whether the run judged it certain, the counts on the
 16 frames it was judged on, and the share of animal-frames reported ok (not checked against the
@@ -20,6 +21,7 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -27,22 +29,29 @@ import numpy as np
 
 from sss.params import SkeletonParams
 from sss.run import skeletonize_video
-from sss.synth.several import ARENAS, scene
+from sss.synth.several import ARENAS, STYLE, scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_baseline import update_docs  # noqa: E402
 
-CASES = [(arena, count, length, False) for arena in ARENAS for count in (1, 3, 6, 14) for length in (40.0, 100.0)] + \
-        [(arena, count, 60.0, True) for arena in ("open", "dish", "tank") for count in (2, 3, 6)]
+#: the looks crossed with a few of the recordings: the default, and the robustness grid's noisier,
+#: blurrier and lower-contrast variations
+LOOKS = {"plain": STYLE, "noise 12": replace(STYLE, noise_sigma=12.0), "blur 2.5": replace(STYLE, blur_sigma=2.5),
+         "contrast 0.3": replace(STYLE, body=STYLE.background - 0.3 * (STYLE.background - STYLE.body))}
+CASES = [(arena, count, length, False, "plain") for arena in ARENAS for count in (1, 3, 6, 14)
+         for length in (40.0, 100.0)] + \
+        [(arena, count, 60.0, True, "plain") for arena in ("open", "dish", "tank") for count in (2, 3, 6)] + \
+        [(arena, count, 60.0, False, look) for arena, count in (("open", 6), ("dish", 3), ("wells", 6), ("tank", 1))
+         for look in LOOKS if look != "plain"]
 
 
 def run_case(case, frames: int, workdir: str) -> dict:
     """Write and run one recording; its row of the table."""
     cv2.setNumThreads(1)
-    arena, count, length, touching = case
-    folder = Path(workdir) / f"{arena}_{count}_{int(length)}_{'touch' if touching else 'apart'}"
+    arena, count, length, touching, look = case
+    folder = Path(workdir) / f"{arena}_{count}_{int(length)}_{'touch' if touching else 'apart'}_{look}"
     (folder / "clip").mkdir(parents=True)
-    images, truth = scene(arena, count, length, frames, touching=touching)
+    images, truth = scene(arena, count, length, frames, touching=touching, style=LOOKS[look])
     for k, image in enumerate(images):
         cv2.imwrite(str(folder / "clip" / f"{k:03d}.png"), image)
     tick = time.perf_counter()
@@ -59,19 +68,19 @@ def run_case(case, frames: int, workdir: str) -> dict:
 
 
 def table(rows) -> str:
-    lines = ["| arena | animals | length px | touching | found | certain | per-frame counts | ok % | |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| arena | animals | length px | touching | look | found | certain | per-frame counts | ok % | |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        arena, count, length, touching = r["case"]
+        arena, count, length, touching, look = r["case"]
         if r["error"]:
-            lines.append(f"| {arena} | {count} | {length:g} | {'yes' if touching else 'no'} | - | - | - | - | "
+            lines.append(f"| {arena} | {count} | {length:g} | {'yes' if touching else 'no'} | {look} | - | - | - | - | "
                          f"stopped: {r['error']} |")
             continue
         counts = r["per_frame"]
         spread = f"{min(counts)}-{max(counts)}" if counts and min(counts) != max(counts) else \
             (str(counts[0]) if counts else "wells")
         right = "right" if r["found"] == count else "WRONG"
-        lines.append(f"| {arena} | {count} | {length:g} | {'yes' if touching else 'no'} | {r['found']} | "
+        lines.append(f"| {arena} | {count} | {length:g} | {'yes' if touching else 'no'} | {look} | {r['found']} | "
                      f"{'yes' if r['certain'] else 'no'} | {spread} | {100 * r['ok']:.0f} | {right} |")
     return "\n".join(lines)
 

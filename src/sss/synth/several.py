@@ -132,12 +132,13 @@ def leaving_pair(frames: int = 100):
 ARENAS = ("open", "dish", "tank", "wells")
 
 
-def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: int = 0, touching: bool = False):
+def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: int = 0, touching: bool = False,
+          style: Style = STYLE):
     """(frames uint8 [H, W] list, the number of animals) of ``count`` larvae of ``length`` px, each
     circling in its own cell of a grid, in an ``arena``: "open" (the lit floor fills the frame), "dish"
     (one lit disc in a dark frame), "tank" (dark walls at the sides), "wells" (one well per animal,
     dark plastic between). ``touching``: the first two swim on crossing straight paths instead (they
-    meet mid-way), not in wells."""
+    meet mid-way), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light)."""
     cols = int(np.ceil(np.sqrt(count * 1.5)))
     rows = int(np.ceil(count / cols))
     cell = 3.2 * length
@@ -172,8 +173,8 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
     floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
     out = []
     for t in range(frames):
-        frame = render_frame([body(a, t) for a in animals], rng, (H, W)).astype(np.float32)
-        dark = 35 + rng.normal(0, STYLE.noise_sigma, (H, W)).astype(np.float32)
+        frame = render_frame([body(a, t) for a in animals], rng, (H, W), style).astype(np.float32)
+        dark = 35 + rng.normal(0, style.noise_sigma, (H, W)).astype(np.float32)
         out.append(np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8))
     return out, count
 
