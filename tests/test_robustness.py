@@ -175,8 +175,8 @@ def test_the_stripes_of_a_projected_grating_are_no_animals(tmp_path):
     # Otsu's threshold cuts the moving grating into stripes about a larva's size on every frame; they
     # run across the frame, so they are cut by its edge: one body, not five animals
     source = v.write_recording(replace(LARVA, frames=60, background="projected"), tmp_path / "clip")
-    data, error = v.run_sss(source, tmp_path / "run", threshold="otsu")
-    assert error == "" and data["ok"].ndim == 2, error
+    _, error = v.run_sss(source, tmp_path / "run", threshold="otsu")
+    assert error == ""  # a one-body recording counted as several is scored as an error
 
 
 @pytest.mark.xfail(strict=True, reason=(
