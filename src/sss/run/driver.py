@@ -60,10 +60,11 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
                      len(sample))
             return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
                                  preview=preview, counted=counted)
-        if max(counted["per_frame"], default=0) > 1:
-            log.warning("animals auto: %s bodies on the %d frames spread over the recording, not the same on "
+        per_frame = counted["per_frame"]
+        if max(per_frame, default=0) > 1:
+            log.warning("animals auto: %d-%d bodies on the %d frames spread over the recording, not the same on "
                         "three quarters of them: tracked as one body (give --animals N for several)",
-                        "-".join(map(str, (min(counted["per_frame"]), max(counted["per_frame"])))), len(sample))
+                        min(per_frame), max(per_frame), len(sample))
         arena = {**arena, "animals_requested": "auto", "animals_counted": counted}
     notes = {**channel, **arena, **notes}
     params, notes = resolve_faint_ends(source, params, notes, outdir)

@@ -83,21 +83,23 @@ class Segmenter:
         """(uint8 0/255 foreground, its corner (x, y)) of everywhere a body may be (the box of the
         include regions, else the frame), thresholded as the first frame's search is: the levels set
         by those pixels only, after the background model where there is one."""
-        image, polarity = gray, self.polarity
-        if self.background is not None:
-            polarity = self.background.polarity(gray) if polarity == "auto" else polarity
-            image, polarity = self.background(gray, polarity), "bright"
+        image, polarity = self._thresholded(gray)
         window = self._allowed_box(gray.shape)
         return self._foreground(image, bgr, None, polarity, None, window)[0], window[:2]
+
+    def _thresholded(self, gray):
+        """(the image the threshold sees, the body's polarity in it): the frame, or the frame less the
+        background model, the body made bright (its polarity decided on the first frame)."""
+        if self.background is None:
+            return gray, self.polarity
+        if self.polarity == "auto":
+            self.polarity = self.background.polarity(gray)
+        return self.background(gray, self.polarity), "bright"
 
     def _segment(self, gray, bgr, given, seed, min_area):
         """Searched first in a window around the previous body (fast), else everywhere."""
         p = self.p
-        image, polarity = gray, self.polarity
-        if self.background is not None:
-            if self.polarity == "auto":
-                self.polarity = self.background.polarity(gray)
-            image, polarity = self.background(gray, self.polarity), "bright"
+        image, polarity = self._thresholded(gray)
         window = self._search_window(gray.shape)
         if window is not None:
             fg, _ = self._foreground(image, bgr, given, polarity, None, window)

@@ -33,8 +33,8 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
     """(the number of animals, whether it is certain, the count per frame) on ``frames`` (spread over
     the recording, grey or BGR, segmented as the run segments them: ``params``' threshold and include
     regions, :meth:`sss.segment.segmenter.Segmenter.everywhere`): the most frequent count of the
-    frames with a body, certain when it is that of CERTAIN of all the frames (one with no body at all
-    tells nothing for it).
+    frames with a body, certain when it is that of CERTAIN of all the frames (a frame with no body
+    counts against it).
 
     A body cut by the frame's edge is not a whole animal (a grating's stripes, a wall's shading, an
     animal half out of view), and one most of which lies along the edge of the include regions is
