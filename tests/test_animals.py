@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import cv2
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -132,10 +134,12 @@ def test_six_well_plate_one_animal_per_well():
 
 
 @pytest.mark.parametrize("arena, count, touching", [("open", 1, False), ("open", 6, False), ("dish", 3, False),
-                                                     ("wells", 6, False), ("tank", 3, False), ("dish", 2, True)])
+                                                     ("wells", 6, False), ("tank", 3, False), ("dish", 2, True),
+                                                     ("open", 6, True)])
 def test_no_options_count_the_animals_of_a_recording(tmp_path, arena, count, touching):
     # animals: auto (the default), on sss.synth.several.scene's larvae: apart they are tracked; two that
-    # cross are one body of about twice the area on half the frames, and still two animals
+    # cross are one body of about twice the area on half the frames, and still two animals (six, two
+    # of which cross: the frames' count is 5 or 6, the count on the floor seen through them 6)
     frames, truth = sv.scene(arena, count, 60.0, 30, touching=touching)
     video = write_video(tmp_path / "clip.mp4", frames)
     npz = skeletonize_video(video, tmp_path / "out", SkeletonParams(), progress=False, preview=False)
@@ -160,6 +164,20 @@ def test_a_count_that_changes_over_the_recording_is_not_certain():
     assert count_animals(two, params)[:2] == (2, True)
     _, certain, per_frame = count_animals(two[:8] + one, params)
     assert not certain and sorted(set(per_frame)) == [1, 2]
+
+
+def test_animals_a_little_larger_than_the_usual_one_are_each_one_animal():
+    from sss.track.count import count_animals
+
+    def discs(radius):  # six apart, on a plain floor
+        frame = np.full((200, 600), 200, np.uint8)
+        for k in range(6):
+            cv2.circle(frame, (50 + 100 * k, 100), radius, 60, -1)
+        return frame
+
+    # areas 1 and 1.2 times: their median 1.1, the larger frame's sum 6.5 of it, still six animals
+    frames = [discs(10)] * 8 + [discs(11)] * 8
+    assert count_animals(frames, SkeletonParams(threshold="otsu")) == (6, True, [6] * 16)
 
 
 def test_video_files_and_exports(crossing, tmp_path):

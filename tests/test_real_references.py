@@ -14,6 +14,7 @@ The GPL trackter/ files (and the others) are read from ../shared/realdata, never
 """
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -234,3 +235,15 @@ def test_references_are_self_consistent():
         assert np.allclose(points[0], [row.head_x, row.head_y]) and np.allclose(points[-1], [row.tail_x, row.tail_y])
         assert abs(curve_length(points) - row.length_px) < 0.1
         assert 6 <= len(points) <= 16 and row.uncertainty_px > 0
+
+
+def test_the_chambers_with_no_options_are_six_larvae_counted_on_the_floor_seen_through_them(tmp_path):
+    # drosophila_chambers: six larvae, one per chamber drawn on the background (SOURCES.md). The
+    # frames' count is not certain (the chambers' outlines, segmented with the larvae, come and go in
+    # pieces); on the floor seen through the larvae the outlines are floor and six remain
+    npz = skeletonize_video(REAL / "drosophila_chambers", tmp_path, SkeletonParams(), progress=False,
+                            preview=False)
+    with np.load(npz) as data:
+        params = json.loads(str(data["params"]))
+        assert data["points"].shape[1] == 6
+    assert params["background"] == "temporal" and params["animals_counted"]["certain"]

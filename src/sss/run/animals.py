@@ -21,7 +21,7 @@ from ..track.result import flagged_result
 from .arena import arena_summary, find_run_arena, within_arena
 from .choice import recording_sample, resolve
 from .sequential import frame_channel, prefetch
-from .temporal import resolve_faint_ends
+from .temporal import MIN_FRAMES, resolve_faint_ends, temporal_background
 
 
 def animals_counted(sample, params, background=None, arena=None) -> dict:
@@ -35,6 +35,24 @@ def animals_counted(sample, params, background=None, arena=None) -> dict:
     inside = params if arena is None else within_arena(params, arena)
     count, certain, counts = count_animals([frame for _, frame in sample], inside, background)
     return {"count": count, "certain": certain, "per_frame": counts, "frames": frames}
+
+
+def counted_on_floor(source, params, sample) -> tuple | None:
+    """(the count record, the temporal background) of the animals counted on the floor seen through
+    them (:class:`sss.segment.background.TemporalBackground`), for ``params`` (the arena resolved, the
+    threshold not) whose frames' own count is not certain; None where no floor can be made (too few
+    frames) or the count on it is no more certain.
+
+    Static structure of the scene at the animals' contrast (chambers drawn on the background,
+    scratches, a wall's shading) is segmented with them on every frame, in pieces that the frame's
+    levels join or part, so their count changes from frame to frame; everything that stays where it
+    is for nine tenths of the recording is floor and is subtracted, the animals that move are not."""
+    if params.background != "none" or len(open_frames(source, params.roi, None, params.channel)) < MIN_FRAMES:
+        return None
+    floor = temporal_background(params, source)
+    chosen, _, floor = resolve(source, replace(params, background="temporal"), floor, sample)
+    counted = animals_counted(sample, chosen, floor)
+    return (counted, floor) if counted["certain"] else None
 
 
 def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None) -> Path:

@@ -51,13 +51,17 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         or params.animals == "auto"
     sample = recording_sample(source, params, colour_sample) if reads_sample else None
     params, arena = resolve_arena(replace(params, animals=1), sample)
+    in_arena = params
     params, notes, background = resolve(source, params, background, sample)
     if asked.animals == "auto" and sample:  # several animals when their count is certain, else one body
-        from .animals import animals_counted, track_animals
+        from .animals import animals_counted, counted_on_floor, track_animals
         counted = animals_counted(sample, params, background)
+        on_floor = None if counted["certain"] else counted_on_floor(source, in_arena, sample)
+        if on_floor and on_floor[0]["count"] > 1:  # the scene's static structure broke the count
+            (counted, model), asked = on_floor, replace(asked, background="temporal")
         if counted["certain"] and counted["count"] > 1:
-            log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
-                     len(sample))
+            log.info("animals auto: %d, counted on %d frames spread over the recording%s", counted["count"],
+                     len(sample), " with the floor seen through them subtracted" if on_floor else "")
             return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
                                  preview=preview, counted=counted)
         per_frame = counted["per_frame"]

@@ -39,9 +39,10 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
     A body cut by the frame's edge is not a whole animal (a grating's stripes, a wall's shading, an
     animal half out of view), and one most of which lies along the edge of the include regions is
     their rim (:func:`arena_rim`). Bodies under half the median of the frames' largest are dirt and
-    specks; an animal's area is the median of the others (the body most often seen), and on each
-    frame they hold as many animals as their area holds that area, and at least one each (animals
-    that touch or cross are one body of about their summed area)."""
+    specks; an animal's area is the median of the others (the body most often seen), and each body
+    holds as many animals as its area holds that area, and at least one (animals that touch or cross
+    are one body of about their summed area; rounded per body, not per frame, so that six animals a
+    little larger than the median are six, not seven)."""
     segmenter = Segmenter(params, background)
     areas, rim = [], None
     for frame in frames:
@@ -55,7 +56,7 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
     big = 0.5 * float(np.median(largest))  # smaller ones are dirt and specks
     animal = float(np.median([a for frame in areas for a in frame if a >= big]))  # the body most often seen
     bodies = [[a for a in frame if a >= big] for frame in areas]
-    counts = [max(len(b), int(round(sum(b) / animal))) for b in bodies]
+    counts = [sum(max(1, int(round(a / animal))) for a in frame) for frame in bodies]
     seen = [c for c in counts if c > 0]
     values, times = np.unique(seen, return_counts=True)
     return int(values[np.argmax(times)]), bool(times.max() >= CERTAIN * len(counts)), counts
