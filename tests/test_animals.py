@@ -3,6 +3,7 @@ and comes back, a 6-well plate with one animal per well, the files and the expor
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import cv2
 
@@ -149,6 +150,16 @@ def test_no_options_count_the_animals_of_a_recording(tmp_path, arena, count, tou
     ok = np.load(npz)["ok"]
     assert ok.ndim == (3 if truth > 1 else 2)
     assert ok.mean() >= (0.35 if touching else 0.95)  # crossing: both flagged animals_touch while they touch
+
+
+def test_faint_larvae_in_a_dish_are_found_with_levels_set_inside_it(tmp_path):
+    # a body at 0.3 of the usual contrast: the dark outside of the dish, thresholded with it, set the
+    # levels so high that no larva was found (0 % ok); the levels are now the dish's own
+    style = replace(sv.STYLE, body=sv.STYLE.background - 0.3 * (sv.STYLE.background - sv.STYLE.body))
+    frames, truth = sv.scene("dish", 3, 60.0, 30, style=style)
+    npz = skeletonize_video(write_video(tmp_path / "clip.mp4", frames), tmp_path / "out", SkeletonParams(),
+                            progress=False, preview=False)
+    assert animal_count(npz) == truth and np.load(npz)["ok"].mean() >= 0.7
 
 
 def test_a_count_that_changes_over_the_recording_is_not_certain():

@@ -159,12 +159,7 @@ class Segmenter:
         dish's dark rim and the dark outside would be the largest dark region)."""
         x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
         cut = image[y0:y1, x0:x1]
-        if not self.p.include:
-            return cut
-        inside = self._regions(image.shape)[y0:y1, x0:x1]
-        if inside.all() or not inside.any():
-            return cut
-        return np.where(inside, cut, np.uint8(np.median(cut[inside]))).astype(cut.dtype)
+        return outside_neutral(cut, self._regions(image.shape)[y0:y1, x0:x1] > 0) if self.p.include else cut
 
     def _allowed_box(self, shape):
         """(x0, y0, x1, y1): the bounding box of the include regions, else the whole frame."""
@@ -220,3 +215,11 @@ def _inside(box, window, shape) -> bool:
     H, W = shape
     return all((b > w or w == 0) for b, w in ((box[0], window[0]), (box[1], window[1]))) and \
         all((b < w or w == e) for b, w, e in ((box[2], window[2], W), (box[3], window[3], H)))
+
+
+def outside_neutral(cut: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """``cut`` with its pixels outside ``inside`` (bool, its shape) set to the median grey level of
+    those inside: what is never body must not set a threshold's levels."""
+    if inside.all() or not inside.any():
+        return cut
+    return np.where(inside, cut, np.uint8(np.median(cut[inside]))).astype(cut.dtype)

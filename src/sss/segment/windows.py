@@ -16,7 +16,7 @@ import numpy as np
 
 from .body import fill_holes
 from .regions import morphology
-from .segmenter import Segmenter
+from .segmenter import Segmenter, outside_neutral
 from .threshold import foreground
 
 
@@ -63,14 +63,19 @@ def find_bodies(gray: np.ndarray, params, allowed: np.ndarray | None, box=None, 
     """
     H, W = gray.shape[:2]
     x0, y0, x1, y1 = box or (0, 0, W, H)
+    inside = None if allowed is None else allowed[y0:y1, x0:x1]
     image = gray[y0:y1, x0:x1]
     if background is not None:
         if polarity == "auto":
             polarity = background.polarity(gray)
-        image, used = background(gray, polarity)[y0:y1, x0:x1], polarity
-        fg, _ = foreground(image, params.threshold, "bright", None, params.noise_sigmas, params.adaptive_block)
-    else:
-        fg, used = foreground(image, params.threshold, polarity, None, params.noise_sigmas, params.adaptive_block)
+        image = background(gray, polarity)[y0:y1, x0:x1]
+    if inside is not None and params.threshold != "adaptive":
+        # the dark outside of a dish must not set the levels a faint body has to pass (an adaptive
+        # threshold's levels are local: the outside reaches only the bodies within a block of it)
+        image = outside_neutral(image, inside)
+    fg, found = foreground(image, params.threshold, "bright" if background is not None else polarity, None,
+                           params.noise_sigmas, params.adaptive_block)
+    used = polarity if background is not None else found
     if allowed is not None:
         fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
     fg = morphology(fg, params.opening, params.closing)

@@ -144,12 +144,13 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
     cell = 3.2 * length
     margin = 0.25 * cell
     W, H = int(cols * cell + 2 * margin), int(rows * cell + 2 * margin)
+    margin_x = margin_y = margin
     if arena == "dish":  # a square frame whose dish holds the whole grid, dark in its corners
         side = int(np.hypot(cols * cell, rows * cell) + 2 * margin)
         margin_x, margin_y = (side - cols * cell) / 2, (side - rows * cell) / 2
         W = H = side
-    else:
-        margin_x = margin_y = margin
+    wall = int(0.1 * W) if arena == "tank" else 0  # the walls stand beside the floor the animals swim on
+    W, margin_x = W + 2 * wall, margin_x + wall
     speed, size = 0.05 * length, dict(length=length, thick=length / 12, thin=length / 40, wave=length / 12)
     animals = [Swimmer((margin_x + cell * (k % cols + 0.5), margin_y + cell * (k // cols + 0.5)), (speed, 0.0),
                        turn=speed / (0.5 * length), phase=k, **size) for k in range(count)]
@@ -164,7 +165,7 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
         floor[:] = 0
         cv2.circle(floor, (W // 2, H // 2), int(0.5 * min(W, H) - 4), 1.0, -1, cv2.LINE_AA)
     elif arena == "tank":
-        floor[:, :int(0.1 * W)] = floor[:, W - int(0.1 * W):] = 0
+        floor[:, :wall] = floor[:, W - wall:] = 0
     elif arena == "wells":
         floor[:] = 0
         for a in animals:
