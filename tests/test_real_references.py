@@ -14,7 +14,6 @@ The GPL trackter/ files (and the others) are read from ../shared/realdata, never
 """
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
@@ -23,6 +22,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from sss.errors import InputError
 from sss.params import SkeletonParams
 from sss.run import skeletonize_video
 
@@ -237,13 +237,11 @@ def test_references_are_self_consistent():
         assert 6 <= len(points) <= 16 and row.uncertainty_px > 0
 
 
-def test_the_chambers_with_no_options_are_six_larvae_counted_on_the_floor_seen_through_them(tmp_path):
+def test_the_chambers_with_no_options_say_the_six_larvae_counted_on_the_floor_seen_through_them(tmp_path, caplog):
     # drosophila_chambers: six larvae, one per chamber drawn on the background (SOURCES.md). The
     # frames' count is not certain (the chambers' outlines, segmented with the larvae, come and go in
-    # pieces); on the floor seen through the larvae the outlines are floor and six remain
-    npz = skeletonize_video(REAL / "drosophila_chambers", tmp_path, SkeletonParams(), progress=False,
-                            preview=False)
-    with np.load(npz) as data:
-        params = json.loads(str(data["params"]))
-        assert data["points"].shape[1] == 6
-    assert params["background"] == "temporal" and params["animals_counted"]["certain"]
+    # pieces); on the floor seen through the larvae the outlines are floor and six remain. The run
+    # itself stays one body (and stops: the outlines fill the frame); the warning names the options
+    with pytest.raises(InputError, match="fills the first frame"):
+        skeletonize_video(REAL / "drosophila_chambers", tmp_path, SkeletonParams(), progress=False, preview=False)
+    assert "give --animals 6 --background temporal for several" in caplog.text

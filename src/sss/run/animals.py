@@ -37,22 +37,24 @@ def animals_counted(sample, params, background=None, arena=None) -> dict:
     return {"count": count, "certain": certain, "per_frame": counts, "frames": frames}
 
 
-def counted_on_floor(source, params, sample) -> tuple | None:
-    """(the count record, the temporal background) of the animals counted on the floor seen through
-    them (:class:`sss.segment.background.TemporalBackground`), for ``params`` (the arena resolved, the
+def counted_on_floor(source, params, sample) -> dict | None:
+    """The count record of :func:`animals_counted` on the floor seen through the animals
+    (:class:`sss.segment.background.TemporalBackground`), for ``params`` (the arena resolved, the
     threshold not) whose frames' own count is not certain; None where no floor can be made (too few
-    frames) or the count on it is no more certain.
+    frames), or the count on it is not certain either or is one.
 
     Static structure of the scene at the animals' contrast (chambers drawn on the background,
     scratches, a wall's shading) is segmented with them on every frame, in pieces that the frame's
-    levels join or part, so their count changes from frame to frame; everything that stays where it
-    is for nine tenths of the recording is floor and is subtracted, the animals that move are not."""
+    levels join or part, so their count changes from frame to frame; whatever stays where it is for
+    nine tenths of the recording is floor there, the animals that move are not. The run does not
+    track on it by itself (on the larvae in chambers the gel's dark edge still joins the larvae that
+    dig into it, and ok curves follow it): the count is the user's hint."""
     if params.background != "none" or len(open_frames(source, params.roi, None, params.channel)) < MIN_FRAMES:
         return None
     floor = temporal_background(params, source)
     chosen, _, floor = resolve(source, replace(params, background="temporal"), floor, sample)
     counted = animals_counted(sample, chosen, floor)
-    return (counted, floor) if counted["certain"] else None
+    return counted if counted["certain"] and counted["count"] > 1 else None
 
 
 def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None) -> Path:

@@ -56,19 +56,20 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     if asked.animals == "auto" and sample:  # several animals when their count is certain, else one body
         from .animals import animals_counted, counted_on_floor, track_animals
         counted = animals_counted(sample, params, background)
-        on_floor = None if counted["certain"] else counted_on_floor(source, in_arena, sample)
-        if on_floor and on_floor[0]["count"] > 1:  # the scene's static structure broke the count
-            (counted, model), asked = on_floor, replace(asked, background="temporal")
         if counted["certain"] and counted["count"] > 1:
-            log.info("animals auto: %d, counted on %d frames spread over the recording%s", counted["count"],
-                     len(sample), " with the floor seen through them subtracted" if on_floor else "")
+            log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
+                     len(sample))
             return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
                                  preview=preview, counted=counted)
         per_frame = counted["per_frame"]
         if max(per_frame, default=0) > 1:
+            on_floor = counted_on_floor(source, in_arena, sample)
+            hint = f"--animals {on_floor['count']} --background temporal" if on_floor else "--animals N"
             log.warning("animals auto: %d-%d bodies on the %d frames spread over the recording, not the same on "
-                        "three quarters of them: tracked as one body (give --animals N for several)",
-                        min(per_frame), max(per_frame), len(sample))
+                        "three quarters of them%s: tracked as one body (give %s for several)", min(per_frame),
+                        max(per_frame), len(sample), f"; {on_floor['count']} on the floor seen through them"
+                        if on_floor else "", hint)
+            counted = {**counted, "on_floor": on_floor}
         arena = {**arena, "animals_requested": "auto", "animals_counted": counted}
     notes = {**channel, **arena, **notes}
     params, notes = resolve_faint_ends(source, params, notes, outdir)
