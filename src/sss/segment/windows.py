@@ -33,10 +33,21 @@ class WindowSegmenter(Segmenter):
         self.allowed = allowed
 
     def _regions(self, shape):
-        if self.allowed is not None and self.allowed.shape == tuple(shape[:2]):
+        if self._restricted(shape):
             return self.allowed
         return super()._regions(shape)
 
+    def _restricted(self, shape) -> bool:
+        return self.allowed is not None and self.allowed.shape == tuple(shape[:2])
+
+    def _outside_neutral(self, image, window):
+        """As the Segmenter's, for the pixels outside ``allowed`` too: where the window reaches past
+        the animal's well or arena (the dark plastic between wells), those pixels must not set the
+        levels a faint animal has to pass."""
+        if not self._restricted(image.shape):
+            return super()._outside_neutral(image, window)
+        x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
+        return outside_neutral(image[y0:y1, x0:x1], self.allowed[y0:y1, x0:x1])
 
 @dataclass
 class Body:
