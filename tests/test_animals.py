@@ -139,10 +139,12 @@ def test_six_well_plate_one_animal_per_well():
 
 
 @pytest.mark.parametrize("arena, count, touching", [("open", 1, False), ("open", 6, False), ("dish", 3, False),
-                                                     ("wells", 6, False), ("tank", 3, False), ("dish", 2, True)])
+                                                     ("wells", 6, False), ("tank", 3, False), ("dish", 2, True),
+                                                     ("dish", 3, True)])
 def test_no_options_count_the_animals_of_a_recording(tmp_path, arena, count, touching):
     # animals: auto (the default), on sss.synth.several.scene's larvae: apart they are tracked; two that
-    # cross are one body of about twice the area on half the frames, and still two animals
+    # cross are one body of about twice the area on half the frames, and still two animals (with a
+    # third apart: the pair is the frames' largest body on most frames, and not the animal's size)
     frames, truth = sv.scene(arena, count, 60.0, 30, touching=touching)
     video = write_video(tmp_path / "clip.mp4", frames)
     npz = skeletonize_video(video, tmp_path / "out", SkeletonParams(), progress=False, preview=False)

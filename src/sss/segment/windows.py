@@ -49,6 +49,7 @@ class WindowSegmenter(Segmenter):
         x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
         return outside_neutral(image[y0:y1, x0:x1], self.allowed[y0:y1, x0:x1])
 
+
 @dataclass
 class Body:
     """One connected component of the foreground: ``mask`` bool in ``box`` (x0, y0, x1, y1, frame px,

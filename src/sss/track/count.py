@@ -38,11 +38,11 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
 
     A body cut by the frame's edge is not a whole animal (a grating's stripes, a wall's shading, an
     animal half out of view), and one most of which lies along the edge of the include regions is
-    their rim (:func:`arena_rim`). Bodies under half the median of the frames' largest are dirt and
-    specks; an animal's area is the median of the others (the body most often seen), and each body
-    holds as many animals as its area holds that area, and at least one (animals that touch or cross
-    are one body of about their summed area; rounded per body, not per frame, so that six animals a
-    little larger than the median are six, not seven)."""
+    their rim (:func:`arena_rim`). An animal's area is the median of the bodies of a quarter of the
+    frames' usual largest or more (the largest may be two animals that touch), bodies under half of it
+    are dirt and specks, and each body holds as many animals as its area holds that area, and at least
+    one (animals that touch or cross are one body of about their summed area; rounded per body, not
+    per frame, so that six animals a little larger than the median are six, not seven)."""
     segmenter = Segmenter(params, background)
     areas, rim = [], None
     for frame in frames:
@@ -53,9 +53,11 @@ def count_animals(frames, params, background=None) -> tuple[int, bool, list[int]
     largest = [max(a) for a in areas if a]
     if not largest:
         return 1, False, [0] * len(areas)
-    big = 0.5 * float(np.median(largest))  # smaller ones are dirt and specks
-    animal = float(np.median([a for frame in areas for a in frame if a >= big]))  # the body most often seen
-    bodies = [[a for a in frame if a >= big] for frame in areas]
+    # the frames' largest body is an animal, or two that touch (on most frames where they cross for
+    # long): the bodies of a quarter of it or more are animals, pairs and large dirt; their median is
+    # the animal most often seen, and bodies under half of it are dirt and specks
+    animal = float(np.median([a for frame in areas for a in frame if a >= 0.25 * np.median(largest)]))
+    bodies = [[a for a in frame if a >= 0.5 * animal] for frame in areas]
     counts = [sum(max(1, int(round(a / animal))) for a in frame) for frame in bodies]
     seen = [c for c in counts if c > 0]
     values, times = np.unique(seen, return_counts=True)
