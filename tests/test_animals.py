@@ -6,7 +6,6 @@ import json
 from dataclasses import replace
 
 import cv2
-
 import numpy as np
 import pandas as pd
 import pytest
