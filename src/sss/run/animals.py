@@ -41,7 +41,7 @@ def counted_on_floor(source, params, sample) -> dict | None:
     """The count record of :func:`animals_counted` on the floor seen through the animals
     (:class:`sss.segment.background.TemporalBackground`), for ``params`` (the arena resolved, the
     threshold not) whose frames' own count is not certain; None where no floor can be made (too few
-    frames), or the count on it is not certain either or is one.
+    frames) or the count on it is not certain either.
 
     Static structure of the scene at the animals' contrast (chambers drawn on the background,
     scratches, a wall's shading) is segmented with them on every frame, in pieces that the frame's
@@ -54,7 +54,7 @@ def counted_on_floor(source, params, sample) -> dict | None:
     floor = temporal_background(params, source)
     chosen, _, floor = resolve(source, replace(params, background="temporal"), floor, sample)
     counted = animals_counted(sample, chosen, floor)
-    return counted if counted["certain"] and counted["count"] > 1 else None
+    return counted if counted["certain"] else None
 
 
 def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None) -> Path:

@@ -64,11 +64,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         per_frame = counted["per_frame"]
         if max(per_frame, default=0) > 1:
             on_floor = counted_on_floor(source, in_arena, sample)
-            hint = f"--animals {on_floor['count']} --background temporal" if on_floor else "--animals N"
-            log.warning("animals auto: %d-%d bodies on the %d frames spread over the recording, not the same on "
-                        "three quarters of them%s: tracked as one body (give %s for several)", min(per_frame),
-                        max(per_frame), len(sample), f"; {on_floor['count']} on the floor seen through them"
-                        if on_floor else "", hint)
+            log.warning(uncertain_count_line(per_frame, on_floor))
             counted = {**counted, "on_floor": on_floor}
         arena = {**arena, "animals_requested": "auto", "animals_counted": counted}
     notes = {**channel, **arena, **notes}
@@ -80,3 +76,15 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         return track_range(source, params, frames.start, frames.stop, outdir, background,
                            progress=progress, preview=preview, final=True, notes=notes)["path"]
     return track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps, notes)
+
+
+def uncertain_count_line(per_frame, on_floor) -> str:
+    """The one line of a run whose animals' count is not certain (``per_frame``: the counts on the
+    sample frames; ``on_floor``: the certain count record on the floor seen through them, or None)."""
+    line = (f"animals auto: {min(per_frame)}-{max(per_frame)} bodies on the {len(per_frame)} frames spread over "
+            f"the recording, not the same on three quarters of them")
+    if on_floor is None:
+        return line + ": tracked as one body (give --animals N for several)"
+    line += f"; {on_floor['count']} on the floor seen through them: tracked as one body"
+    return line + (f" (give --animals {on_floor['count']} --background temporal for several)"
+                   if on_floor["count"] > 1 else "")
