@@ -21,7 +21,7 @@ from ..track.result import flagged_result
 from .arena import arena_summary, find_run_arena, within_arena
 from .choice import recording_sample, resolve
 from .sequential import frame_channel, prefetch
-from .temporal import MIN_FRAMES, resolve_faint_ends, temporal_background
+from .temporal import recording_floor, resolve_faint_ends
 
 
 def animals_counted(sample, params, background=None, arena=None) -> dict:
@@ -49,9 +49,12 @@ def counted_on_floor(source, params, sample) -> dict | None:
     nine tenths of the recording is floor there, the animals that move are not. The run does not
     track on it by itself (on the larvae in chambers the gel's dark edge still joins the larvae that
     dig into it, and ok curves follow it): the count is the user's hint."""
-    if params.background != "none" or len(open_frames(source, params.roi, None, params.channel)) < MIN_FRAMES:
+    if params.background != "none":
         return None
-    floor = temporal_background(params, source)
+    try:
+        floor = recording_floor(source, params).for_presmooth(params.presmooth)
+    except InputError:  # too short a video for a floor
+        return None
     chosen, _, floor = resolve(source, replace(params, background="temporal"), floor, sample)
     counted = animals_counted(sample, chosen, floor)
     return counted if counted["certain"] else None

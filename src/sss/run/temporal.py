@@ -137,7 +137,7 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
         return replace(params, faint_ends="off"), notes
     tick = time.perf_counter()
     try:
-        floor = _floor(str(source), _modified(source), tuple(params.roi or ()) or None, params.channel, params.polarity)
+        floor = np.clip(recording_floor(source, params).raw, 0, 255).astype(np.uint8)
     except InputError as error:  # too short a video
         if wanted == "floor":
             raise InputError(f"faint_ends: floor: {error}; or give an image of the empty floor") from None
@@ -164,12 +164,19 @@ def check_floor_image(path, shape) -> None:
                          f"the ROI) are {shape[1]}x{shape[0]}; crop it the same way")
 
 
+def recording_floor(source, params) -> TemporalBackground:
+    """The unblurred temporal background of the whole recording ``source`` for ``params``' roi, channel
+    and polarity (its :meth:`~TemporalBackground.for_presmooth` blurs it as a run does): made once
+    for the runs of one recording in a process (excerpts, reference frames, the cases of a workflow
+    job) and for the steps of one run (the animals' count, the faint ends). An InputError for a video
+    of fewer than MIN_FRAMES frames that decode."""
+    return _floor(str(source), _modified(source), tuple(params.roi or ()) or None, params.channel, params.polarity)
+
+
 @lru_cache(maxsize=2)
-def _floor(source: str, modified: float, roi, channel: str, polarity: str) -> np.ndarray:
-    """The temporal floor (uint8) of ``source`` as last ``modified``: made once for the runs of one
-    recording in a process (excerpts, reference frames, the cases of a workflow job)."""
-    params = SkeletonParams(roi=roi, channel=channel, polarity=polarity)
-    return np.clip(temporal_background(params, source).raw, 0, 255).astype(np.uint8)
+def _floor(source: str, modified: float, roi, channel: str, polarity: str) -> TemporalBackground:
+    """:func:`recording_floor` of ``source`` as last ``modified`` (never changed by its users)."""
+    return temporal_background(SkeletonParams(roi=roi, channel=channel, polarity=polarity), source)
 
 
 def _modified(source) -> float:

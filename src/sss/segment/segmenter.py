@@ -159,7 +159,14 @@ class Segmenter:
         dish's dark rim and the dark outside would be the largest dark region)."""
         x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
         cut = image[y0:y1, x0:x1]
-        return outside_neutral(cut, self._regions(image.shape)[y0:y1, x0:x1] > 0) if self.p.include else cut
+        if not self._inside_sets_levels(image.shape):
+            return cut
+        return outside_neutral(cut, self._regions(image.shape)[y0:y1, x0:x1])
+
+    def _inside_sets_levels(self, shape) -> bool:
+        """Only the pixels of the regions set the levels: include regions (exclude regions alone leave
+        the levels to the whole frame)."""
+        return bool(self.p.include)
 
     def _allowed_box(self, shape):
         """(x0, y0, x1, y1): the bounding box of the include regions, else the whole frame."""

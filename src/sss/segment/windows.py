@@ -40,14 +40,10 @@ class WindowSegmenter(Segmenter):
     def _restricted(self, shape) -> bool:
         return self.allowed is not None and self.allowed.shape == tuple(shape[:2])
 
-    def _outside_neutral(self, image, window):
-        """As the Segmenter's, for the pixels outside ``allowed`` too: where the window reaches past
-        the animal's well or arena (the dark plastic between wells), those pixels must not set the
-        levels a faint animal has to pass."""
-        if not self._restricted(image.shape):
-            return super()._outside_neutral(image, window)
-        x0, y0, x1, y1 = window or (0, 0, image.shape[1], image.shape[0])
-        return outside_neutral(image[y0:y1, x0:x1], self.allowed[y0:y1, x0:x1])
+    def _inside_sets_levels(self, shape) -> bool:
+        """``allowed`` too: where the window reaches past the animal's well or arena (the dark plastic
+        between wells), those pixels must not set the levels a faint animal has to pass."""
+        return self._restricted(shape) or super()._inside_sets_levels(shape)
 
 
 @dataclass
@@ -88,8 +84,8 @@ def find_bodies(gray: np.ndarray, params, allowed: np.ndarray | None, box=None, 
     fg, found = foreground(image, params.threshold, "bright" if background is not None else polarity, None,
                            params.noise_sigmas, params.adaptive_block)
     used = polarity if background is not None else found
-    if allowed is not None:
-        fg = np.where(allowed[y0:y1, x0:x1], fg, 0).astype(np.uint8)
+    if inside is not None:
+        fg = np.where(inside, fg, 0).astype(np.uint8)
     fg = morphology(fg, params.opening, params.closing)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
     bodies = []
