@@ -126,6 +126,9 @@ CELLS = {
     # the sensitive mask and the faint-end trace: no trace within the blurred edge of the tip's own contrast
     "thin larva (0.6 of the width)": replace(LARVA, width=0.6),
     "larva under a 60 % gradient of light": replace(LARVA, gradient=0.6),
+    # a frame whose strict mask loses the faint tail is looked at again with the sensitive one
+    "larva on a grainy floor": replace(LARVA, background="grainy"),
+    "larva in a JPEG of quality 30": replace(LARVA, container="jpg", quality=30),
     "orange arm on a grey-green plate of its grey level": replace(v.default_recording("arm", FRAMES), colour=True,
                                                                   background="clutter"),
 }

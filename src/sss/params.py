@@ -114,6 +114,9 @@ class SkeletonParams:
         (always: the video's temporal floor), "off", or the path of an image of the empty floor.
     faint_check : not a setting: the floor image a hysteresis mask's tip end is checked against
         (``faint_extension``), set by the run when ``faint_ends`` is "auto" and nothing is traced.
+    second_look : not a setting: set by ``threshold: auto`` where it chose the strict mask; a frame
+        whose mask misses a faint part of the body is tracked again on the sensitive candidate's mask
+        (:mod:`sss.track.second_look`).
     body_area : not a setting: the area, px, of a body of this recording, surveyed by the run over
         the whole recording (:mod:`sss.run.survey`); the automatic start waits for a body between half
         and twice as large (``not_the_body``). None: the start takes the first body.
@@ -161,6 +164,7 @@ class SkeletonParams:
     arena: str = "auto"
     faint_ends: str = "auto"
     faint_check: str | None = None
+    second_look: bool = False
     body_area: float | None = None
 
     def __post_init__(self):
@@ -181,6 +185,8 @@ class SkeletonParams:
         need(self.faint_ends in FAINT_ENDS or (isinstance(self.faint_ends, str) and
              Path(self.faint_ends).suffix.lower() in IMAGE_SUFFIXES), "faint_ends",
              f"must be {', '.join(FAINT_ENDS)} or the path of an image of the empty floor (png, tif, jpg, bmp)")
+        for name in ("refine_ends", "second_look"):
+            need(isinstance(getattr(self, name), (bool, np.bool_)), name, "must be true or false")
         need(self.faint_check is None or (isinstance(self.faint_check, str) and
              Path(self.faint_check).suffix.lower() in IMAGE_SUFFIXES), "faint_check", "must be the path of an image")
         need(self.body_area is None or (_is_number(self.body_area) and self.body_area > 0), "body_area",

@@ -157,7 +157,7 @@ def choose(params, evidence: list[Evidence]) -> tuple:
               "rule": "sensitive mask contains the strict one and continues the body beyond an end by more than "
                       f"max_extension, at >= {EXTENSION_SIGMAS:g} noise sigmas, on >= {MIN_MISSING:.0%} of the "
                       "decision frames (and two)"}
-    return candidates(params)[name], record
+    return replace(candidates(params)[name], second_look=name == "hysteresis"), record
 
 
 def in_frame(seg, shape) -> np.ndarray:
@@ -241,6 +241,15 @@ class AutoSegmenter:
                 self.inner = Segmenter(chosen, self.background)
         self.seen += 1
         return self.inner.grey(frame)
+
+
+def sensitive_segmenter(params, background=None) -> Segmenter | None:
+    """The sensitive candidate's segmenter for resolved ``params`` whose ``second_look`` is set
+    (``threshold: auto`` chose the strict mask), else None."""
+    if not params.second_look:
+        return None
+    sensitive = candidates(replace(params, second_look=False))["adaptive"]
+    return Segmenter(sensitive, matched(background, sensitive))
 
 
 def chooses(params) -> bool:

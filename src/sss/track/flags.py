@@ -209,7 +209,7 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
     it), else from the mask's end, the tip the tracker follows: a tip completed from the frame
     (:func:`sss.track.faint_end.complete_tip`) must not hide a longer miss beyond it."""
     for arm, why in enumerate(result.reasons):
-        if why or result.lengths[arm] <= 0:
+        if set(why) - {"length_change"} or result.lengths[arm] <= 0:
             continue
         curve = result.points[arm]
         k = max(1, len(curve) // 20)

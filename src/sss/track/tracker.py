@@ -19,6 +19,7 @@ from .motion import EndMotion
 from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
+from .second_look import SecondLook
 from .start import StartGate, first_points, restart_ends
 
 #: good frames whose lengths and areas are kept as the reference of length_change / area_change
@@ -39,6 +40,7 @@ class Tracker:
         self.mode = params.resolved_mode()
         self.track = track
         self.segmenter = make_segmenter(params, background)
+        self.second_look = SecondLook.of(params, background, GOOD_MEMORY)  # where the strict mask misses a faint part
         self.floor = FaintFloor.of(params, params.presmooth)
         self.basal = None if params.basal is None else np.asarray(params.basal, float)
         self.tips = None if params.tips is None else np.asarray(params.tips, float)
@@ -63,17 +65,20 @@ class Tracker:
     def __call__(self, frame: np.ndarray, index: int, given: np.ndarray | None = None) -> FrameResult:
         """Skeletonize one frame (grey uint8 [H, W], or BGR [H, W, 3] for the colour options);
         ``given``: an external mask of the frame that replaces the segmentation."""
-        result = self._frame(frame, index, given)
+        result = self.second_look(self, frame, index) if self.second_look and given is None else \
+            self.frame(frame, index, given)
         if self.start_points is None:  # a frame the start refused leaves nothing behind (an empty opening)
             self.segmenter.forget()
         return result
 
-    def _frame(self, frame, index, given) -> FrameResult:
+    def frame(self, frame, index, given=None, segmenter=None) -> FrameResult:
+        """One frame, segmented by ``segmenter`` (default: the run's)."""
         p = self.p
-        gray, bgr = self.segmenter.grey(frame)
+        segmenter = segmenter or self.segmenter
+        gray, bgr = segmenter.grey(frame)
         min_area = max(p.min_area, int(0.25 * statistics.median(self.recent_areas))) if self.recent_areas else None
         seed = self.anchor if self.anchor is not None else self.basal
-        seg = self.segmenter.segment(gray, bgr, given, seed, min_area)
+        seg = segmenter.segment(gray, bgr, given, seed, min_area)
         if seg is None:
             return self.flagged(["empty_mask"])
         if seg.low_contrast and self.start_points is None:
@@ -148,9 +153,7 @@ class Tracker:
         """s(t) in box coordinates, from the mode's rule (mode "end": the body's middle); None when lost."""
         p, mode = self.p, self.mode
         if mode == "track":
-            if index not in self.track:
-                return None
-            return snap_inside(D, np.asarray(self.track[index]) - offset, radius=3.0)
+            return snap_inside(D, np.asarray(self.track[index]) - offset, radius=3.0) if index in self.track else None
         if mode == "end":
             return snap_inside(D, self.anchor - offset, radius=max(3.0, p.epsilon / 4))
         if mode == "max-distance":
@@ -166,10 +169,8 @@ class Tracker:
     def _arm_curves(self, D, T, source, tips, seg, offset, frame_shape):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
         p = self.p
-        points = np.full((p.arms, p.n_points, 2), np.nan)
-        out_tips = np.full((p.arms, 2), np.nan)
-        lengths = np.zeros(p.arms)
-        reasons = []
+        points, out_tips = np.full((p.arms, p.n_points, 2), np.nan), np.full((p.arms, 2), np.nan)
+        lengths, reasons = np.zeros(p.arms), []
         for arm in range(p.arms):
             why = flags.mask_flags(seg, self.recent_areas, p.max_area_change)
             if np.isnan(tips[arm, 0]):
