@@ -34,4 +34,5 @@ include: "workflow/rules/placement.smk"
 rule all:
     input:
         all_outputs(),
+        counted_outputs,  # an animals: auto case's, after its count (a checkpoint)
     default_target: True

@@ -70,6 +70,7 @@ cases:
     skeletonize:
       animals: 3              # skeletonized together (identities over time, animals_touch where they
                               # touch); each animal is then a case of its own: results/swimmers/animal1/ ..
+                              # (auto: counted when it runs, each animal's jobs planned after the count)
     figures: [generic]        # per animal: results/figures/generic_swimmers/animal1.png ..
     export: [dlc]             # one file, the animals as individuals
 

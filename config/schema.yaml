@@ -132,7 +132,7 @@ $defs:
       fmm_order: {type: integer, enum: [1, 2]}
       refine_ends: {type: boolean}
       animals: {anyOf: [{type: integer, minimum: 1, maximum: 1000}, {type: string, enum: [auto]}],
-                description: "animals in the frame (each with `arms` curves); a workflow case takes a number, 1 when left out (auto, which counts them, is sss skeletonize's default)"}
+                description: "animals in the frame (each with `arms` curves); 1 when left out in a workflow case; auto counts them when the case runs (sss skeletonize's default; the workflow plans each animal's jobs after the count)"}
       arena: {type: string, enum: [auto, find, none],
               description: "the dish, wells or tank: auto (found for several animals), find (always), none"}
       faint_ends: {type: string,

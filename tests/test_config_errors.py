@@ -37,9 +37,9 @@ CASES = {
     "start point outside the frame": (("cases", "tierpsy_worm", "skeletonize", "basal"), [500, 20],
                                       ["cases.tierpsy_worm.skeletonize.basal", "[500, 20]", "outside the frame",
                                        "128 x 96"]),
-    "animals counted when it runs": (("cases", "tierpsy_worm", "skeletonize", "animals"), "auto",
-                                     ["cases.tierpsy_worm.skeletonize.animals = 'auto'", "needs their number",
-                                      "prints the count it finds"]),
+    "animals counted with two cameras": (("cases", "stereo_arm", "skeletonize", "animals"), "auto",
+                                         ["cases.stereo_arm: source.synth: stereo_arm takes one body",
+                                          "animals = auto", "counted when it runs"]),
     "several animals with two cameras": (("cases", "stereo_arm", "skeletonize", "animals"), 2,
                                          ["cases.stereo_arm: source.synth: stereo_arm takes one body",
                                           "animals = 2"]),
@@ -61,6 +61,16 @@ def test_library_checks_name_key_and_value(name):
 def test_valid_tiny_config_has_no_problem():
     assert schema_errors(tiny(), SCHEMA) == []
     assert check_config(tiny(), [ROOT]) == []
+
+
+def test_animals_auto_is_a_valid_case():
+    """A case counts its animals when it runs (the workflow plans them after a checkpoint); what takes
+    one body is refused for it as for a fixed number (above, two cameras)."""
+    assert check_config(with_change(("cases", "tierpsy_worm", "skeletonize", "animals"), "auto"), [ROOT]) == []
+    config = with_change(("cases", "soft_arm", "skeletonize", "animals"), "auto")
+    assert check_config(config, [ROOT]) == [
+        f"cases.soft_arm: {what} takes one body; this case has animals = auto (counted when it runs: give 1 for "
+        "one body)" for what in ("temp_skeleton", "memory")]
 
 
 def test_tips_count_and_track_mapping(tmp_path):

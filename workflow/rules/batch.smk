@@ -4,12 +4,12 @@
 
 rule summary:
     input:
-        unpack(lambda w: {f"{c}{v}": f"{R}/{c}/skeleton{v}/frames.csv" for c in CASES for v in views(c)}),
+        unpack(summary_rows),
     output:
         csv=f"{R}/summary.csv",
         figures=multiext(f"{R}/figures/summary", *[f".{f}" for f in FORMATS]),
     params:
-        videos=summary_videos(),
+        videos=summary_videos,
     log:
         f"{R}/logs/summary.log",
     benchmark:

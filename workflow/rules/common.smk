@@ -5,6 +5,7 @@ from pathlib import Path
 from snakemake.utils import validate
 
 from sss.io.export import SUFFIXES
+from sss.io.skeleton_file import counted_animals
 from sss.workflow.config import case_animals, check_config, schema_errors, yaml_duplicate_keys
 from sss.workflow.samples import merge_sheet_cases
 
@@ -42,12 +43,17 @@ MEMORY = [c for c, e in CASES.items() if "memory" in e]
 # animal is then a case of its own, "<case>/animal<k>" (results/<case>/animal<k>/), whose skeleton is cut
 # from the whole (rule animal_skeleton) and which gets the case's figures and review sheets.
 PARENT = {}  # "<case>/animal<k>" -> (case, k)
+# A case with animals: auto is skeletonized as a checkpoint (skeletonize_animals, skeleton.smk): its
+# animals, "<case>/animal<k>" as above, are planned once the count its skeleton records is known
+# (counted_outputs); a count of one (the run fell back to one body) makes it a one-body case.
+AUTO = [c for c, e in CASES.items() if case_animals(e) == "auto"]
 for _c, _e in list(CASES.items()):
-    _n = case_animals(_e)  # an int: check_config refused "auto"
-    for _k in range(1, _n + 1) if _n > 1 else ():
+    _n = case_animals(_e)
+    for _k in range(1, _n + 1) if _c not in AUTO and _n > 1 else ():
         CASES[f"{_c}/animal{_k}"] = {**_e, "export": []}
         PARENT[f"{_c}/animal{_k}"] = (_c, _k)
 SEVERAL = sorted({c for c, _ in PARENT.values()})
+AUTO_ANIMALS = [f"{c}/animal[1-9][0-9]*" for c in AUTO]  # the wildcard patterns of their animals' cases
 for _c in config["table1_cases"]:
     if _c not in CASES or _c not in SYNTH or _c in STEREO:
         raise WorkflowError(f"table1_cases: {_c!r} is not a single-view synthetic case of cases:")
@@ -59,8 +65,38 @@ def _alt(names):
 
 
 wildcard_constraints:
-    case=_alt(CASES),
+    case=_alt(list(CASES) + AUTO_ANIMALS),
     view="(|_front|_side)",
+
+
+def parent_of(case):
+    """(case, k) of the animal case "<case>/animal<k>" (of a fixed number or of a counted case), else None."""
+    if case in PARENT:
+        return PARENT[case]
+    head, sep, k = case.rpartition("/animal")
+    return (head, int(k)) if sep and head in AUTO and k.isdigit() else None
+
+
+def case_entry(case):
+    """The config entry of a case; an animal's is its case's, without the exports (the case has them)."""
+    return CASES[case] if case in CASES else {**CASES[parent_of(case)[0]], "export": []}
+
+
+def counted_animals_of(case):
+    """Animals of an animals: auto case, as its skeleton's params record them (in an input function:
+    Snakemake runs the checkpoint first, then asks again)."""
+    return counted_animals(checkpoints.skeletonize_animals.get(case=case, view="").output.npz)
+
+
+def counted_cases(case):
+    """The animals' cases "<case>/animal<k>" of an animals: auto case once counted; none for one body."""
+    n = counted_animals_of(case)
+    return [f"{case}/animal{k}" for k in range(1, n + 1)] if n > 1 else []
+
+
+def every_case():
+    """CASES and the counted animals of each animals: auto case (after the counts: input functions only)."""
+    return list(CASES) + [a for c in AUTO for a in counted_cases(c)]
 
 
 def views(case):
@@ -71,12 +107,12 @@ def views(case):
 def data_dir(case, view=""):
     """Directory a synthetic case is generated into (a view's subfolder for the two-camera arm; an
     animal's case reads its video's)."""
-    return str(Path(R, PARENT.get(case, (case,))[0], "data", view[1:]))
+    return str(Path(R, (parent_of(case) or (case,))[0], "data", view[1:]))
 
 
 def source_input(case, view=""):
     """Input files that give a case's frames: the video itself, or the generator's meta.json."""
-    src = CASES[case]["source"]
+    src = case_entry(case)["source"]
     if "video" in src:
         return {"video": str(next(p / src["video"] for p in SEARCH if (p / src["video"]).exists()))}
     return {"meta": f"{data_dir(case, view)}/meta.json"}
@@ -89,6 +125,17 @@ def corrections_input(case, view=""):
     if not isinstance(given, str) or view:
         return {}
     return {"corrections": str(next((p / given for p in SEARCH if (p / given).exists()), given))}
+
+
+def skeleton_input(w):
+    """Inputs of a skeletonize job: the case's frames and its corrections file, if any."""
+    return {**source_input(w.case, w.view), **corrections_input(w.case, w.view)}
+
+
+def inline_corrections(w):
+    """A case's inline corrections entries (a param); None for a file (an input) or a camera view."""
+    given = CASES[w.case].get("corrections")
+    return None if isinstance(given, str) or getattr(w, "view", "") else _sorted(given)
 
 
 def review_of(case, view=""):
@@ -111,29 +158,48 @@ def figure(name, case):
 
 def case_figures(case):
     out = []
-    for name in CASES[case]["figures"]:
+    for name in case_entry(case)["figures"]:
         out += list(figure("fig4a", case)) + list(figure("fig4b", case)) if name == "fig4" else \
             list(figure(name, case))
     return out
 
 
+def case_outputs(case, one_body=True):
+    """Targets of a case; ``one_body``: its figures and review sheets too (a case of several animals
+    has them per animal)."""
+    out = [f"{R}/{case}/skeleton{v}/frames.csv" for v in views(case)]
+    if parent_of(case) is None:  # one overlay of all animals
+        out.append(f"{R}/{case}/overlay.mp4")
+    if one_body:
+        out += case_figures(case) + [review_of(case, v) for v in views(case)]  # (skeleton.smk)
+    if case in STEREO:
+        out.append(f"{R}/{case}/stereo/error.csv")
+    if case_entry(case).get("agreement"):  # workflow/rules/paper.smk
+        out.append(f"{R}/{case}/agreement.csv")
+    out += case_exports(case)  # workflow/rules/batch.smk
+    if case in MEMORY:  # sensor placement (workflow/rules/placement.smk)
+        out += [f"{R}/{case}/analysis/placement.csv"] + list(figure("placement", case))
+    return out
+
+
 def all_outputs():
+    """Every target known before anything runs (an animals: auto case's per-animal ones: counted_outputs)."""
     out = [f"{R}/claims.md"] + summary_outputs()  # workflow/rules/batch.smk
     if config["table1_cases"]:
         out += list(multiext(f"{R}/figures/table1", ".csv", ".md"))
     for case in CASES:
-        out += [f"{R}/{case}/skeleton{v}/frames.csv" for v in views(case)]
-        if case not in PARENT:  # one overlay of all animals
-            out.append(f"{R}/{case}/overlay.mp4")
-        if case not in SEVERAL:  # figures and review sheets per animal
-            out += case_figures(case) + [review_of(case, v) for v in views(case)]  # (skeleton.smk)
-        if case in STEREO:
-            out.append(f"{R}/{case}/stereo/error.csv")
-        if CASES[case].get("agreement"):  # workflow/rules/paper.smk
-            out.append(f"{R}/{case}/agreement.csv")
-        out += case_exports(case)  # workflow/rules/batch.smk
-        if case in MEMORY:  # sensor placement (workflow/rules/placement.smk)
-            out += [f"{R}/{case}/analysis/placement.csv"] + list(figure("placement", case))
+        out += case_outputs(case, one_body=case not in SEVERAL and case not in AUTO)
+    return out
+
+
+def counted_outputs(wildcards):
+    """Targets of each animals: auto case that its count decides: its animals' (as a fixed number's), or
+    its own figures and review sheets when it is one body."""
+    out = []
+    for case in AUTO:
+        animals = counted_cases(case)
+        out += [f for a in animals for f in case_outputs(a)] if animals else \
+            case_figures(case) + [review_of(case, v) for v in views(case)]
     return out
 
 
@@ -147,7 +213,7 @@ def _sorted(value):
 
 def case_param(key):
     """A params: function returning one key of the case's config entry (params-change reruns the case)."""
-    return lambda w: _sorted(CASES[w.case].get(key))
+    return lambda w: _sorted(case_entry(w.case).get(key))
 
 
 def baseline_version():
@@ -169,8 +235,8 @@ def claims_inputs(wildcards):
         out[f"capacity_{case}"] = f"{R}/{case}/analysis/capacity.csv"
         out[f"nmse_{case}"] = f"{R}/{case}/analysis/nmse.csv"
         out[f"placement_{case}"] = f"{R}/{case}/analysis/placement.csv"
-    for case, entry in CASES.items():
-        if "fig2b" in entry["figures"]:
+    for case in list(CASES) + [a for c in AUTO if "fig2b" in CASES[c]["figures"] for a in counted_cases(c)]:
+        if "fig2b" in case_entry(case)["figures"]:
             out[f"arms_{case}"] = f"{R}/{case}/movement/arm_speed_correlation.csv"
             out[f"leading_{case}"] = f"{R}/{case}/movement/leading_arm.csv"
     if config["table1_cases"]:
@@ -228,13 +294,18 @@ def summary_outputs():
 
 def case_exports(case):
     """Files of the exports a case asks for (config `export:`, e.g. [dlc, nwb])."""
-    return [f"{R}/{case}/export/{case}{s}" for fmt in CASES[case]["export"] for s in SUFFIXES[fmt]]
+    return [f"{R}/{case}/export/{case}{s}" for fmt in case_entry(case)["export"] for s in SUFFIXES[fmt]]
 
 
-def summary_videos():
-    """{row name: the video it was read from} for every case and view (a generator's name for synth)."""
-    return {f"{c}{v}": CASES[c]["source"].get("video") or f"synth:{CASES[c]['source']['synth']}"
-            for c in CASES for v in views(c)}
+def summary_rows(wildcards):
+    """{row name: frames.csv} of the summary: every case and view, each counted animal (input function)."""
+    return {f"{c}{v}": f"{R}/{c}/skeleton{v}/frames.csv" for c in every_case() for v in views(c)}
+
+
+def summary_videos(wildcards):
+    """{row name: the video it was read from} for every row (a generator's name for synth)."""
+    source = lambda c: case_entry(c)["source"]
+    return {f"{c}{v}": source(c).get("video") or f"synth:{source(c)['synth']}" for c in every_case() for v in views(c)}
 
 
 # -- sensor placement (placement.smk) ------------------------------------------------------------

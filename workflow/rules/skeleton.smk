@@ -5,7 +5,7 @@
 
 rule skeletonize:
     input:
-        unpack(lambda w: {**source_input(w.case, w.view), **corrections_input(w.case, w.view)}),
+        unpack(skeleton_input),
     output:
         npz=f"{R}/{{case}}/skeleton{{view}}/skeleton.npz",
         csv=f"{R}/{{case}}/skeleton{{view}}/frames.csv",
@@ -13,10 +13,9 @@ rule skeletonize:
     params:
         overrides=case_param("skeletonize"),
         search=[str(p) for p in SEARCH],
-        corrections=lambda w: None if isinstance(CASES[w.case].get("corrections"), str) or getattr(w, "view", "")
-        else _sorted(CASES[w.case].get("corrections")),
+        corrections=inline_corrections,
     wildcard_constraints:
-        case=_alt([c for c in CASES if c not in TEMP and c not in PARENT]),
+        case=_alt([c for c in CASES if c not in TEMP and c not in PARENT and c not in AUTO]),
     threads: lambda w: CASES[w.case]["threads"]
     log:
         f"{R}/logs/skeletonize/{{case}}{{view}}.log",
@@ -27,6 +26,36 @@ rule skeletonize:
         runtime=30,
     script:
         "../scripts/skeletonize.py"
+
+
+# A case with animals: auto, as rule skeletonize but a checkpoint: the jobs of its animals are planned
+# from the count its skeleton.npz records, once it has run (counted_outputs, common.smk). (`use rule`
+# makes a rule, never a checkpoint, so the directives are repeated.)
+if AUTO:
+
+    checkpoint skeletonize_animals:
+        input:
+            unpack(skeleton_input),
+        output:
+            npz=f"{R}/{{case}}/skeleton{{view}}/skeleton.npz",
+            csv=f"{R}/{{case}}/skeleton{{view}}/frames.csv",
+            preview=f"{R}/{{case}}/skeleton{{view}}/preview.png",
+        params:
+            overrides=case_param("skeletonize"),
+            search=[str(p) for p in SEARCH],
+            corrections=inline_corrections,
+        wildcard_constraints:
+            case=_alt(AUTO),
+        threads: lambda w: CASES[w.case]["threads"]
+        log:
+            f"{R}/logs/skeletonize/{{case}}{{view}}.log",
+        benchmark:
+            f"{R}/benchmarks/skeletonize/{{case}}{{view}}.tsv"
+        resources:
+            mem_mb=1000,
+            runtime=30,
+        script:
+            "../scripts/skeletonize.py"
 
 
 use rule skeletonize as skeletonize_full with:
@@ -48,15 +77,15 @@ use rule skeletonize as skeletonize_full with:
 # One animal of a several-animal case as a single body's skeleton.npz and frames.csv (docs/formats.md).
 rule animal_skeleton:
     input:
-        npz=lambda w: skeleton_of(PARENT[w.case][0]),
-        csv=lambda w: f"{R}/{PARENT[w.case][0]}/skeleton/frames.csv",
+        npz=lambda w: skeleton_of(parent_of(w.case)[0]),
+        csv=lambda w: f"{R}/{parent_of(w.case)[0]}/skeleton/frames.csv",
     output:
         npz=f"{R}/{{case}}/skeleton/skeleton.npz",
         csv=f"{R}/{{case}}/skeleton/frames.csv",
     params:
-        animal=lambda w: PARENT[w.case][1],
+        animal=lambda w: parent_of(w.case)[1],
     wildcard_constraints:
-        case=_alt(PARENT),
+        case=_alt(list(PARENT) + AUTO_ANIMALS),
     log:
         f"{R}/logs/animal_skeleton/{{case}}.log",
     benchmark:

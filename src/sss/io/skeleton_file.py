@@ -108,6 +108,13 @@ def animal_count(npz) -> int:
     return int(points.shape[1]) if len(points.shape) == 5 else 1
 
 
+def counted_animals(npz) -> int:
+    """Animals of a skeleton.npz as its params record them: ``animals``, the number tracked (also when
+    ``animals: auto`` counted them; 1 for a run that fell back to one body). Reads the params only."""
+    with np.load(npz) as d:
+        return int(json.loads(str(d["params"])).get("animals", 1))
+
+
 def save_skeleton(path, points, basal, tips, ok, frame, fps, params: dict) -> None:
     """Write a skeleton.npz in the format of docs/formats.md (compressed)."""
     np.savez_compressed(path, points=np.asarray(points, np.float32), basal=np.asarray(basal, np.float32),

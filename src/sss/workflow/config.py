@@ -222,15 +222,12 @@ def _case_rule_errors(key: str, case: dict, params: SkeletonParams | None, n_fra
     if "fig2b" in figures and used is not None and used < MIN_FIG2B_FRAMES:
         out.append(f"{key}.figures: fig2b correlates speeds over frames and needs at least {MIN_FIG2B_FRAMES}; "
                    f"this case has {used}")
-    if params is not None and params.animals == "auto":
-        out.append(f"{key}.skeletonize.animals = 'auto': the workflow makes each animal's figures and needs their "
-                   "number before it runs; count them once (`sss skeletonize VIDEO -o OUT` prints the count it finds) "
-                   "and give it here")
-    elif params is not None and params.several_animals():
+    if params is not None and (params.several_animals() or params.animals == "auto"):  # auto: maybe several
         for what, problem in (("agreement", case.get("agreement")), ("temp_skeleton", case.get("temp_skeleton")),
                               ("memory", "memory" in case), ("source.synth: stereo_arm", source.get("synth") == "stereo_arm")):
             if problem:
-                out.append(f"{key}: {what} takes one body; this case has animals = {params.animals}")
+                out.append(f"{key}: {what} takes one body; this case has animals = {params.animals}"
+                           + (" (counted when it runs: give 1 for one body)" if params.animals == "auto" else ""))
     if case.get("export") and source.get("synth") == "stereo_arm":
         out.append(f"{key}.export: a two-camera case has two skeletons; export each view with sss export")
     return out
@@ -255,7 +252,7 @@ def corrections_errors(key: str, case: dict, params: SkeletonParams, n_frames: i
         corrections = load_corrections(given, origin=f"{key}.corrections")
         start, stop = params.frames or (None, None)
         stop = n_frames if stop is None else (stop if n_frames is None else min(stop, n_frames))
-        if params.animals != "auto":  # "auto" is refused on its own (_case_rule_errors)
+        if params.animals != "auto":  # "auto": checked against the count when it runs (sss.run.corrected)
             corrections.check_animals(params.animals)
         for body in [corrections] + [c for _, c in corrections.animals]:
             body.check_run(params.arms, start or 0, stop)
