@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from sss.io.skeleton_file import counted_animals
+from sss.io.skeleton_file import counted_animals, has_animal_axis
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "config_tiny.yaml"
@@ -28,8 +28,8 @@ def snakemake(workdir, config, *args):
 
 
 def auto_config(path) -> dict:
-    """The tiny config's swimmers (three animals, the generator's truth) and real worm video (one), both
-    with animals: auto; few frames, small curves, PNG figures only."""
+    """The tiny config's swimmers (three animals, the generator's truth) and real worm video (one; also
+    with arena: find), all with animals: auto; few frames, small curves, PNG figures only."""
     tiny = yaml.safe_load(TINY.read_text())
     swimmers, worm = tiny["cases"]["swimmers"], tiny["cases"]["tierpsy_worm"]
     config = {"results": "results_auto", "figure_formats": ["png"], "table1_cases": [], "cases": {
@@ -37,7 +37,9 @@ def auto_config(path) -> dict:
                      "skeletonize": {"animals": "auto", "n_points": 200}, "snapshots": 2,
                      "overlay": {"max_frames": 6}},
         "tierpsy_worm": {**worm, "skeletonize": {**worm["skeletonize"], "animals": "auto", "frames": [0, 20]},
-                         "snapshots": 2, "overlay": {"max_frames": 6}}}}
+                         "snapshots": 2, "overlay": {"max_frames": 6}},
+        "worm_in_arena": {**worm, "skeletonize": {**worm["skeletonize"], "animals": "auto", "arena": "find",
+                                                  "frames": [0, 10]}, "snapshots": 2, "overlay": {"max_frames": 6}}}}
     path.write_text(yaml.safe_dump(config))
     return config
 
@@ -89,7 +91,8 @@ def test_each_counted_animal_gets_its_jobs(run):
     header = pd.read_csv(res / "swimmers" / "export" / "swimmers.csv", header=[0, 1, 2, 3], nrows=1).columns
     assert {c[1] for c in header[1:]} == {f"animal{k}" for k in range(1, truth + 1)}
     summary = pd.read_csv(res / "summary.csv").set_index("case")
-    assert set(summary.index) == {"swimmers", "tierpsy_worm"} | {f"swimmers/animal{k}" for k in range(1, truth + 1)}
+    assert set(summary.index) == {"swimmers", "tierpsy_worm", "worm_in_arena", "worm_in_arena/animal1"} | \
+        {f"swimmers/animal{k}" for k in range(1, truth + 1)}
     assert summary.loc["swimmers/animal2", "video"] == "synth:swimmers"
 
 
@@ -98,8 +101,7 @@ def test_a_count_of_one_is_a_one_body_case(run):
     _, _, res, _ = run
     npz = res / "tierpsy_worm" / "skeleton" / "skeleton.npz"
     assert counted_animals(npz) == 1
-    with np.load(npz) as d:
-        assert d["points"].ndim == 4                                  # the single body's format
+    assert not has_animal_axis(npz)                                   # the single body's format
     assert (res / "figures" / "generic_tierpsy_worm.png").stat().st_size > 5000
     assert (res / "tierpsy_worm" / "review" / "index.md").exists()
     assert not list((res / "tierpsy_worm").glob("animal*"))
@@ -109,3 +111,14 @@ def test_second_run_does_nothing(run):
     work, config, _, _ = run
     again = snakemake(work, config, "-n")
     assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr
+
+
+def test_one_animal_with_an_animal_axis_is_an_animal_case(run):
+    """arena: find writes an animal axis also for one animal counted: that animal is then a case of its
+    own (the one-body rules read the single body's format only)."""
+    _, _, res, _ = run
+    npz = res / "worm_in_arena" / "skeleton" / "skeleton.npz"
+    assert counted_animals(npz) == 1 and has_animal_axis(npz)
+    assert (res / "figures" / "generic_worm_in_arena" / "animal1.png").stat().st_size > 5000
+    assert (res / "worm_in_arena" / "animal1" / "review" / "index.md").exists()
+    assert not (res / "figures" / "generic_worm_in_arena.png").exists()

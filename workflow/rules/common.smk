@@ -5,7 +5,7 @@ from pathlib import Path
 from snakemake.utils import validate
 
 from sss.io.export import SUFFIXES
-from sss.io.skeleton_file import counted_animals
+from sss.io.skeleton_file import counted_animals, has_animal_axis
 from sss.workflow.config import case_animals, check_config, schema_errors, yaml_duplicate_keys
 from sss.workflow.samples import merge_sheet_cases
 
@@ -82,16 +82,13 @@ def case_entry(case):
     return CASES[case] if case in CASES else {**CASES[parent_of(case)[0]], "export": []}
 
 
-def counted_animals_of(case):
-    """Animals of an animals: auto case, as its skeleton's params record them (in an input function:
-    Snakemake runs the checkpoint first, then asks again)."""
-    return counted_animals(checkpoints.skeletonize_animals.get(case=case, view="").output.npz)
-
-
 def counted_cases(case):
-    """The animals' cases "<case>/animal<k>" of an animals: auto case once counted; none for one body."""
-    n = counted_animals_of(case)
-    return [f"{case}/animal{k}" for k in range(1, n + 1)] if n > 1 else []
+    """The animals' cases "<case>/animal<k>" of an animals: auto case, from the count its skeleton's
+    params record; none for one body (the single body's format). In an input function: Snakemake runs
+    the checkpoint first, then asks again."""
+    npz = checkpoints.skeletonize_animals.get(case=case, view="").output.npz
+    n = counted_animals(npz)
+    return [f"{case}/animal{k}" for k in range(1, n + 1)] if n > 1 or has_animal_axis(npz) else []
 
 
 def every_case():

@@ -115,6 +115,12 @@ def counted_animals(npz) -> int:
         return int(json.loads(str(d["params"])).get("animals", 1))
 
 
+def has_animal_axis(npz) -> bool:
+    """The file has an animal axis (docs/formats.md, Several animals), also of one animal (as a run with
+    ``arena: find`` writes it), rather than the single body's format."""
+    return len(open_points(npz).shape) == 5
+
+
 def save_skeleton(path, points, basal, tips, ok, frame, fps, params: dict) -> None:
     """Write a skeleton.npz in the format of docs/formats.md (compressed)."""
     np.savez_compressed(path, points=np.asarray(points, np.float32), basal=np.asarray(basal, np.float32),
