@@ -163,10 +163,12 @@ def test_faint_ends_resolution(tmp_path):
     assert resolve_faint_ends(short, auto, adaptive, tmp_path / "b")[0].faint_ends == "off"
     longer = video_folder(tmp_path / "long", 12)
     assert resolve_faint_ends(longer, auto, hysteresis, tmp_path / "c")[0].faint_ends == "off"
-    # on a hysteresis mask the floor checks instead of tracing
+    # on a hysteresis mask, and on any threshold the user gives, the floor checks instead of tracing
     checked = resolve_faint_ends(longer, replace(auto, threshold="hysteresis"), hysteresis, tmp_path / "e")[0]
     assert checked.faint_ends == "off" and checked.faint_check.endswith(FLOOR_FILE)
-    assert resolve_faint_ends(longer, replace(auto, threshold="otsu"), {}, tmp_path / "f")[0].faint_check is None
+    for k, given in enumerate(["otsu", "adaptive", 40]):
+        checked = resolve_faint_ends(longer, replace(auto, threshold=given), {}, tmp_path / f"f{k}")[0]
+        assert checked.faint_ends == "off" and checked.faint_check.endswith(FLOOR_FILE)
     resolved, notes = resolve_faint_ends(longer, auto, adaptive, tmp_path / "d")
     assert resolved.faint_ends.endswith(FLOOR_FILE) and notes["faint_ends_requested"] == "auto"
 

@@ -148,6 +148,15 @@ def test_a_cell_that_stands_out_is_found_whole_on_its_frames(tmp_path, name):
     assert run["fraction_ok"] >= 0.95, run["flags"]
 
 
+def test_a_threshold_the_user_gives_flags_a_dropped_faint_tail(tmp_path):
+    # adaptive without the trace loses the faint tail on a grainy floor: the floor's check flags those frames
+    rec = replace(LARVA, background="grainy", faint=0.25)
+    run = v.run_cell(v.Cell("grainy_faint", "test", "", rec), tmp_path, ("adaptive",))["runs"]["adaptive"]
+    assert run["error"] == ""
+    assert run["ok_but_wrong"] == 0, run["wrong_reasons"]
+    assert run["flags"].get("faint_extension", 0) > 0  # (the cell is hard: its tail is not all found)
+
+
 def test_a_body_shorter_than_twice_the_default_search_radius_is_tracked_with_half_its_length(tmp_path):
     # a 25 px larva: a 20 px disc round each end would hold both ends (0 % ok, body_too_short, before)
     rec = replace(LARVA, length=25.0)

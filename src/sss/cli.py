@@ -250,7 +250,7 @@ def _summary(path) -> None:
               f"({params['faint_ends']}; --faint-ends off to leave them out)")
     missed = _count_reason(path, "faint_extension") if params.get("faint_check") else 0
     if missed:
-        print(f"faint ends: on {missed} frame(s) a faint tail continues beyond the hysteresis mask (checked against "
+        print(f"faint ends: on {missed} frame(s) a faint tail continues beyond the mask (checked against "
               f"the floor seen through the animals, {params['faint_check']}); they are flagged faint_extension: "
               f"--threshold adaptive --faint-ends floor holds and traces such a tail")
     if ok.size and not ok.any() and params.get("animals", 1) == 1 and not missed:

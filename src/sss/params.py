@@ -112,7 +112,7 @@ class SkeletonParams:
         the floor seen through the animals (:mod:`sss.track.faint_end`): "auto" (when ``threshold:
         auto`` finds faint body beyond the strict mask, in a video of 10 frames or more), "floor"
         (always: the video's temporal floor), "off", or the path of an image of the empty floor.
-    faint_check : not a setting: the floor image a hysteresis mask's tip end is checked against
+    faint_check : not a setting: the floor image an untraced mask's tip end is checked against
         (``faint_extension``), set by the run when ``faint_ends`` is "auto" and nothing is traced.
     second_look : not a setting: set by ``threshold: auto`` where it chose the strict mask; a frame
         whose mask misses a faint part of the body is tracked again on the sensitive candidate's mask

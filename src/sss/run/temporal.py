@@ -117,9 +117,9 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
     "auto" traces the faint end when the automatic segmentation found faint body beyond the strict
     mask (``threshold: auto`` chose the sensitive candidate: a larva's transparent tail) in a video
     of MIN_FRAMES frames or more, for a body with one end-to-end curve (in frames whose colours are
-    neither removed nor selected: the floor is made of the frames as read); on a hysteresis of the frame
-    (no faint body found) it sets ``faint_check`` instead: frames whose mask misses a faint tail are
-    flagged. "floor" traces always (an InputError when the video is too short). The floor, the
+    neither removed nor selected: the floor is made of the frames as read); on any other mask (auto's
+    strict choice, or a threshold the user gave) it sets ``faint_check`` instead: frames whose mask
+    misses a faint tail are flagged. "floor" traces always (an InputError when the video is too short). The floor, the
     temporal background of the whole recording, is written to ``outdir``/FLOOR_FILE."""
     wanted = params.faint_ends
     if wanted == "off":
@@ -132,7 +132,9 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
     # one end-to-end curve, on frames as the floor is made of (not with colours removed or selected)
     one_curve = params.arms == 1 and params.resolved_mode() == "end" and params.remove_colour is None \
         and params.colour_range is None
-    check = wanted == "auto" and one_curve and params.threshold == "hysteresis" and params.background == "none"
+    # every threshold but the sensitive candidate auto chose (whose tail is traced) is checked
+    check = wanted == "auto" and one_curve and chosen != "adaptive" and params.background == "none" \
+        and params.masks is None
     if wanted == "auto" and not check and (chosen != "adaptive" or not one_curve):
         return replace(params, faint_ends="off"), notes
     tick = time.perf_counter()
