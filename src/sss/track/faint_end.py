@@ -259,6 +259,7 @@ class FaintFloor:
         self.extra = float(np.sqrt(max(BLUR ** 2 - frame_blur ** 2, 0.0)))
         self.trace = trace
         self.tapers = deque(maxlen=TAPER_FRAMES)
+        self.checked = deque(maxlen=TAPER_FRAMES)  # (length, missed a faint part) of the recent checked frames
 
     def tapers_to_its_tip(self, taper: float) -> bool:
         """``taper`` (a checked frame's head to tail width ratio) recorded; whether the body tapers to
@@ -266,6 +267,22 @@ class FaintFloor:
         if np.isfinite(taper):
             self.tapers.append(float(taper))
         return len(self.tapers) < TAPER_LEAST or statistics.median(self.tapers) >= TAPER
+
+    def judge_with_the_recent(self, result, reach: float) -> None:
+        """``result``'s one curve recorded as checked (ok, or flagged ``faint_extension`` alone), and
+        flagged ``faint_extension`` too when most of the recent checked frames (TAPER_LEAST or more)
+        missed a faint part and its length is not longer than theirs by ``reach`` of it: one frame's
+        check may not see a tail a few noise sigmas out of the floor, but a mask that ends at the
+        same place on most frames misses it on all of them."""
+        why, length = result.reasons[0], float(result.lengths[0])
+        if set(why) - {"faint_extension"} or not length > 0:
+            return
+        missed = [past for past, miss in self.checked if miss]
+        if not why and len(missed) >= TAPER_LEAST and 2 * len(missed) > len(self.checked) \
+                and length <= (1 + reach) * statistics.median(missed):
+            why.append("faint_extension")  # (no evidence of its own: not remembered)
+        else:
+            self.checked.append((length, bool(why)))
 
     @classmethod
     def of(cls, params, frame_blur: float = 0.0) -> "FaintFloor | None":

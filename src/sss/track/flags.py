@@ -200,14 +200,17 @@ def border_arms(reasons, points, frame_shape, margin: float = 2.0) -> None:
 
 
 def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise_sigmas: float,
-                     traced: bool = False) -> None:
+                     floor=None) -> None:
     """faint_extension: add it to each ok arm of ``result`` whose curve a faint part of the body
     continues beyond: the region a lenient, smoother hysteresis of the frame ``gray`` connects to
     the mask reaches farther than ``reach`` (a fraction of the curve's length) ahead of an end
     (``ends``: per arm, the indices of the curve's points that are body ends). A tip end is judged
-    from the curve's own end where its faint tail was ``traced`` against the floor (the trace found
-    it), else from the mask's end, the tip the tracker follows: a tip completed from the frame
-    (:func:`sss.track.faint_end.complete_tip`) must not hide a longer miss beyond it."""
+    from the curve's own end where its faint tail was traced against the ``floor``
+    (:class:`sss.track.faint_end.FaintFloor`: the trace found it), else from the mask's end, the tip
+    the tracker follows: a tip completed from the frame (:func:`sss.track.faint_end.complete_tip`)
+    must not hide a longer miss beyond it. A floor that only checks then judges the frame with the
+    recent ones (:meth:`sss.track.faint_end.FaintFloor.judge_with_the_recent`)."""
+    traced = floor is not None and floor.trace
     for arm, why in enumerate(result.reasons):
         if set(why) - {"length_change"} or result.lengths[arm] <= 0:
             continue
@@ -220,6 +223,8 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
             if faint_extension(gray, seg, end, outward, result.lengths[arm] * reach, polarity, noise_sigmas):
                 why.append("faint_extension")
                 break
+    if floor is not None and not traced:
+        floor.judge_with_the_recent(result, reach)
 
 
 def reasons_table() -> str:

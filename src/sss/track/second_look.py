@@ -63,8 +63,8 @@ class SecondLook:
     def state(tracker) -> dict:
         """A copy of what ``tracker`` carries from frame to frame (shared references kept shared)."""
         state = copy.deepcopy({k: getattr(tracker, k) for k in CARRIED})
-        if tracker.floor is not None:
-            state["tapers"] = copy.copy(tracker.floor.tapers)
+        if tracker.floor is not None:  # what the floor's checks remember of the recent frames
+            state["floor"] = copy.copy(tracker.floor.tapers), copy.copy(tracker.floor.checked)
         return state
 
     @staticmethod
@@ -72,7 +72,7 @@ class SecondLook:
         for k in CARRIED:
             setattr(tracker, k, state[k])
         if tracker.floor is not None:
-            tracker.floor.tapers = state["tapers"]
+            tracker.floor.tapers, tracker.floor.checked = state["floor"]
 
     def __call__(self, tracker, frame, index: int) -> FrameResult:
         """``frame`` tracked by ``tracker`` (:meth:`sss.track.tracker.Tracker.frame`); where its strict

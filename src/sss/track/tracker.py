@@ -121,7 +121,7 @@ class Tracker:
         # every mask, a hysteresis of the frame too: its lenient level holds a quarter of the core's
         # contrast, and a tail may fade below that while it stands out of the noise
         flags.faint_extensions(result, gray, seg, ends, p.max_extension, self.segmenter.frame_polarity(gray, seed),
-                               self.segmenter.p.noise_sigmas, traced=self.floor is not None and self.floor.trace)
+                               self.segmenter.p.noise_sigmas, self.floor)
         self._update(result)
         return result
 
