@@ -12,10 +12,11 @@ from ..params import SkeletonParams
 from ..segment.choose import chooses
 from .arena import resolve_arena
 from .choice import recording_sample, resolve, resolve_channel
-from .parallel import chunk_ranges, remove_stale_chunks, track_parallel
+from .parallel import chunk_ranges, track_parallel
 from .sequential import background_model, track_range
 from .survey import survey_body, surveys
 from .temporal import resolve_faint_ends
+from .workers import remove_stale_chunks
 
 log = logging.getLogger("sss")
 

@@ -12,17 +12,14 @@ Stopping part-way: Ctrl-C, or SIGTERM (which ``sss`` turns into Ctrl-C), in the 
 asks every worker to stop at its next frame; every frame computed is stitched and written with
 ``complete: false``. Workers ignore SIGINT (the main process decides), check their parent's pid
 before every frame, and on Linux are killed by the kernel when the parent dies (PR_SET_PDEATHSIG),
-even while blocked. A run killed outright leaves its ``chunks-*`` folder, which the next run into the
-same output directory removes.
+even while blocked (:mod:`sss.run.workers`, shared with the several-animal run). A run killed
+outright leaves its ``chunks-*`` folder, which the next run into the same output directory removes.
 """
 from __future__ import annotations
 
-import os
 import shutil
-import signal
-import sys
-import tempfile
 from dataclasses import asdict
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -31,11 +28,7 @@ from ..io.output import SkeletonWriter, open_raw
 from ..params import SkeletonParams
 from ..track import FrameResult
 from .sequential import track_range
-
-try:
-    import fcntl
-except ImportError:  # not POSIX: stale chunk folders are left alone
-    fcntl = None
+from .workers import Sequential, chunk_hooks, claim_work_dir, run_chunks, stitch
 
 #: frames tracked twice at a chunk boundary, to match the arms of neighbouring chunks
 OVERLAP = 12
@@ -43,7 +36,6 @@ OVERLAP = 12
 MIN_CHUNK = 400
 #: reason added to the frames of a stopped run that could not be matched to the frames before them
 UNMATCHED = "chunk_unmatched"
-_LOCK = ".lock"  # held (flock) by a live run in its chunks-* folder
 _IDENTITY = (None, False)  # (arm permutation, flipped)
 
 
@@ -66,30 +58,33 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    work, lock = _claim_work_dir(outdir)
+    work, lock = claim_work_dir(outdir)
     try:
         params, used = _probe_start(source, params, ranges[0][0], work / "probe", background)
         jobs = [(start if k == 0 else start - OVERLAP, stop) for k, (start, stop) in enumerate(ranges)]
-        chunks, interrupt = _run_chunks(source, params, jobs, work, background, progress,
-                                        ranges[-1][1] - ranges[0][0])
+        chunks, interrupt = run_chunks(partial(_chunk_worker, source, params, background), jobs, work, progress,
+                                       ranges[-1][1] - ranges[0][0])
         if preview and (work / "chunk0" / "preview.png").exists():
             shutil.move(work / "chunk0" / "preview.png", outdir / "preview.png")
 
-        def retrack(k, stop, records):
-            """Chunk k tracked on to ``stop`` from the last good frame of ``records``; None if there is none."""
-            good = _last_good(records)
+        def retrack(k, stop):
+            """Chunk k tracked on to ``stop`` from the last good frame written, with no relabelling;
+            None if there is none."""
+            good = _last_good(writer.records)
             if good is None:
                 return None
-            record = records[good]
+            record = writer.records[good]
             return track_range(source, SkeletonParams.from_dict({**asdict(params), **_points_of(record)}),
-                               record[0], stop, work / f"retry{k}", background, progress=False, preview=False)
+                               record[0], stop, work / f"retry{k}", background, progress=False,
+                               preview=False), _IDENTITY
 
         used.update(frames=[ranges[0][0], ranges[-1][1]], workers=len(ranges), complete=False, **(notes or {}))
         writer = SkeletonWriter(outdir, params.arms, params.n_points)
         try:
-            complete, error, retracked = _stitch(chunks, ranges, writer, params, retrack,
-                                                 stopping=interrupt is not None)
-        except _Sequential:
+            complete, error, retracked = stitch(
+                chunks, ranges, writer, lambda chunk: _identity(writer.records, chunk["records"], params),
+                partial(_append, writer), retrack, _IDENTITY, stopping=interrupt is not None)
+        except Sequential:
             writer.close_files()
             return track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
                                progress=progress, preview=preview, final=True, notes=notes)["path"]
@@ -97,7 +92,7 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
             writer.close(fps, used)
             raise
         whole = complete and len(writer.records) == ranges[-1][1] - ranges[0][0]  # e.g. not a cut file
-        path = writer.close(fps, {**used, **_frame_report(writer.records), "complete": whole,
+        path = writer.close(fps, {**used, **frame_report(writer.records), "complete": whole,
                                   "retracked_chunks": retracked})
         if interrupt is not None or error is not None:
             raise interrupt or error
@@ -107,32 +102,10 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
         shutil.rmtree(work, ignore_errors=True)
 
 
-def _frame_report(records) -> dict:
+def frame_report(records) -> dict:
     """frames_decoded and frames_damaged (decode_failed rows) of the frames stitched."""
     damaged = sum("decode_failed" in reasons[0] for reasons in records.reasons)
     return {"frames_decoded": len(records) - damaged, "frames_damaged": damaged}
-
-
-def remove_stale_chunks(outdir) -> None:
-    """Delete the ``chunks-*`` folders in ``outdir`` that no live run holds (left by a killed run)."""
-    if fcntl is None:
-        return
-    for folder in Path(outdir).glob("chunks-*"):
-        try:
-            with open(folder / _LOCK, "a") as f:  # a folder with no lock file yet is stale too
-                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:  # held by a live run (or not a folder)
-            continue
-        shutil.rmtree(folder, ignore_errors=True)
-
-
-def _claim_work_dir(outdir: Path):
-    """A new chunks-* folder in ``outdir`` and its lock file, held while this run and its workers live."""
-    work = Path(tempfile.mkdtemp(prefix="chunks-", dir=outdir))
-    lock = open(work / _LOCK, "w")
-    if fcntl is not None:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    return work, lock
 
 
 def _probe_start(source, params, start, folder, background):
@@ -148,132 +121,18 @@ def _probe_start(source, params, start, folder, background):
     return SkeletonParams.from_dict({**asdict(params), **fixed}), dict(used)
 
 
-# -- the workers --------------------------------------------------------------------------------
+# -- the workers and the stitching --------------------------------------------------------------
 
-_COUNTER = None  # frames done, shared by the chunk workers of a parallel run (for the progress bar)
-_STOP = None  # set by the main process: every worker stops at its next frame
-_PARENT = None  # pid of the main process
-
-
-def _run_chunks(source, params, jobs, work, background, progress, total):
-    """Track every job (start, stop) in its own process.
-
-    Returns (summaries, interrupt): one summary per job as :func:`sss.run.sequential.track_range`
-    returns it (with what was computed when it stopped or failed; no records when its process was
-    lost), and the KeyboardInterrupt that stopped the run, or None.
-    """
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, wait
-
-    # fork where the platform has it: the workers start at once, with the library already loaded
-    context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    counter, stop = context.Value("i", 0), context.Event()
-    interrupt = None
-    with ProcessPoolExecutor(len(jobs), mp_context=context, initializer=_init_worker,
-                             initargs=(counter, stop, os.getpid())) as pool:
-        futures = []
-        try:
-            futures += [pool.submit(_chunk_worker, source, params, a, b, work / f"chunk{k}", background, k == 0)
-                        for k, (a, b) in enumerate(jobs)]
-            _show_progress(futures, counter, total, progress)
-        except KeyboardInterrupt as exc:
-            interrupt = exc
-            stop.set()
-            wait(futures)
-    return [_summary_of(f) for f in futures], interrupt
-
-
-def _show_progress(futures, counter, total, progress) -> None:
-    from concurrent.futures import wait
-
-    from tqdm import tqdm
-
-    with tqdm(total=total, unit="frame", desc="skeletonize", disable=not progress, mininterval=1.0) as bar:
-        while wait(futures, timeout=0.5).not_done:
-            bar.n = min(counter.value, total)
-            bar.refresh()
-
-
-def _summary_of(future) -> dict:
-    try:
-        return future.result()
-    except Exception as exc:  # the worker raised outside the tracking, or its process was lost
-        return {"records": (), "raw": None, "complete": False, "error": exc}
-
-
-def _init_worker(counter, stop, parent: int) -> None:
-    global _COUNTER, _STOP, _PARENT
-    _COUNTER, _STOP, _PARENT = counter, stop, parent
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the main process decides
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the handler of ``sss`` inherited through fork
-    _die_with_parent(parent)
-
-
-def _die_with_parent(parent: int) -> None:
-    """Linux: the kernel kills this process when its parent dies, even while it is blocked (e.g.
-    writing its result to a pipe nobody reads any more). Elsewhere :func:`_should_stop` checks."""
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        try:
-            ctypes.CDLL(None).prctl(1, int(signal.SIGKILL))  # 1: PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent:  # the parent died before that
-        os._exit(1)
-
-
-def _should_stop() -> bool:
-    return _STOP.is_set() or os.getppid() != _PARENT
-
-
-def _chunk_worker(source, params, start, stop, outdir, background, first):
+def _chunk_worker(source, params, background, start, stop, outdir, first):
     """One chunk of a parallel run, in its own process. The first chunk keeps the start points;
     the others start afresh (keeping the fixed row or column of the basal point)."""
     if not first:
         keep_basal = params.resolved_mode() in ("fixed-row", "fixed-column")
         params = SkeletonParams.from_dict({**asdict(params), "tips": None,
                                            "basal": params.basal if keep_basal else None})
+    counter, should_stop = chunk_hooks()
     return track_range(source, params, start, stop, outdir, background, progress=False,
-                       preview=first, counter=_COUNTER, should_stop=_should_stop)
-
-
-# -- stitching ------------------------------------------------------------------------------------
-
-class _Sequential(Exception):
-    """A chunk can be neither matched nor tracked on from a good frame: run the video sequentially."""
-
-
-def _stitch(chunks, ranges, writer, params, retrack, stopping: bool):
-    """Append the chunks' frames to ``writer`` in order, each after the last frame written.
-
-    Each chunk is relabelled by its match with the frames already written. Where a chunk ends early
-    or does not match, it is tracked on with ``retrack``, unless ``stopping`` (the run was
-    interrupted, or a retrack failed too): then what is left is appended as it is, and frames whose
-    arms could not be matched are flagged :data:`UNMATCHED`.
-
-    Returns (complete, error, numbers of the retracked chunks); raises :class:`_Sequential`.
-    """
-    complete, error, retracked, broken = not stopping, None, [], False
-    for k, ((start, stop), chunk) in enumerate(zip(ranges, chunks)):
-        mapping = _IDENTITY if k == 0 else _identity(writer.records, chunk["records"], params)
-        if stopping:
-            broken = broken or mapping is None
-            _append(writer, chunk, mapping or _IDENTITY, unmatched=broken)
-            error = error or chunk["error"]
-            continue
-        if mapping is not None:
-            _append(writer, chunk, mapping)
-            if chunk["complete"]:
-                continue
-        retry = retrack(k, stop, writer.records)
-        if retry is None or (not len(retry["records"]) and not isinstance(retry["error"], KeyboardInterrupt)):
-            raise _Sequential
-        _append(writer, retry, _IDENTITY)
-        retracked.append(k)
-        if not retry["complete"]:
-            complete, error, stopping = False, retry["error"], True
-    return complete, error, retracked
+                       preview=first, counter=counter, should_stop=should_stop)
 
 
 def _append(writer, chunk, mapping, unmatched: bool = False) -> None:
@@ -285,7 +144,7 @@ def _append(writer, chunk, mapping, unmatched: bool = False) -> None:
     curves = open_raw(chunk["raw"], writer.arms, writer.n_points, len(records))
     for i, record in enumerate(records):
         if record[0] > last:
-            writer.add(record[0], _relabel(record, curves[i], mapping, unmatched))
+            writer.add(record[0], relabel(record, curves[i], mapping, unmatched))
 
 
 def _last_good(records):
@@ -304,35 +163,44 @@ def _points_of(record):
 
 def _identity(previous, records, params, tolerance: float = 3.0):
     """(arm permutation, flipped) that maps the arms of ``records`` onto those of ``previous`` (the
-    records written so far, already relabelled) on the frames they share.
+    records written so far, already relabelled) on the first frame they share ok in both.
 
     Returns None when no shared frame is ok in both, or the match is worse than ``tolerance`` px.
     """
     before = {r[0]: r for r in previous[-3 * OVERLAP:]}
     for record in records[:OVERLAP]:
         old = before.get(record[0])
-        if old is None or not all(not w for w in old[3]) or not all(not w for w in record[3]):
+        if old is None or not all_ok(old) or not all_ok(record):
             continue
-        cost = np.hypot(*(old[2][:, None] - record[2][None]).transpose(2, 0, 1))
-        if cost.shape == (1, 1):  # one arm: nothing to assign (and SciPy's import is not paid for it)
-            rows, perm = np.zeros(1, np.intp), np.zeros(1, np.intp)
-        else:
-            from scipy.optimize import linear_sum_assignment
-
-            rows, perm = linear_sum_assignment(cost)
-        if params.resolved_mode() == "end":
-            straight = np.hypot(*(old[1] - record[1])) + cost[0, 0]
-            flipped = np.hypot(*(old[1] - record[2][0])) + np.hypot(*(old[2][0] - record[1]))
-            if min(straight, flipped) / 2 > tolerance:
-                return None
-            return (None, flipped < straight)
-        if cost[rows, perm].max() > tolerance:
-            return None
-        return (perm, False)
+        cost, mapping = arm_match(old, record, params.resolved_mode())
+        return None if cost > tolerance else mapping
     return None
 
 
-def _relabel(record, curves, mapping, unmatched: bool = False):
+def all_ok(record) -> bool:
+    """Every arm of the record (a :class:`sss.io.output.Records` item) ok."""
+    return all(not w for w in record[3])
+
+
+def arm_match(old, record, mode: str):
+    """(cost px, (arm permutation, flipped)) mapping the arms of ``record`` onto those of ``old``
+    (two records of the same frame): in basal mode ``end`` whether the body is flipped end to end
+    (cost: the mean distance of its two ends), else the tips' assignment (cost: the worst tip)."""
+    cost = np.hypot(*(old[2][:, None] - record[2][None]).transpose(2, 0, 1))
+    if cost.shape == (1, 1):  # one arm: nothing to assign (and SciPy's import is not paid for it)
+        rows, perm = np.zeros(1, np.intp), np.zeros(1, np.intp)
+    else:
+        from scipy.optimize import linear_sum_assignment
+
+        rows, perm = linear_sum_assignment(cost)
+    if mode == "end":
+        straight = np.hypot(*(old[1] - record[1])) + cost[0, 0]
+        flipped = np.hypot(*(old[1] - record[2][0])) + np.hypot(*(old[2][0] - record[1]))
+        return min(straight, flipped) / 2, (None, flipped < straight)
+    return cost[rows, perm].max(), (perm, False)
+
+
+def relabel(record, curves, mapping, unmatched: bool = False):
     """A FrameResult from a chunk's record and curves [arms, N, 2], its arms permuted / its
     orientation flipped by ``mapping``, flagged :data:`UNMATCHED` when ``unmatched``."""
     index, basal, tips, reasons, lengths, area, ms = record
