@@ -1,19 +1,19 @@
 """Writing the results of several animals: frames.csv with an ``animal`` column, the curves streamed
 to disk, then skeleton.npz with an animal axis (docs/formats.md, "Several animals").
 
-As :class:`sss.io.output.SkeletonWriter`: only the small per-frame arrays stay in memory, the curves
-go to a raw file as they come and are copied into the npz in chunks at the end.
+As :class:`sss.io.output.SkeletonWriter`: only the small per-frame arrays stay in memory (one
+:class:`sss.io.output.Records` per animal, about 60 bytes a frame, animal and arm), the curves go to a
+raw file as they come and are copied into the npz in chunks at the end.
 """
 from __future__ import annotations
 
 import csv
 import json
-from array import array
 from pathlib import Path
 
 import numpy as np
 
-from .output import RAW_NAME, _fmt, _write_npz
+from .output import RAW_NAME, Records, _fmt, _write_npz
 
 CSV_COLUMNS = ["frame", "animal", "arm", "status", "reason", "length_px", "mask_area_px",
                "basal_x", "basal_y", "tip_x", "tip_y", "ms"]
@@ -32,12 +32,16 @@ class AnimalWriter:
         self.csv_file = open(self.outdir / "frames.csv", "w", newline="")
         self.csv = csv.writer(self.csv_file)
         self.csv.writerow(CSV_COLUMNS)
-        self.index, self.basal, self.tips, self.ok = array("q"), array("f"), array("f"), array("b")
-        self.rows = 0  # frame/animal/arm rows written (the summary counts them)
-        self.reasons: list[tuple] = []  # per frame, per animal: the reasons of each arm
+        self.records = [Records(arms) for _ in range(animals)]  # per animal, as a one-body run's
 
     def __len__(self) -> int:
-        return len(self.index)
+        """Frames written (a frame counts once every animal's record holds it)."""
+        return min((len(r) for r in self.records), default=0)
+
+    @property
+    def last(self) -> int:
+        """The index of the last frame written (-1: none yet)."""
+        return self.records[0].index[len(self) - 1] if len(self) else -1
 
     def add(self, index: int, results) -> None:
         """Append one frame: ``results`` holds one :class:`sss.track.FrameResult` per animal."""
@@ -52,14 +56,11 @@ class AnimalWriter:
                                        f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
                                        f"{r.ms:.2f}"])
             self.csv_file.flush()
+            for records, r in zip(self.records, results):
+                records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
         except BaseException:
             self.csv_file.truncate(mark)
             raise
-        self.basal.extend(np.stack([np.asarray(r.basal, np.float32) for r in results]).ravel())
-        self.tips.extend(np.stack([np.asarray(r.tips, np.float32) for r in results]).ravel())
-        self.ok.extend([not why for r in results for why in r.reasons])
-        self.reasons.append(tuple(tuple(tuple(w) for w in r.reasons) for r in results))
-        self.index.append(int(index))
 
     def close_files(self) -> None:
         self.raw.close()
@@ -69,15 +70,21 @@ class AnimalWriter:
         """Write skeleton.npz (also after a failure part-way, with what was computed); its path."""
         self.close_files()
         n, a, r = len(self), self.animals, self.arms
-        arrays = {"basal": np.frombuffer(self.basal, np.float32)[:2 * a * n].reshape(n, a, 2),
-                  "tips": np.frombuffer(self.tips, np.float32)[:2 * a * r * n].reshape(n, a, r, 2),
-                  "ok": np.frombuffer(self.ok, np.int8)[:a * r * n].reshape(n, a, r).astype(bool),
-                  "frame": np.frombuffer(self.index, np.int64).copy(),
-                  "fps": np.float64(fps), "params": np.array(json.dumps(params))}
+        each = [records.arrays() for records in self.records]
+        arrays = {name: np.stack([e[name][:n] for e in each], axis=1) for name in ("basal", "tips", "ok")}
+        arrays.update(frame=each[0]["frame"][:n].copy(), fps=np.float64(fps), params=np.array(json.dumps(params)))
         path = self.outdir / "skeleton.npz"
         _write_npz(path, arrays, ("points", self.raw_path, (n, a, r, self.n_points, 2)))
         self.raw_path.unlink()
         return path
+
+
+def open_animal_raw(raw_path: Path, animals: int, arms: int, n_points: int, frames: int) -> np.ndarray:
+    """The curves [frames, animals, arms, N, 2] of the first ``frames`` frames of a raw file written by
+    :class:`AnimalWriter` (memory-mapped, read only)."""
+    if frames == 0:
+        return np.empty((0, animals, arms, n_points, 2), np.float32)
+    return np.memmap(raw_path, np.float32, "r", shape=(frames, animals, arms, n_points, 2))
 
 
 def write_animal(npz, frames_csv, animal: int, outdir) -> Path:

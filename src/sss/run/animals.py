@@ -2,12 +2,12 @@
 frames streamed through one :class:`sss.track.animals.AnimalTracker`, each frame's records written as
 they come (frames.csv with an ``animal`` column, skeleton.npz with an animal axis; docs/formats.md).
 
-It runs in one process (the animals of a frame are tracked one after another); a stopped run keeps
-what was computed, as the sequential driver does.
+The animals of a frame are tracked one after another; with several workers a long video is cut into
+chunks of frames tracked in parallel processes and stitched by animal identity
+(:mod:`sss.run.animal_chunks`). A stopped run keeps what was computed, as the sequential driver does.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -17,10 +17,11 @@ from ..io.output import SkeletonWriter
 from ..io.video import open_frames
 from ..track.animals import AnimalTracker
 from ..track.count import count_animals
-from ..track.result import flagged_result
+from .animal_chunks import stream_animals, track_animals_parallel
 from .arena import arena_summary, find_run_arena, within_arena
 from .choice import recording_sample, resolve
-from .sequential import frame_channel, prefetch
+from .parallel import chunk_ranges
+from .sequential import frame_channel
 from .temporal import recording_floor, resolve_faint_ends
 
 
@@ -60,14 +61,16 @@ def counted_on_floor(source, params, sample) -> dict | None:
     return counted if counted["certain"] else None
 
 
-def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None) -> Path:
+def track_animals(source, params, outdir, background=None, progress=True, preview=True, counted=None,
+                  workers=1) -> Path:
     """Track the animals of ``source`` into ``outdir``; returns the skeleton.npz path.
 
     ``points`` has an animal axis ([frames, animals, arms, N, 2]) unless ``params.animals`` is 1 (the
     arena alone: the single body's format). ``counted``: the record of :func:`animals_counted` when the
-    driver counted them (``animals: auto``)."""
-    from tqdm import tqdm
-
+    driver counted them (``animals: auto``). With ``workers`` > 1 a long video (at least twice
+    :data:`sss.run.parallel.MIN_CHUNK` frames) is tracked in that many chunks in parallel processes
+    and stitched by animal identity (:mod:`sss.run.animal_chunks`); the arena, count, parameters and
+    background are decided here once, for every chunk."""
     frames = open_frames(source, params.roi, params.frames, frame_channel(params))
     arena = find_run_arena(params, source, frames)
     # threshold auto: decided on the bodies inside the arena (its rim and the dark outside are no body)
@@ -79,35 +82,36 @@ def track_animals(source, params, outdir, background=None, progress=True, previe
     tracker = AnimalTracker(params, arena, count, background)
     count = len(tracker.animals)
     axis = params.animals != 1
-    writer = AnimalWriter(outdir, count, params.arms, params.n_points) if axis else \
-        SkeletonWriter(outdir, params.arms, params.n_points)
-    first, complete = None, False
-    try:
-        bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="animals",
-                   disable=not progress or len(frames) < 200)
-        for index, gray in prefetch(bar):
-            tick = time.perf_counter()
-            if gray is None:
-                results = [flagged_result(params.arms, params.n_points, ["decode_failed"]) for _ in range(count)]
-            else:
-                results = tracker(gray, index)
-            ms = 1e3 * (time.perf_counter() - tick)
-            for r in results:
-                r.ms = ms
-            writer.add(index, results if axis else results[0])
-            if first is None and gray is not None:
-                first = gray
-                if preview:
-                    from ..plots.animals import save_animals_preview
-                    save_animals_preview(Path(outdir) / "preview.png", gray, arena, results)
-        complete = True
-    finally:
+
+    def used_of(polarity, complete):
+        """The params written: those used, the count and the arena, what the run did."""
         used = asdict(params)
         used.update(animals=count, animals_asked="auto" if counted is not None else params.animals,
                     **({"animals_counted": counted} if counted is not None else {}), arena_found=arena_summary(arena),
-                    basal_mode=params.resolved_mode(), polarity=tracker.polarity, source=str(source),
+                    basal_mode=params.resolved_mode(), polarity=polarity, source=str(source),
                     complete=complete and not frames.cut_short(), **frames.report(), **notes)
-        path = writer.close(frames.fps, used)
+        return used
+
+    def in_one_process():
+        return _track_in_one_process(source, frames, tracker, outdir, axis, progress, preview, used_of)
+
+    ranges = chunk_ranges(frames, workers) if axis else [(frames.start, frames.stop)]
+    if len(ranges) == 1:
+        return in_one_process()
+    return track_animals_parallel(source, params, arena, count, background, ranges, outdir, progress, preview,
+                                  frames.fps, used_of, in_one_process)
+
+
+def _track_in_one_process(source, frames, tracker, outdir, axis, progress, preview, used_of) -> Path:
+    """Every frame through ``tracker`` in this process, written as it comes (also when the run stops)."""
+    p, count = tracker.p, len(tracker.animals)
+    writer = AnimalWriter(outdir, count, p.arms, p.n_points) if axis else SkeletonWriter(outdir, p.arms, p.n_points)
+    first, complete = None, False
+    try:
+        first, complete = stream_animals(frames, tracker, writer, axis, progress,
+                                         Path(outdir) / "preview.png" if preview else None)
+    finally:
+        path = writer.close(frames.fps, used_of(tracker.polarity, complete))
     if first is None:
         raise InputError(f"no frame of {source} could be read")
     return path

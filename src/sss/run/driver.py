@@ -33,7 +33,8 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
 
     With ``workers`` > 1 a long video is cut into that many consecutive chunks tracked in parallel
     processes (the fast-marching solver holds the GIL) and stitched with arm identity and
-    orientation kept across every seam (see :mod:`sss.run.parallel`).
+    orientation kept across every seam (see :mod:`sss.run.parallel`); several animals so too, stitched
+    by animal identity (:mod:`sss.run.animal_chunks`).
     """
     params = params or SkeletonParams()
     frames = open_frames(source, params.roi, params.frames, params.channel)
@@ -44,9 +45,10 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     remove_stale_chunks(outdir)
     if params.animals == "auto" and params.one_body_given():
         params = replace(params, animals=1)
-    if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals; one process)
+    if params.several_animals():  # an arena, N bodies and their identities (sss.run.animals)
         from .animals import track_animals
-        return track_animals(source, params, outdir, background, progress=progress, preview=preview)
+        return track_animals(source, params, outdir, background, progress=progress, preview=preview,
+                             workers=workers)
     asked, model = params, background  # as asked, and the background model before the threshold blurs it
     reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include) \
         or params.animals == "auto"
@@ -61,7 +63,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
             log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
                      len(sample))
             return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
-                                 preview=preview, counted=counted)
+                                 preview=preview, counted=counted, workers=workers)
         per_frame = counted["per_frame"]
         if max(per_frame, default=0) > 1:
             on_floor = counted_on_floor(source, in_arena, sample)

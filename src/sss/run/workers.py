@@ -16,6 +16,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+import cv2
+
+from .sequential import one_opencv_thread
+
 try:
     import fcntl
 except ImportError:  # not POSIX: stale chunk folders are left alone
@@ -69,16 +73,22 @@ def run_chunks(task, jobs, work, progress, total, desc="skeletonize"):
     context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     counter, stop = context.Value("i", 0), context.Event()
     interrupt = None
-    with ProcessPoolExecutor(len(jobs), mp_context=context, initializer=_init_worker,
-                             initargs=(counter, stop, os.getpid())) as pool:
-        futures = []
-        try:
-            futures += [pool.submit(task, a, b, work / f"chunk{k}", k == 0) for k, (a, b) in enumerate(jobs)]
-            _show_progress(futures, counter, total, progress, desc)
-        except KeyboardInterrupt as exc:
-            interrupt = exc
-            stop.set()
-            wait(futures)
+    # OpenCV's thread pool stopped before the fork: a child inherits its locks but not its threads,
+    # and hangs for good when it next resizes the pool (e.g. after a run in this process used it)
+    threads = one_opencv_thread()
+    try:
+        with ProcessPoolExecutor(len(jobs), mp_context=context, initializer=_init_worker,
+                                 initargs=(counter, stop, os.getpid())) as pool:
+            futures = []
+            try:
+                futures += [pool.submit(task, a, b, work / f"chunk{k}", k == 0) for k, (a, b) in enumerate(jobs)]
+                _show_progress(futures, counter, total, progress, desc)
+            except KeyboardInterrupt as exc:
+                interrupt = exc
+                stop.set()
+                wait(futures)
+    finally:
+        cv2.setNumThreads(threads)
     return [_summary_of(f) for f in futures], interrupt
 
 

@@ -138,7 +138,39 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
     circling in its own cell of a grid, in an ``arena``: "open" (the lit floor fills the frame), "dish"
     (one lit disc in a dark frame), "tank" (dark walls at the sides), "wells" (one well per animal,
     dark plastic between). ``touching``: the first two swim on crossing straight paths instead (they
-    meet mid-way), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light)."""
+    meet mid-way), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light).
+    The truth per animal: ``swimmers(scene_bodies(arena, count, length, frames, touching), frames)``."""
+    (H, W), wall, animals = _layout(arena, count, length, frames, touching)
+    cell = 3.2 * length
+    rng = np.random.default_rng(seed)
+    floor = np.ones((H, W), np.float32)
+    if arena == "dish":
+        floor[:] = 0
+        cv2.circle(floor, (W // 2, H // 2), int(0.5 * min(W, H) - 4), 1.0, -1, cv2.LINE_AA)
+    elif arena == "tank":
+        floor[:, :wall] = floor[:, W - wall:] = 0
+    elif arena == "wells":
+        floor[:] = 0
+        for a in animals:
+            c = np.asarray(a.start) + (0.0, 0.5 * length)
+            cv2.circle(floor, tuple(int(v) for v in c), int(0.48 * cell), 1.0, -1, cv2.LINE_AA)
+    floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
+    out = []
+    for t in range(frames):
+        frame = render_frame([body(a, t) for a in animals], rng, (H, W), style).astype(np.float32)
+        dark = 35 + rng.normal(0, style.noise_sigma, (H, W)).astype(np.float32)
+        out.append(np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8))
+    return out, count
+
+
+def scene_bodies(arena: str, count: int, length: float = 60.0, frames: int = 30, touching: bool = False):
+    """The :class:`Swimmer` of every animal of :func:`scene`, in the order the scene draws them: the
+    ground truth of its recordings."""
+    return _layout(arena, count, length, frames, touching)[2]
+
+
+def _layout(arena, count, length, frames, touching):
+    """((H, W), the width of a tank's walls, the swimmers) of :func:`scene`."""
     cols = int(np.ceil(np.sqrt(count * 1.5)))
     rows = int(np.ceil(count / cols))
     cell = 3.2 * length
@@ -159,25 +191,7 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
         step = 1.2 * length / frames
         animals[0] = Swimmer(tuple(mid - (0.6 * length, 0.0)), (step, 0.0), **size)
         animals[1] = Swimmer(tuple(mid - (0.0, 0.6 * length)), (0.0, step), phase=1.0, **size)
-    rng = np.random.default_rng(seed)
-    floor = np.ones((H, W), np.float32)
-    if arena == "dish":
-        floor[:] = 0
-        cv2.circle(floor, (W // 2, H // 2), int(0.5 * min(W, H) - 4), 1.0, -1, cv2.LINE_AA)
-    elif arena == "tank":
-        floor[:, :wall] = floor[:, W - wall:] = 0
-    elif arena == "wells":
-        floor[:] = 0
-        for a in animals:
-            c = np.asarray(a.start) + (0.0, 0.5 * length)
-            cv2.circle(floor, tuple(int(v) for v in c), int(0.48 * cell), 1.0, -1, cv2.LINE_AA)
-    floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
-    out = []
-    for t in range(frames):
-        frame = render_frame([body(a, t) for a in animals], rng, (H, W), style).astype(np.float32)
-        dark = 35 + rng.normal(0, style.noise_sigma, (H, W)).astype(np.float32)
-        out.append(np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8))
-    return out, count
+    return (H, W), wall, animals
 
 
 # -- the workflow's case study (config/config.yaml: swimmers) --------------------------------------
