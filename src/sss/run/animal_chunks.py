@@ -6,12 +6,16 @@ process made once; each tracks its frames with an :class:`sss.track.animals.Anim
 which numbers the animals afresh on its first frame. Each chunk after the first starts
 :data:`sss.run.parallel.OVERLAP` frames early: on those frames its animals are matched to the animals
 already stitched by their curves (a permutation of the animals and, per animal, its arms' mapping or
-its head-tail flip, as the one-body run matches arms), relabelled and appended. An animal seen ok in
-neither chunk on the shared frames (touching another, or missing) is matched by where it was last
-ok and is first ok after it. The rest is the one-body run's machinery (:mod:`sss.run.workers`): a chunk that
-cannot be used is tracked on in the main process (from a little before the last frame stitched, and
-matched the same way), when even that fails the video runs in one process, and a stopped run keeps
-every frame computed, ``complete: false``.
+its head-tail flip, as the one-body run matches arms), relabelled and appended. An animal not ok in
+both chunks on any shared frame (touching another, or missing, there) is matched by where it was
+last ok before the seam and is first ok after it. The rest is the one-body run's machinery
+(:mod:`sss.run.workers`): a chunk that cannot be used is tracked on in the main process (from OVERLAP
+frames before the last frame stitched, and matched the same way), when even that fails the video
+runs in one process, and a stopped run keeps every frame computed, ``complete: false``.
+
+Memory: the main process holds each frame's small records once (a chunk's are let go of as they are
+stitched, about 60 bytes a frame, animal and arm: some 180 MB for 30 animals over 100,000 frames);
+the curves stay on disk until the npz is written in pieces.
 """
 from __future__ import annotations
 

@@ -140,6 +140,12 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
     dark plastic between). ``touching``: the first two swim on crossing straight paths instead (they
     meet mid-way), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light).
     The truth per animal: ``swimmers(scene_bodies(arena, count, length, frames, touching), frames)``."""
+    return list(scene_frames(arena, count, length, frames, seed, touching, style)), count
+
+
+def scene_frames(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: int = 0,
+                 touching: bool = False, style: Style = STYLE):
+    """The frames of :func:`scene` one at a time (a long recording need not be held in memory)."""
     (H, W), wall, animals = _layout(arena, count, length, frames, touching)
     cell = 3.2 * length
     rng = np.random.default_rng(seed)
@@ -155,12 +161,10 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
             c = np.asarray(a.start) + (0.0, 0.5 * length)
             cv2.circle(floor, tuple(int(v) for v in c), int(0.48 * cell), 1.0, -1, cv2.LINE_AA)
     floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
-    out = []
     for t in range(frames):
         frame = render_frame([body(a, t) for a in animals], rng, (H, W), style).astype(np.float32)
         dark = 35 + rng.normal(0, style.noise_sigma, (H, W)).astype(np.float32)
-        out.append(np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8))
-    return out, count
+        yield np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8)
 
 
 def scene_bodies(arena: str, count: int, length: float = 60.0, frames: int = 30, touching: bool = False):
