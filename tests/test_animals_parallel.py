@@ -142,3 +142,19 @@ def test_animals_are_matched_by_their_curves_with_each_ones_flip():
     assert order == [1, 2, 0]
     assert [flipped for _, flipped in arms] == [False, True, False]
     assert match_animals(written, records_of(ends, range(40, 60)), "end") is None  # no frame shared
+
+
+def test_an_animal_not_ok_on_the_shared_frames_is_matched_by_where_it_was_and_is():
+    # the chunk's first and third animals are flagged (touching, say) on every shared frame: they get
+    # the written animals left over by where those were last ok and where they are first ok
+    ends = np.array([[[10, 10], [60, 10]], [[200, 50], [200, 100]], [[400, 300], [350, 300]]], float)
+    written = records_of(ends, range(0, 30))
+    chunk = records_of([ends[2], ends[1], ends[0]], range(18, 40))
+    for animal in (0, 2):
+        flagged = Records(1)
+        for record in chunk[animal]:
+            index, basal, tips, _, lengths, area, ms = record
+            flagged.append(index, basal, tips, [["animals_touch"]] if index < 30 else [[]], lengths, area, ms)
+        chunk[animal] = flagged
+    order, _ = match_animals(written, chunk, "end")
+    assert order == [2, 1, 0]
