@@ -3,8 +3,9 @@ tracked with ``--workers 1`` and ``--workers 2``, and one larva alone, for the c
 
 1. Writes (if missing) two mp4 videos of :func:`sss.synth.several.scene` larvae (``--length`` px, in
    a tank with dark walls by default): ``--animals`` of them (14), and one alone (the same larva and
-   motion, in a frame of its one cell), ``--frames`` frames each (1,000: two chunks of 500 with two
-   workers).
+   motion, in the scene's frame for one), ``--frames`` frames each (2,000: two chunks of 1,000 with
+   two workers; the run's start, about 2.5 s of arena, threshold and floor in the main process, is
+   the part that does not get faster).
 2. Times the whole command as a subprocess, Python start-up, decoding and the run's start (arena,
    threshold, count, floor) included: ``sss skeletonize VIDEO -o OUT --animals N --no-progress
    --workers W`` with this checkout's ``src/``; the rounds alternate the settings, so a burst of other
@@ -17,7 +18,7 @@ tracked with ``--workers 1`` and ``--workers 2``, and one larva alone, for the c
 4. The ok share of each run and, for two workers, whether the run was stitched (``workers`` in the
    written params).
 
-    python benchmarks/bench_animals_speed.py [--frames 1000] [--animals 14] [--repeat 1]
+    python benchmarks/bench_animals_speed.py [--frames 2000] [--animals 14] [--repeat 1]
         [--workdir /tmp/sss_bench_animals] [--write-docs]
 """
 from __future__ import annotations
@@ -125,7 +126,7 @@ def summary(rows) -> str:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--frames", type=int, default=2000)
     ap.add_argument("--animals", type=int, default=14)
     ap.add_argument("--length", type=float, default=60.0)
     ap.add_argument("--arena", default="tank")

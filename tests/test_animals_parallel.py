@@ -3,12 +3,14 @@ across every seam against the generator's truth, the same ok share as one proces
 exactly today's output, and a stopped run keeps every frame computed."""
 import csv
 import json
+import time
 
 import numpy as np
 import pytest
 from conftest import write_video
 
 import sss.run.parallel as par
+import sss.run.workers as workers
 from sss.io.output import Records
 from sss.params import SkeletonParams
 from sss.run import skeletonize_video
@@ -119,6 +121,32 @@ def test_a_failure_part_way_keeps_every_frame_computed(recording, tmp_path, monk
         rows = list(csv.DictReader(f))
     assert list(dict.fromkeys(int(r["frame"]) for r in rows)) == list(data["frame"])
     assert all(par.UNMATCHED in r["reason"] for r in rows if int(r["frame"]) >= 48)
+    assert not list((tmp_path / "out").glob("chunks-*"))
+
+
+def test_a_run_stopped_part_way_keeps_every_frame_computed(recording, one_process, tmp_path, monkeypatch):
+    # Ctrl-C in the main process once a worker has done 25 frames: every worker stops at its next
+    # frame, and every frame computed is stitched (those that cannot be matched flagged), complete false
+    monkeypatch.setattr(par, "MIN_CHUNK", 30)
+    video, truth = recording
+
+    def stopped_soon(futures, counter, total, progress, desc):
+        while counter.value < 25 and not all(f.done() for f in futures):
+            time.sleep(0.02)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(workers, "_show_progress", stopped_soon)
+    with pytest.raises(KeyboardInterrupt):
+        skeletonize_video(video, tmp_path / "out", SkeletonParams(animals=COUNT), progress=False, preview=False,
+                          workers=3)
+    data = np.load(tmp_path / "out" / "skeleton.npz")
+    frames = list(data["frame"])
+    assert not params_of(data)["complete"] and params_of(data)["workers"] == 3
+    assert frames and frames == sorted(set(frames)) and set(frames) <= set(range(FRAMES))
+    with open(tmp_path / "out" / "frames.csv", newline="") as f:
+        assert list(dict.fromkeys(int(r["frame"]) for r in csv.DictReader(f))) == frames
+    seen, alone = identities(data, truth), identities(one_process, truth)
+    assert all(seen[a] <= alone[a] for a in range(COUNT)), (seen, alone)  # the ok frames keep their numbers
     assert not list((tmp_path / "out").glob("chunks-*"))
 
 

@@ -112,10 +112,10 @@ def track_animals_parallel(source, params, arena, count, background, ranges, out
     """Track the chunks ``ranges`` [(start, stop), ...] of ``count`` animals in parallel; write
     skeleton.npz with an animal axis and return its path.
 
-    ``used_of(polarity, complete)``: the written params, as the one-process run writes them;
-    ``sequential()``: the one-process run, for a video whose chunks
-    cannot be stitched. A stopped run (KeyboardInterrupt) or a failed one writes every frame computed
-    with ``complete: false``, then raises.
+    ``used_of(polarity, complete)``: the written params, as the one-process run writes them (plus
+    ``workers``, ``frames`` and ``retracked_chunks`` here); ``sequential()``: the one-process run, for
+    a video whose chunks cannot be stitched. A stopped run (KeyboardInterrupt) or a failed one writes
+    every frame computed with ``complete: false``, then raises.
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
