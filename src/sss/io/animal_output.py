@@ -2,7 +2,7 @@
 to disk, then skeleton.npz with an animal axis (docs/formats.md, "Several animals").
 
 As :class:`sss.io.output.SkeletonWriter`: only the small per-frame arrays stay in memory (one
-:class:`sss.io.output.Records` per animal, about 60 bytes a frame, animal and arm), the curves go to a
+:class:`sss.io.output.Records` per animal, about 63 bytes a frame, animal and arm), the curves go to a
 raw file as they come and are copied into the npz in chunks at the end.
 """
 from __future__ import annotations

@@ -14,7 +14,7 @@ frames before the last frame stitched, and matched the same way), when even that
 runs in one process, and a stopped run keeps every frame computed, ``complete: false``.
 
 Memory: the main process holds each frame's small records once (a chunk's are let go of as they are
-stitched, about 60 bytes a frame, animal and arm: some 180 MB for 30 animals over 100,000 frames);
+stitched, about 63 bytes a frame, animal and arm: some 190 MB for 30 animals over 100,000 frames);
 the curves stay on disk until the npz is written in pieces.
 """
 from __future__ import annotations
