@@ -8,10 +8,12 @@ which numbers the animals afresh on its first frame. Each chunk after the first 
 already stitched by their curves (a permutation of the animals and, per animal, its arms' mapping or
 its head-tail flip, as the one-body run matches arms), relabelled and appended. An animal not ok in
 both chunks on any shared frame (touching another, or missing, there) is matched by where it was
-last ok before the seam and is first ok after it. The rest is the one-body run's machinery
-(:mod:`sss.run.workers`): a chunk that cannot be used is tracked on in the main process (from OVERLAP
-frames before the last frame stitched, and matched the same way), when even that fails the video
-runs in one process, and a stopped run keeps every frame computed, ``complete: false``.
+last ok before the seam and is first ok after it. A chunk whose first frame holds animals that touch
+is not used from the seam on: a fresh tracker takes two animals in contact for one body. The rest
+is the one-body run's machinery (:mod:`sss.run.workers`): a chunk that cannot be used is tracked on
+in the main process (from at least OVERLAP frames before the last frame stitched, on a frame where
+no animals touch, and matched the same way), when even that fails the video runs in one process,
+and a stopped run keeps every frame computed, ``complete: false``.
 
 Memory: the main process holds each frame's small records once (a chunk's are let go of as they are
 stitched, about 63 bytes a frame, animal and arm: some 190 MB for 30 animals over 100,000 frames);
@@ -19,6 +21,7 @@ the curves stay on disk until the npz is written in pieces.
 """
 from __future__ import annotations
 
+import bisect
 import shutil
 import time
 from functools import partial
@@ -30,7 +33,7 @@ import numpy as np
 from ..errors import InputError
 from ..io.animal_output import AnimalWriter, open_animal_raw
 from ..io.video import open_frames
-from ..track.animals import AnimalTracker
+from ..track.animals import TOUCH, AnimalTracker
 from ..track.result import flagged_result
 from . import parallel
 from .parallel import all_ok, arm_match, frame_report, relabel
@@ -132,10 +135,14 @@ def track_animals_parallel(source, params, arena, count, background, ranges, out
         mode = params.resolved_mode()
 
         def retrack(k, stop):
-            """Chunk k tracked on in this process, from OVERLAP frames before the last one stitched."""
-            since = writer.records[0].index[max(len(writer) - overlap, 0)] if len(writer) else first
+            """Chunk k tracked on in this process, from a frame at least OVERLAP frames before the last
+            one stitched on which no animals touch (a fresh tracker's start is then safe)."""
+            since = _clean_before(writer.records, len(writer) - overlap) if len(writer) else first
+            if since is None:
+                return None
             retry = track_animal_range(source, params, arena, count, background, since, stop, work / f"retry{k}")
-            mapping = match_animals(writer.records, retry["records"], mode) if len(writer) else identity
+            mapping = match_animals(writer.records, retry["records"], mode, cold_start=False) if len(writer) \
+                else identity
             if mapping is not None:
                 return retry, mapping
             if isinstance(retry["error"], KeyboardInterrupt):  # stopped before it could be matched
@@ -182,7 +189,7 @@ def _append(writer, chunk, mapping, unmatched: bool = False) -> None:
     chunk["records"] = ()
 
 
-def match_animals(written, records, mode: str, tolerance: float = 3.0):
+def match_animals(written, records, mode: str, tolerance: float = 3.0, cold_start: bool = True):
     """(order, arm mappings) putting the animals of a chunk's ``records`` (one Records per animal) in
     the order of those ``written`` so far (already relabelled): written animal i is the chunk's animal
     ``order[i]``, its arms mapped by ``arm mappings[i]`` ((arm permutation, flipped), as
@@ -191,12 +198,19 @@ def match_animals(written, records, mode: str, tolerance: float = 3.0):
     Two animals are the same when their curves agree within ``tolerance`` px on the frames both
     chunks hold (the median frame's cost); the animals left over (not ok on those frames) are paired
     by where each was last ok before the seam and is first ok after it. None when no animal could be
-    matched by its curves (no frame shared, or none ok in both).
+    matched by its curves (no frame shared, or none ok in both), or, for a chunk's ``cold_start``,
+    when written animals touch on its first frame: a fresh tracker takes two animals in contact for
+    one body (it cannot know how many the blob holds), so it is tracked on from before the contact.
     """
     from scipy.optimize import linear_sum_assignment
 
     count, overlap = len(written), parallel.OVERLAP
-    before = [{r[0]: r for r in w[-3 * overlap:] if all_ok(r)} for w in written]
+    if not count or not len(written[0]) or not min((len(r) for r in records), default=0):
+        return None
+    since = bisect.bisect_left(written[0].index, records[0].index[0])  # the first frame both hold
+    if cold_start and since < len(written[0]) and _touching(written, since):
+        return None
+    before = [{r[0]: r for r in w[since:since + 3 * overlap] if all_ok(r)} for w in written]
     after = [[r for r in rec[:overlap] if all_ok(r)] for rec in records]
     cost, maps = np.full((count, count), np.inf), {}
     for i in range(count):
@@ -218,6 +232,20 @@ def match_animals(written, records, mode: str, tolerance: float = 3.0):
     for i, j in _by_position(written, records, left, free):
         order[i] = j
     return order, arms
+
+
+def _clean_before(written, position):
+    """The frame index of the last written frame at or before ``position`` (at least the first) on
+    which no animal is flagged touching; None when there is none."""
+    for k in range(min(max(position, 0), len(written[0]) - 1), -1, -1):
+        if not _touching(written, k):
+            return written[0].index[k]
+    return None
+
+
+def _touching(written, k) -> bool:
+    """Some animal is flagged touching another on the ``k``-th written frame."""
+    return any(TOUCH in reasons for w in written for reasons in w.reasons[k])
 
 
 def _by_position(written, records, left, free):
