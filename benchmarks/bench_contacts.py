@@ -1,0 +1,148 @@
+"""Bodies that touch (issue 29): generated crawling worms that turn into themselves, run with the defaults
+and scored frame by frame against the truth, contact frames apart from the others.
+
+Usage: python benchmarks/bench_contacts.py [--write-docs] [--keep DIR]
+
+Each clip is :func:`sss.synth.coiling.through_turns`: a worm of 100 px (ends alike) crawling at
+1.5 px a frame that makes the turns named (none: the plain crawl, the control), written as a PNG
+folder and run through ``sss.run.skeletonize_video`` with ``SkeletonParams()`` (the defaults), one
+worker. A frame is a contact frame where the truth's ``contact`` holds (two parts of the body more
+than three widths apart along it touch or cross in the image). For each set of frames the table gives
+their count, the share reported ok, the mean error of the ok frames that are right (px, the grid's
+:func:`~sss.synth.variations.scoring.frame_score`) and the ok frames that are wrong; then the ok frames
+reported head to tail (the ends being alike, against the run's first ok frame, as
+:func:`~sss.synth.variations.scoring.score_run` judges them), their share among the frames after the
+first contact, and the flags seen on contact frames. ``--write-docs`` writes the table into
+docs/benchmarks.md (section "contacts").
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from sss.synth.coiling import through_turns, truth, write_clip
+from sss.synth.variations.scoring import flag_reasons, frame_score, run_sss, score_run
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_baseline import update_docs  # noqa: E402
+
+#: the clips: (label, turns)
+CLIPS = [("crawl (control)", ()), ("omega", ("omega",)), ("delta", ("delta",)), ("coil", ("coil",)),
+         ("omega + delta + coil", ("omega", "delta", "coil"))]
+
+
+def tally(frames: list[int], ok: np.ndarray, scores: dict, wrong: set) -> dict:
+    """Count, ok share, mean error of the right ok frames and ok-but-wrong of one set of frames."""
+    shown = [k for k in frames if ok[k]]
+    right = [scores[k]["mean_error"] for k in shown if k not in wrong]
+    return {"n": len(frames), "ok": len(shown) / len(frames) if frames else np.nan,
+            "error": float(np.mean(right)) if right else np.nan, "wrong": sum(k in wrong for k in shown)}
+
+
+def run_clip(label: str, turns: tuple, workdir: Path) -> dict:
+    """Write one clip, run the defaults on it and score it; its row of the table."""
+    worm = through_turns(turns)
+    true = truth(worm)
+    folder = workdir / (label.split(" ")[0] if not turns else "_".join(turns))
+    source = write_clip(worm, folder / "clip")
+    tick = time.perf_counter()
+    data, error = run_sss(source, folder / "run")
+    seconds = time.perf_counter() - tick
+    contact = true["contact"]
+    row = {"label": label, "frames": worm.frames, "error": error, "seconds": seconds}
+    if data is None:
+        return row
+    index = data["frame"].astype(int)
+    ok = np.zeros(worm.frames, bool)
+    ok[index] = data["ok"][:, 0]
+    scored = score_run(data["points"][:, 0], data["ok"][:, 0], index, true)
+    scores = {int(k): frame_score(np.asarray(data["points"][r, 0], float), true["centrelines"][k], true["radius"][k])
+              for r, k in enumerate(index) if data["ok"][r, 0]}
+    wrong, swapped = set(scored["wrong_frames"]), set(scored["swap_frames"])
+    frames = np.arange(worm.frames)
+    row["contact"] = tally(list(frames[contact]), ok, scores, wrong)
+    row["other"] = tally(list(frames[~contact]), ok, scores, wrong)
+    row["swaps"] = len(swapped)
+    row["swaps_after"] = sum(k > np.argmax(contact) for k in swapped) if contact.any() else 0
+    row["ok_after"] = int(ok[np.argmax(contact):].sum()) if contact.any() else 0
+    row["swap_spans"] = _spans(sorted(swapped))
+    table = pd.read_csv(folder / "run" / "frames.csv", keep_default_na=False)
+    reasons = dict(zip(table["frame"].astype(int), table["reason"]))
+    row["flags_contact"] = flag_reasons(reasons.get(int(k), "") for k in frames[contact])
+    row["flags_other"] = flag_reasons(reasons.get(int(k), "") for k in frames[~contact])
+    return row
+
+
+def _spans(frames: list[int]) -> str:
+    """'a-b, c-d' of the runs of consecutive frames."""
+    spans, start = [], None
+    for i, k in enumerate(frames):
+        if start is None:
+            start = k
+        if i + 1 == len(frames) or frames[i + 1] != k + 1:
+            spans.append(f"{start}-{k}" if k != start else f"{k}")
+            start = None
+    return ", ".join(spans) or "-"
+
+
+def _cells(t: dict) -> str:
+    if not t["n"]:
+        return "0 | - | - | -"
+    error = f"{t['error']:.2f}" if np.isfinite(t["error"]) else "-"
+    return f"{t['n']} | {100 * t['ok']:.0f} | {error} | {t['wrong']}"
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| clip | frames | contact frames | ok % | mean error px | ok-but-wrong | other frames | ok % | "
+             "mean error px | ok-but-wrong | ok head to tail (after the first contact: of its ok) | "
+             "head-to-tail frames | flags on contact frames | flags on other frames |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if "contact" not in r:
+            lines.append(f"| {r['label']} | {r['frames']} | stopped: {r['error']} |" + " |" * 11)
+            continue
+
+        def flags(counts):
+            return ", ".join(f"{why} {n}" for why, n in counts.items()) or "-"
+
+        after = f"{r['swaps']} ({r['swaps_after']} of {r['ok_after']})" if r["contact"]["n"] else f"{r['swaps']}"
+        lines.append(f"| {r['label']} | {r['frames']} | {_cells(r['contact'])} | {_cells(r['other'])} | {after} | "
+                     f"{r['swap_spans']} | {flags(r['flags_contact'])} | {flags(r['flags_other'])} |")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write-docs", action="store_true", help="write the table into docs/benchmarks.md")
+    ap.add_argument("--keep", help="write the clips and runs into this folder (kept)")
+    args = ap.parse_args()
+    tick = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="sss_contacts_") as temp:
+        work = Path(args.keep) if args.keep else Path(temp)
+        rows = []
+        for label, turns in CLIPS:
+            rows.append(run_clip(label, turns, work))
+            print(table(rows[-1:]).splitlines()[-1], flush=True)
+    done = [r for r in rows if "contact" in r]
+    n_contact = sum(r["contact"]["n"] for r in done)
+    ok_contact = sum(r["contact"]["n"] * r["contact"]["ok"] for r in done if r["contact"]["n"])
+    text = (f"Generated by `python benchmarks/bench_contacts.py` ({len(rows)} clips of the generated crawling worm, "
+            f"`sss.synth.coiling`, {sum(r['frames'] for r in rows)} frames, "
+            f"{(time.perf_counter() - tick) / 60:.1f} min), each run with the defaults. "
+            f"Issue 29's Done when: >= 90 % of contact frames ok at <= 1.5 px, >= 98 % of the other frames ok at "
+            f"<= 0.3 px, 0 frames ok head to tail. Measured: {ok_contact:.0f} of {n_contact} contact frames ok "
+            f"({100 * ok_contact / max(n_contact, 1):.0f} %); {sum(r['swaps'] for r in done)} ok frames head to tail.\n\n"
+            + table(rows))
+    print(text)
+    if args.write_docs:
+        update_docs("contacts", text)
+
+
+if __name__ == "__main__":
+    main()
