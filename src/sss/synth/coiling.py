@@ -9,7 +9,7 @@ carries runs from head to tail as the worm moves forward. The path is integrated
 crawling stretches and, at each turn, arcs of known angle and radius in place of the wave:
 
 - ``omega``: the head bends back round a tight loop, its side touching the mid-body at the loop's
-  neck, and the worm crawls off the way it came (a reversal of about 160 degrees);
+  neck, and the worm crawls off the way it came (a reversal of about 150 degrees);
 - ``delta``: a deeper bend, the head swinging over the body and crossing it, crawling off at right
   angles to where it came from;
 - ``coil``: the body winds one and a half times round a spiral, the inner lap lying along the outer
@@ -49,7 +49,7 @@ CONTACT_MARGIN = 1.5
 STEP = 0.25
 #: the smallest frame, (H, W) px (the robustness grid's arenas')
 MIN_FRAME = (240, 320)
-#: each turn as arcs (turn angle degrees, positive to the left on screen; radius as a fraction of the
+#: each turn as arcs (turn angle degrees, positive clockwise on screen, y down; radius as a fraction of the
 #: body length; 0 for a straight stretch whose length is then the second number)
 TURNS = {
     "omega": ((230.0, 0.09), (0.0, 0.15), (-80.0, 0.09)),
@@ -119,7 +119,8 @@ def turn_curvature(kind: str, length: float) -> tuple[np.ndarray, float]:
             pieces.append(np.zeros(int(round(size * length / STEP))))
         else:
             radius = size * length
-            pieces.append(np.full(int(round(abs(math.radians(angle)) * radius / STEP)), math.copysign(1 / radius, angle)))
+            steps = int(round(abs(math.radians(angle)) * radius / STEP))
+            pieces.append(np.full(steps, math.copysign(1 / radius, angle)))
     curvature = np.concatenate(pieces)
     return curvature, float(np.sum(curvature) * STEP)
 
