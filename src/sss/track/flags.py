@@ -40,9 +40,10 @@ REASONS = {
                   "hopped sideways by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
     "folded": "both ends found on the same end of the body: they lie within a tenth of the recent length, "
               "or the curve is under half of it",
-    "orientation_unsure": "mode `end`, a body with a thick end, after a restart the last ends could not orient "
-                          "(or out of a fold): which end is basal is not yet decided (the thicker end the same "
-                          "on 3 frames in a row)",
+    "orientation_unsure": "mode `end`, after a restart the last ends could not orient (or out of a fold): which "
+                          "end is basal is not yet decided (a body with a thick end: the thicker end the same on 3 "
+                          "frames in a row; a worm that crawls towards one end on most frames: the end it moves "
+                          "towards, the same on 3 frames in a row)",
     "length_change": "the curve is more than `max_length_change` (25 %) longer or shorter than the median "
                      "of recent good frames",
     "area_change": "the mask's area differs from the recent median by more than `max_area_change` (35 %): "

@@ -1,0 +1,36 @@
+"""A worm's orientation through a turn (issue 29): its ends are alike, so after a restart the end it
+crawls towards tells its head (sss.track.orientation). Checked on the motion of a curve moved by hand
+and on the generated crawling worm (sss.synth.coiling), scored against the generator's truth."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sss.synth import coiling
+from sss.synth.variations import run_sss, score_run
+from sss.track.orientation import leading_end
+
+
+def _arc(shift: float, lateral: float = 0.0) -> np.ndarray:
+    """An arc of a circle of radius 50 px, basal end first, slid along itself by ``shift`` px towards
+    its basal end and moved ``lateral`` px outwards."""
+    s = (np.linspace(0.0, 60.0, 200) - shift) / 50.0
+    return np.column_stack([(50.0 + lateral) * np.cos(s), (50.0 + lateral) * np.sin(s)])
+
+
+@pytest.mark.parametrize("shift, lateral, expected", [(1.0, 0.0, 1), (-1.0, 0.0, -1), (1.0, 0.3, 1),
+                                                     (0.2, 2.0, 0), (0.0, 0.0, 0)])
+def test_the_leading_end_is_where_the_body_slides_along_itself(shift, lateral, expected):
+    assert leading_end(_arc(0.0), _arc(shift, lateral)) == expected
+
+
+@pytest.mark.parametrize("turn", ["omega", "coil"])
+def test_after_a_turn_no_ok_frame_is_head_to_tail(tmp_path, turn):
+    worm = coiling.through_turns((turn,))
+    true = coiling.truth(worm)
+    data, error = run_sss(coiling.write_clip(worm, tmp_path / "clip"), tmp_path / "run")
+    assert error == ""
+    scored = score_run(data["points"][:, 0], data["ok"][:, 0], data["frame"].astype(int), true)
+    assert len(scored["swap_frames"]) == 0, list(scored["swap_frames"])[:10]
+    after = data["frame"] > np.argmax(true["contact"])
+    assert data["ok"][after, 0].mean() >= 0.5  # the crawl after the turn is tracked, not all flagged
