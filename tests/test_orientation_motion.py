@@ -34,3 +34,19 @@ def test_after_a_turn_no_ok_frame_is_head_to_tail(tmp_path, turn):
     assert len(scored["swap_frames"]) == 0, list(scored["swap_frames"])[:10]
     after = data["frame"] > np.argmax(true["contact"])
     assert data["ok"][after, 0].mean() >= 0.5  # the crawl after the turn is tracked, not all flagged
+
+
+@pytest.mark.parametrize("turn", ["delta", "coil"])
+def test_a_worm_keeps_its_length_so_a_curve_cut_short_in_a_contact_is_flagged(tmp_path, turn):
+    # where the body crosses itself the mask's longest path is a lap or a loop short of the worm; its
+    # length varies by a fraction of a pixel, not by the 25 % a larva's or a fish's may
+    from sss.synth.variations.scoring import frame_score
+
+    worm = coiling.through_turns((turn,))
+    true = coiling.truth(worm)
+    data, error = run_sss(coiling.write_clip(worm, tmp_path / "clip"), tmp_path / "run")
+    assert error == ""
+    wrong = [int(k) for row, k in enumerate(data["frame"].astype(int))
+             if data["ok"][row, 0] and true["contact"][k]
+             and frame_score(data["points"][row, 0].astype(float), true["centrelines"][k], true["radius"][k])["wrong"]]
+    assert wrong == []

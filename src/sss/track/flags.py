@@ -45,7 +45,9 @@ REASONS = {
                           "frames in a row; a worm that crawls towards one end on most frames: the end it moves "
                           "towards, the same on 3 frames in a row)",
     "length_change": "the curve is more than `max_length_change` (25 %) longer or shorter than the median "
-                     "of recent good frames",
+                     "of recent good frames; for a body whose ends are alike (a worm, which keeps its length), "
+                     "more than its own variation (three robust standard deviations of those lengths) or "
+                     "`max_extension` (10 %), whichever is larger",
     "area_change": "the mask's area differs from the recent median by more than `max_area_change` (35 %): "
                    "two bodies merged, a body half lost",
     "faint_extension": "a faint part of the body continues beyond an end by more than `max_extension` (10 %) "
@@ -125,9 +127,16 @@ def jumps(basal, tip, last_basal, last_tip, limit: float) -> list[str]:
             if moved_farther(now, last, limit)]
 
 
-def length_changed(length: float, recent, max_change: float) -> bool:
+def length_changed(length: float, recent, max_change: float, steady: float | None = None) -> bool:
     """length_change: ``length`` differs from the good lengths ``recent`` (3 or more) by more than the
-    fraction ``max_change`` (:func:`changed`; a sudden change: an end lost or a coil)."""
+    fraction ``max_change`` (:func:`changed`; a sudden change: an end lost or a coil). ``steady``: a
+    body that keeps its length (a worm) may differ from them only by its own variation, three robust
+    standard deviations of the recent lengths, or this fraction where they hardly vary."""
+    if steady is not None and len(recent) >= 3:
+        recent = np.asarray(recent, float)
+        median = float(np.median(recent))
+        own = 3 * 1.4826 * float(np.median(np.abs(recent - median))) / median
+        max_change = min(max_change, max(own, steady))
     return len(recent) >= 3 and changed(length, recent, max_change)
 
 

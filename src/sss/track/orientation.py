@@ -72,12 +72,20 @@ class Orientation:
     """Whether the orientation is being decided, the votes of the stretch so far, and the body's
     habit of motion."""
 
-    def __init__(self):
+    def __init__(self, steady: float | None = None):
+        self.steady = steady  # the length change a body with ends alike may show (see steady_length)
         self.votes = None  # None: decided
         self.first = []    # the votes of the first good frames, until the body is known
         self.thick_end = None  # the body has a thick end (None: not known yet)
         self.leads = [0, 0]  # good frames so far on which the body moved towards its basal end, its tip end
         self.previous = None  # the last frame's curve, in this frame's orientation
+
+    @property
+    def steady_length(self) -> float | None:
+        """For :func:`sss.track.flags.length_changed`: a body whose ends are alike (a worm) keeps its
+        length, and may change it only by its own variation or ``steady`` of it; None for another body
+        (a larva's traced tail, a fish bending out of the plane) or one not yet known."""
+        return self.steady if self.thick_end is False else None
 
     def habit(self) -> int:
         """+1: the body moves towards its basal end (see HABIT_FRAMES), -1: towards its tip end, 0: no habit."""

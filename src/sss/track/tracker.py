@@ -48,7 +48,7 @@ class Tracker:
         self.recent_lengths = [deque(maxlen=GOOD_MEMORY) for _ in range(params.arms)]
         self.recent_areas = deque(maxlen=GOOD_MEMORY)
         self.recovery = Recovery(params)  # several arms: lost arms searched for afresh
-        self.orientation = Orientation()  # mode "end": decided over a stretch after a restart
+        self.orientation = Orientation(params.max_extension)  # mode "end": decided over a stretch after a restart
         self.motion = EndMotion(params.epsilon, params.max_tip_jump, self.mode == "end", self.recent_lengths)
         self.start_points, self.gate = None, StartGate(params)  # the automatic start waits for the body
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
@@ -161,8 +161,8 @@ class Tracker:
         return basal_on_line(D, mask, self.basal - offset, p.epsilon, "row" if mode == "fixed-row" else "column")
 
     def _arm_flags(self, arm, length, tip) -> list[str]:
-        why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change) \
-            else []
+        why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change,
+                                                        self.orientation.steady_length) else []
         end = 1 if self.mode == "end" else arm
         return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self.motion.jump(end)) else [])
 
