@@ -119,8 +119,9 @@ def resolve_faint_ends(source, params, notes: dict, outdir) -> tuple:
     of MIN_FRAMES frames or more, for a body with one end-to-end curve (in frames whose colours are
     neither removed nor selected: the floor is made of the frames as read); on any other mask (auto's
     strict choice, or a threshold the user gave) it sets ``faint_check`` instead: frames whose mask
-    misses a faint tail are flagged. "floor" traces always (an InputError when the video is too short). The floor, the
-    temporal background of the whole recording, is written to ``outdir``/FLOOR_FILE."""
+    misses a faint tail are flagged. "floor" traces always (an InputError when the video is too
+    short). The floor, the temporal background of the whole recording, is written to
+    ``outdir``/FLOOR_FILE."""
     wanted = params.faint_ends
     if wanted == "off":
         return params, notes

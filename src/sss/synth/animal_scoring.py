@@ -41,7 +41,8 @@ def contacts(truth, margin: float = CONTACT_MARGIN) -> tuple[np.ndarray, int]:
     touching = np.zeros((frames, animals), bool)
     events, before = 0, set()
     for k, tubes in enumerate(truth):
-        now = {(a, b) for a in range(animals) for b in range(a + 1, animals) if _bodies_touch(tubes[a], tubes[b], margin)}
+        now = {(a, b) for a in range(animals) for b in range(a + 1, animals)
+               if _bodies_touch(tubes[a], tubes[b], margin)}
         for a, b in now:
             touching[k, [a, b]] = True
         events += len(now - before)

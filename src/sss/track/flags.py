@@ -52,9 +52,10 @@ REASONS = {
                    "two bodies merged, a body half lost",
     "faint_extension": "a faint part of the body continues beyond an end by more than `max_extension` (10 %) "
                        "of the curve's length (a tail the threshold dropped): connected to the mask under a "
-                       "lenient hysteresis of the frame, whatever the threshold; on a mask whose tail is not traced also a "
-                       "faint tail found beyond the tip of a body that tapers to it, against the video's floor "
-                       "(`faint_ends: auto`, mode end)",
+                       "lenient hysteresis of the frame, whatever the threshold; on a mask whose tail is not "
+                       "traced also a faint tail found beyond the tip of a body that tapers to it, against the "
+                       "video's floor (`faint_ends: auto`, mode end), or on most of the recent frames of such a "
+                       "body where this one is no longer than they are",
     "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
                     "itself (a coiled worm)",
     "touches_border": "the body reaches the frame's edge, so an end may be cut off (several arms: only the arms "
