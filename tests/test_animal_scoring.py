@@ -100,8 +100,9 @@ def test_a_curve_far_from_every_animal_lies_on_none(apart):
     assert result["wrong_reasons"] == {"on_none": 1} and result["wrong"] == [(4, 1)]
 
 
-def test_the_scenes_touching_larvae_touch_from_mid_way_on():
+def test_the_scenes_touching_larvae_cross_and_part():
     touching, events = sc.contacts(sc.scene_truth("open", 3, 60.0, 30, touching=True))
     assert events == 1 and not touching[:, 2].any()
-    assert np.array_equal(touching[:, 0], touching[:, 1]) and touching[:, 0].sum() == 30 - np.argmax(touching[:, 0])
-    assert 5 < np.argmax(touching[:, 0]) < 20
+    assert np.array_equal(touching[:, 0], touching[:, 1])
+    met, parted = np.argmax(touching[:, 0]), 30 - np.argmax(touching[::-1, 0])
+    assert touching[met:parted, 0].all() and 5 < met < 15 and parted <= 27  # apart again for 3 frames or more

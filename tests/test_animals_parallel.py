@@ -78,16 +78,16 @@ def test_identities_are_kept_across_the_seams_of_three_chunks(recording, one_pro
 
 
 def test_a_chunk_that_starts_while_two_animals_touch_is_tracked_on_from_before_the_contact(tmp_path, monkeypatch):
-    # the first two larvae meet at frame 47 and stay together; the third chunk starts at frame 68, in
-    # the contact, where a fresh tracker would take the pair for one body (and give it to one animal):
-    # it is tracked on in the main process from the last frame before the contact instead
+    # the first two larvae touch from frame 28 to 97; the second and third chunks start at frames 40 and
+    # 80, in the contact, where a fresh tracker would take the pair for one body (and give it to one
+    # animal): they are tracked on in the main process from the last frame before the contact instead
     monkeypatch.setattr(par, "MIN_CHUNK", 40)
     frames = 120
     truth = sv.swimmers(sv.scene_bodies("dish", 3, LENGTH, frames, touching=True), frames)
     video = write_video(tmp_path / "pair.mp4", sv.scene("dish", 3, LENGTH, frames, touching=True)[0])
     runs = [np.load(skeletonize_video(video, tmp_path / f"w{w}", SkeletonParams(animals=3), progress=False,
                                       preview=False, workers=w)) for w in (1, 3)]
-    assert params_of(runs[1])["workers"] == 3 and params_of(runs[1])["retracked_chunks"] == [2]
+    assert params_of(runs[1])["workers"] == 3 and params_of(runs[1])["retracked_chunks"] == [1, 2]
     for data in runs:
         seen = {a: {true_animal(data["points"][i, a, 0], truth[f]) for i, f in enumerate(data["frame"])
                     if data["ok"][i, a].all()} for a in range(3)}

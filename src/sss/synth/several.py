@@ -138,7 +138,7 @@ def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: 
     circling in its own cell of a grid, in an ``arena``: "open" (the lit floor fills the frame), "dish"
     (one lit disc in a dark frame), "tank" (dark walls at the sides), "wells" (one well per animal,
     dark plastic between). ``touching``: the first two swim on crossing straight paths instead (they
-    meet mid-way), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light).
+    meet a quarter of the way in and have parted, tails clear, by the last sixth), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light).
     The truth per animal: ``swimmers(scene_bodies(arena, count, length, frames, touching), frames)``."""
     return list(scene_frames(arena, count, length, frames, seed, touching, style)), count
 
@@ -192,7 +192,7 @@ def _layout(arena, count, length, frames, touching):
                        turn=speed / (0.5 * length), phase=k, **size) for k in range(count)]
     if touching and count >= 2 and arena != "wells":
         mid = np.array([margin_x + 0.5 * cell, margin_y + 0.5 * cell]) + (0.5 * cell, 0.0)
-        step = 1.2 * length / frames
+        step = 2.0 * length / frames
         animals[0] = Swimmer(tuple(mid - (0.6 * length, 0.0)), (step, 0.0), **size)
         animals[1] = Swimmer(tuple(mid - (0.0, 0.6 * length)), (0.0, step), phase=1.0, **size)
     return (H, W), wall, animals
