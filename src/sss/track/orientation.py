@@ -6,14 +6,15 @@ next frames, not by one, from what tells the ends apart:
   same end on :data:`FRAMES` frames in a row;
 - a body whose ends are alike (a worm): the end it moves towards. A worm crawls in its own track,
   each point of its body moving along the body towards its head, and it crawls head first most of
-  the time: before the restart, the run saw which of its ends led on most good frames (its habit);
-  after it, the ends must lead so, or the other way round, on FRAMES frames in a row. A body that
-  never showed a habit (one that only wriggles in place) keeps the orientation the positions give,
-  unflagged, as on its first frame.
+  the time: before the restart, the run saw which of its ends led on most good frames (its habit,
+  HABIT_FRAMES); after it, the ends must lead so, or the other way round, on FRAMES frames in a row,
+  within HABIT_FRAMES frames. A body that never showed a habit (one that only wriggles in place), or
+  whose motion does not decide in time, keeps the orientation the positions give, unflagged.
 
 Until then every frame is flagged ``orientation_unsure``; a decision for the other end turns that
 frame's curve round. Only a body with a thick end, or with a habit of motion, has a head to get
-wrong: its first FRAMES good frames decide which kind it is."""
+wrong: its first FRAMES good frames tell whether its ends differ (they all vote for one end), and
+a body whose ends are alike also keeps its length (:attr:`Orientation.steady_length`)."""
 from __future__ import annotations
 
 import numpy as np
