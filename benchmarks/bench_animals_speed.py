@@ -26,8 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -39,6 +37,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(REPO / "src"))
 from bench_baseline import update_docs  # noqa: E402
+from bench_speed import timed  # noqa: E402
 import release  # noqa: E402
 
 
@@ -60,18 +59,6 @@ def write_recording(path: Path, arena: str, count: int, length: float, frames: i
     return path
 
 
-def timed(cmd, env):
-    """(wall s, CPU s of the child) of a command that must succeed."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    tick = time.perf_counter()
-    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    wall = time.perf_counter() - tick
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if done.returncode:
-        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({done.returncode}): {done.stderr.strip()[-500:]}")
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-
-
 def run_facts(outdir: Path) -> dict:
     """The ok share, the tracking time (frames.csv's ms, once per frame), frames and animals, workers."""
     with np.load(outdir / "skeleton.npz") as data:
@@ -89,13 +76,13 @@ def measure(videos: dict, workdir: Path, repeat: int) -> list[dict]:
     best: dict = {}
     for k, (_, video, animals, workers) in enumerate(plan):  # numba's on-disk cache filled, files warm
         timed(argv + ["skeletonize", str(video), "-o", str(workdir / f"warm{k}"), "--animals", str(animals),
-                      "--frames", "0:5", "--no-progress", "--workers", "1"], env)
+                      "--frames", "0:5", "--no-progress", "--workers", "1"], False, env)
     for _ in range(repeat):
         for k, (label, video, animals, workers) in enumerate(plan):
             out = workdir / f"out{k}"
             load = os.getloadavg()[0]
-            wall, cpu = timed(argv + ["skeletonize", str(video), "-o", str(out), "--animals", str(animals),
-                                      "--no-progress", "--workers", str(workers)], env)
+            wall, cpu, _ = timed(argv + ["skeletonize", str(video), "-o", str(out), "--animals", str(animals),
+                                         "--no-progress", "--workers", str(workers)], False, env)
             row = dict(label=label, workers=workers, wall=wall, cpu=cpu, load=load, **run_facts(out))
             print({k: round(v, 3) if isinstance(v, float) else v for k, v in row.items()}, flush=True)
             if k not in best or wall < best[k]["wall"]:

@@ -1,8 +1,21 @@
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from sss.synth import shapes
 from sss.synth.files import VideoWriter
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def snakemake(workdir, config, *args, timeout: float = 600):
+    """The project's workflow run on ``config`` in ``workdir`` with 2 cores and ``args``; the CompletedProcess."""
+    cmd = ["snakemake", "--snakefile", str(ROOT / "Snakefile"), "--configfile", str(config),
+           "--directory", str(workdir), "--cores", "2", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
 @pytest.fixture

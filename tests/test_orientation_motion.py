@@ -24,12 +24,17 @@ def test_the_leading_end_is_where_the_body_slides_along_itself(shift, lateral, e
     assert leading_end(_arc(0.0), _arc(shift, lateral)) == expected
 
 
+def run_through(turn: str, folder) -> tuple[dict, dict]:
+    """(the truth, the defaults' run) of the generated worm crawling through one ``turn``."""
+    worm = coiling.through_turns((turn,))
+    data, error = run_sss(coiling.write_clip(worm, folder / "clip"), folder / "run")
+    assert error == ""
+    return coiling.truth(worm), data
+
+
 @pytest.mark.parametrize("turn", ["omega", "coil"])
 def test_after_a_turn_no_ok_frame_is_head_to_tail(tmp_path, turn):
-    worm = coiling.through_turns((turn,))
-    true = coiling.truth(worm)
-    data, error = run_sss(coiling.write_clip(worm, tmp_path / "clip"), tmp_path / "run")
-    assert error == ""
+    true, data = run_through(turn, tmp_path)
     scored = score_run(data["points"][:, 0], data["ok"][:, 0], data["frame"].astype(int), true)
     assert len(scored["swap_frames"]) == 0, list(scored["swap_frames"])[:10]
     after = data["frame"] > np.argmax(true["contact"])
@@ -42,10 +47,7 @@ def test_a_worm_keeps_its_length_so_a_curve_cut_short_in_a_contact_is_flagged(tm
     # length varies by a fraction of a pixel, not by the 25 % a larva's or a fish's may
     from sss.synth.variations.scoring import frame_score
 
-    worm = coiling.through_turns((turn,))
-    true = coiling.truth(worm)
-    data, error = run_sss(coiling.write_clip(worm, tmp_path / "clip"), tmp_path / "run")
-    assert error == ""
+    true, data = run_through(turn, tmp_path)
     wrong = [int(k) for row, k in enumerate(data["frame"].astype(int))
              if data["ok"][row, 0] and true["contact"][k]
              and frame_score(data["points"][row, 0].astype(float), true["centrelines"][k], true["radius"][k])["wrong"]]

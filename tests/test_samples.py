@@ -1,14 +1,13 @@
 """Many videos: a sample sheet (config `samples:`) or a `videos:` glob becomes ordinary cases; a bad
 sheet stops `snakemake -n` naming the row and the column; results/summary.csv has one row per video."""
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import write_video
+from conftest import snakemake, write_video
 
 from sss.synth import shapes
 from sss.workflow.samples import merge_sheet_cases, sheet_cases
@@ -38,12 +37,6 @@ def videos(folder, n_frames=20):
 def sheet(path, rows, header=("name", "video", "arms", "frames", "export")):
     path.write_text("# a comment line\n" + "\n".join("\t".join(map(str, r)) for r in [header, *rows]) + "\n")
     return path
-
-
-def snakemake(workdir, config, *args):
-    cmd = ["snakemake", "--snakefile", str(ROOT / "Snakefile"), "--configfile", str(config),
-           "--directory", str(workdir), "--cores", "2", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 
 
 def config_file(tmp, **top):

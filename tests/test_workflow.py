@@ -3,25 +3,19 @@ worm video): every output exists and holds sane values; a second run does nothin
 case's parameter reruns only that case."""
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import snakemake
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "config_tiny.yaml"
 
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")]
-
-
-def snakemake(workdir, config, *args):
-    cmd = ["snakemake", "--snakefile", str(ROOT / "Snakefile"), "--configfile", str(config),
-           "--directory", str(workdir), "--cores", "2", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@ skeletonized once by the checkpoint skeletonize_animals, and the jobs of each an
 skeleton, figures, review sheets, summary row) are planned after it; a count of one makes the case a
 one-body case with its own figures."""
 import shutil
-import subprocess
 import time
 from pathlib import Path
 
@@ -11,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import snakemake
 
 from sss.io.skeleton_file import counted_animals, has_animal_axis
 
@@ -19,12 +19,6 @@ TINY = ROOT / "tests" / "data" / "config_tiny.yaml"
 
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")]
-
-
-def snakemake(workdir, config, *args):
-    cmd = ["snakemake", "--snakefile", str(ROOT / "Snakefile"), "--configfile", str(config),
-           "--directory", str(workdir), "--cores", "2", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
 def auto_config(path) -> dict:

@@ -36,9 +36,9 @@ from ..io.video import open_frames
 from ..track.animals import TOUCH, AnimalTracker
 from ..track.result import flagged_result
 from . import parallel
-from .parallel import all_ok, arm_match, frame_report, relabel
+from .parallel import all_ok, arm_match, relabel
 from .sequential import frame_channel, one_opencv_thread, prefetch
-from .workers import Sequential, chunk_hooks, claim_work_dir, run_chunks, stitch
+from .workers import chunk_hooks, claim_work_dir, run_chunks, stitch_and_close
 
 _IDENTITY_ARMS = (None, False)  # one animal's (arm permutation, flipped)
 
@@ -151,22 +151,9 @@ def track_animals_parallel(source, params, arena, count, background, ranges, out
 
         used = {**used_of(chunks[0].get("polarity", params.polarity), False),
                 "frames": [first, ranges[-1][1]], "workers": len(ranges)}
-        try:
-            complete, error, retracked = stitch(
-                chunks, ranges, writer, lambda chunk: match_animals(writer.records, chunk["records"], mode),
-                partial(_append, writer), retrack, identity, stopping=interrupt is not None)
-        except Sequential:
-            writer.close_files()
-            return sequential()
-        except BaseException:  # e.g. a second Ctrl-C: keep what is stitched
-            writer.close(fps, used)
-            raise
-        whole = complete and len(writer) == total  # e.g. not a cut file
-        path = writer.close(fps, {**used, **frame_report(writer.records[0]), "complete": whole,
-                                  "retracked_chunks": retracked})
-        if interrupt is not None or error is not None:
-            raise interrupt or error
-        return path
+        return stitch_and_close(
+            chunks, ranges, writer, lambda chunk: match_animals(writer.records, chunk["records"], mode),
+            partial(_append, writer), retrack, identity, interrupt, fps, used, writer.records[0], sequential)
     finally:
         lock.close()
         shutil.rmtree(work, ignore_errors=True)

@@ -28,7 +28,7 @@ from ..io.output import SkeletonWriter, open_raw
 from ..params import SkeletonParams
 from ..track import FrameResult
 from .sequential import track_range
-from .workers import Sequential, chunk_hooks, claim_work_dir, run_chunks, stitch
+from .workers import chunk_hooks, claim_work_dir, run_chunks, stitch_and_close
 
 #: frames tracked twice at a chunk boundary, to match the arms of neighbouring chunks
 OVERLAP = 12
@@ -80,32 +80,14 @@ def track_parallel(source, params, ranges, outdir, background, progress, preview
 
         used.update(frames=[ranges[0][0], ranges[-1][1]], workers=len(ranges), complete=False, **(notes or {}))
         writer = SkeletonWriter(outdir, params.arms, params.n_points)
-        try:
-            complete, error, retracked = stitch(
-                chunks, ranges, writer, lambda chunk: _identity(writer.records, chunk["records"], params),
-                partial(_append, writer), retrack, _IDENTITY, stopping=interrupt is not None)
-        except Sequential:
-            writer.close_files()
-            return track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
-                               progress=progress, preview=preview, final=True, notes=notes)["path"]
-        except BaseException:  # e.g. a second Ctrl-C: keep what is stitched
-            writer.close(fps, used)
-            raise
-        whole = complete and len(writer.records) == ranges[-1][1] - ranges[0][0]  # e.g. not a cut file
-        path = writer.close(fps, {**used, **frame_report(writer.records), "complete": whole,
-                                  "retracked_chunks": retracked})
-        if interrupt is not None or error is not None:
-            raise interrupt or error
-        return path
+        return stitch_and_close(
+            chunks, ranges, writer, lambda chunk: _identity(writer.records, chunk["records"], params),
+            partial(_append, writer), retrack, _IDENTITY, interrupt, fps, used, writer.records,
+            lambda: track_range(source, params, ranges[0][0], ranges[-1][1], outdir, background,
+                                progress=progress, preview=preview, final=True, notes=notes)["path"])
     finally:
         lock.close()
         shutil.rmtree(work, ignore_errors=True)
-
-
-def frame_report(records) -> dict:
-    """frames_decoded and frames_damaged (decode_failed rows) of the frames stitched."""
-    damaged = sum("decode_failed" in reasons[0] for reasons in records.reasons)
-    return {"frames_decoded": len(records) - damaged, "frames_damaged": damaged}
 
 
 def _probe_start(source, params, start, folder, background):

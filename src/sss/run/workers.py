@@ -183,3 +183,35 @@ def stitch(chunks, ranges, writer, match, append, retrack, identity, stopping: b
         if not retry["complete"]:
             complete, error, stopping = False, retry["error"], True
     return complete, error, retracked
+
+
+def stitch_and_close(chunks, ranges, writer, match, append, retrack, identity, interrupt, fps, used: dict,
+                     records, sequential):
+    """:func:`stitch` the chunks into ``writer`` and write its file with the params ``used`` plus the
+    frame report, ``complete`` and ``retracked_chunks``; its path.
+
+    ``records``: the writer's Records of the frames stitched (for several animals the first animal's:
+    each has a row per frame), whose length tells a whole run; ``sequential()``: the run without
+    chunks, where :class:`Sequential` is raised. A run stopped (``interrupt``, the KeyboardInterrupt
+    the chunks were stopped by) or failed is written first, then its interrupt or error raised; a
+    second Ctrl-C while stitching keeps what is stitched."""
+    try:
+        complete, error, retracked = stitch(chunks, ranges, writer, match, append, retrack, identity,
+                                            stopping=interrupt is not None)
+    except Sequential:
+        writer.close_files()
+        return sequential()
+    except BaseException:
+        writer.close(fps, used)
+        raise
+    whole = complete and len(records) == ranges[-1][1] - ranges[0][0]  # e.g. not a cut file
+    path = writer.close(fps, {**used, **frame_report(records), "complete": whole, "retracked_chunks": retracked})
+    if interrupt is not None or error is not None:
+        raise interrupt or error
+    return path
+
+
+def frame_report(records) -> dict:
+    """frames_decoded and frames_damaged (decode_failed rows) of the frames stitched."""
+    damaged = sum("decode_failed" in reasons[0] for reasons in records.reasons)
+    return {"frames_decoded": len(records) - damaged, "frames_damaged": damaged}
