@@ -84,7 +84,8 @@ def test_self_contact_of_a_straight_body_and_of_a_crossing():
 @pytest.mark.parametrize("turn", coiling.TURN_KINDS)
 def test_contact_where_the_silhouette_overlaps_itself(turn):
     """Where the drawn body covers less floor than its tube's area, parts of it overlap: contact; where
-    ``contact`` is false no part overlaps (the silhouette's area is the tube's)."""
+    ``contact`` is false no part overlaps (the silhouette's area is the tube's). The delta turn and the
+    coil cross the body; the omega turn's head only touches it."""
     worm = coiling.through_turns((turn,), **FAST)
     true = coiling.truth(worm)
     shape = true["shape"]
@@ -95,7 +96,7 @@ def test_contact_where_the_silhouette_overlaps_itself(turn):
     deficit = np.array(deficit)
     area = tube_area(true["radius"][0], np.linspace(0.0, 100.0, len(true["radius"][0])))
     overlapping = deficit > 0.02 * area  # the drawing's own error stays within 1 % of the area
-    assert overlapping.sum() >= 4  # the turn does make the body overlap itself
+    assert overlapping.sum() >= (0 if turn == "omega" else 4)  # a crossing does make the body overlap itself
     assert np.all(true["contact"][overlapping])
     assert np.all(np.abs(deficit[~true["contact"]]) < 0.015 * area)
     assert np.all(true["turn"][true["contact"]] == turn)  # contacts only while the body is in the turn
@@ -120,3 +121,16 @@ def test_the_same_seed_gives_the_same_clip(tmp_path):
     folder = coiling.write_clip(worm, tmp_path / "clip")
     files = sorted(folder.iterdir())
     assert len(files) == 4 and np.array_equal(cv2.imread(str(files[2]), cv2.IMREAD_GRAYSCALE), first[2])
+
+
+def test_a_body_that_crosses_itself_is_drawn_whole():
+    """A tube whose centreline crosses itself (a loop, as a delta turn or a coil draws it) covers its
+    crossing fully: its outline is no simple polygon, and one filled even-odd would leave the overlap
+    as a hole of floor."""
+    t = np.linspace(-1.0, 1.0, 400)
+    loop = np.column_stack([60 + 40 * np.sin(np.pi * t), 60 + 25 * np.sin(2 * np.pi * t)])  # a figure eight
+    cover = body_coverage([loop], [4.0], (120, 120))
+    assert cover[60, 60] == 1.0  # the crossing, where both passes lie
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(loop, axis=0).T))])
+    overlap = tube_area(np.full(len(loop), 4.0), s) - cover.sum()
+    assert 0 < overlap < 2 * (2 * 4.0) ** 2  # what it lacks of the tube's area: the crossing's square, about

@@ -99,6 +99,16 @@ def _envelope(points: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.nda
     return left, right
 
 
+def _overlaps_itself(points: np.ndarray, radii: np.ndarray) -> bool:
+    """Two parts of the tube, farther apart along it than their summed half-widths plus a pixel,
+    come closer than that sum in the image (a coil or a crossing): its outline is no simple polygon."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    reach = radii[:, None] + radii[None, :]
+    apart = np.abs(s[:, None] - s[None, :]) > 2.0 * reach + 1.0
+    close = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1)) < reach + 1.0
+    return bool(np.any(apart & close))
+
+
 def _fx(xy: np.ndarray) -> np.ndarray:
     return np.round(xy * _ONE).astype(np.int32)
 
@@ -110,7 +120,8 @@ def _draw_tube(canvas: np.ndarray, pts: np.ndarray, rad: np.ndarray, color: int)
                    -1, cv2.LINE_8, _SHIFT)
     if len(pts) < 2:
         return
-    env = _envelope(pts, rad)
+    # an outline that crosses itself would be filled even-odd: the overlap left as a hole
+    env = None if _overlaps_itself(pts, rad) else _envelope(pts, rad)
     if env is not None:  # fast path: one polygon
         cv2.fillPoly(canvas, [_fx(np.concatenate([env[0], env[1][::-1]]))], color, cv2.LINE_8, _SHIFT)
         return
