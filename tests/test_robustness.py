@@ -131,6 +131,8 @@ CELLS = {
     "larva in a JPEG of quality 30": replace(LARVA, container="jpg", quality=30),
     "orange arm on a grey-green plate of its grey level": replace(v.default_recording("arm", FRAMES), colour=True,
                                                                   background="clutter"),
+    # no strict core under the grating's spread: the sensitive mask's body stands out from its local floor
+    "larva under a moving projected grating": replace(LARVA, background="projected"),
 }
 FAILING: dict = {"larva under a 60 % gradient of light": pytest.mark.xfail(strict=True, reason=(
     "issue 27: 1 of 24 frames (the last) ok 13 % too long, an end 2.4 px beyond the tolerance and a point "

@@ -14,9 +14,10 @@ part of the body when
    (a tail, not a halo of noise).
 
 A frame where the strict mask holds no body at all is evidence that it misses the whole body when the
-sensitive mask finds one longer than epsilon that stands out from the pixels around it by twice the
-noise sigmas (the strict core's bar, which it applies to the whole frame's spread: a strong gradient
-of light widens that spread until no core is left).
+sensitive mask finds one longer than epsilon that stands out from its local floor by twice the noise
+sigmas (the strict core's bar, which it applies to the whole frame's spread: a strong gradient of light
+or a projected pattern widens that spread until no core is left, and the pixels around the body vary
+with the pattern too, so the floor's smooth level is taken out before its noise is measured).
 
 The sensitive segmentation is chosen when the strict mask misses part of the body on half the decision
 frames (and on two of them); else the strict one. The
@@ -117,17 +118,22 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
 
 def _missed_whole(frame, index: int, params, sensitive_seg) -> Evidence | None:
     """The evidence of a frame where the strict mask holds no body: that it misses the whole body
-    when the sensitive mask finds one longer than epsilon that stands out from the pixels around it
-    by 2 ``noise_sigmas`` (what the strict core asks of the whole frame's spread, which a gradient
-    of light widens: :func:`sss.segment.hysteresis.hysteresis_foreground`); else None (no body)."""
+    when the sensitive mask finds one longer than epsilon that stands out from its local floor by 2
+    ``noise_sigmas`` (what the strict core asks of the whole frame's spread, which a gradient of light
+    or a projected pattern widens: :func:`sss.segment.hysteresis.hysteresis_foreground`); else None
+    (no body)."""
     smooth, sbgr = sensitive_seg.grey(frame)
     sensitive = sensitive_seg.segment(smooth, sbgr)
-    if sensitive is None or not sensitive.contrast >= 2 * params.noise_sigmas:
+    if sensitive is None:
         return None
-    length = longest_path(in_frame(sensitive, smooth.shape))[0]
+    A = in_frame(sensitive, smooth.shape)
+    sigmas = _body_sigmas(smooth, A, sensitive_seg.polarity)
+    if not sigmas >= 2 * params.noise_sigmas:
+        return None
+    length = longest_path(A)[0]
     if length < params.epsilon:
         return None
-    return Evidence(index, 0.0, length, 1.0, float(sensitive.contrast), True)
+    return Evidence(index, 0.0, length, 1.0, sigmas, True)
 
 
 def matched(background, params):
@@ -207,16 +213,29 @@ def _extension_sigmas(smooth, S, A, polarity) -> float:
     deviations of the background's noise around A, on the grey frame ``smooth`` (the body made
     bright; the background follows uneven light: :func:`sss.segment.levels.local_background`)."""
     (s, a, image), _ = _crop(S, A, smooth, grow=16)
+    added = a & ~cv2.dilate(s.view(np.uint8), np.ones((9, 9), np.uint8)).view(bool)
+    return _over_local_floor(image, a, added, polarity)
+
+
+def _body_sigmas(smooth, A, polarity) -> float:
+    """Contrast of the whole body A over its local background, as :func:`_extension_sigmas` measures it
+    (the floor's structure larger than the body, a gradient or a projected pattern, is no noise)."""
+    (a, image), _ = _crop(A, smooth, grow=16)
+    return _over_local_floor(image, a, a, polarity)
+
+
+def _over_local_floor(image, a, part, polarity) -> float:
+    """Contrast of ``part`` of the body ``a`` over the background around ``a`` less its smooth local
+    level, in robust standard deviations of that background's noise (0 when either is too small)."""
     bright = body_bright(image, polarity if polarity in ("dark", "bright") else "dark", 0.5).astype(np.float32)
     near_a = cv2.dilate(a.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
-    added = a & ~cv2.dilate(s.view(np.uint8), np.ones((9, 9), np.uint8)).view(bool)
     ring = cv2.dilate(a.view(np.uint8), np.ones((17, 17), np.uint8)).view(bool) & ~near_a
-    if added.sum() < 5 or ring.sum() < 16:
+    if part.sum() < 5 or ring.sum() < 16:
         return 0.0
     level, _ = robust_stats(bright, ring)
     residual = bright - local_background(bright, near_a, level, scale=8.0)
     noise_level, noise = robust_stats(residual, ring)
-    return float((np.median(residual[added]) - noise_level) / noise)
+    return float((np.median(residual[part]) - noise_level) / noise)
 
 
 class AutoSegmenter:
