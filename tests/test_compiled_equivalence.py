@@ -155,7 +155,7 @@ def test_distance_field_is_opencvs_exact_transform():
 
 
 def test_argmax_in_disc_compiled_is_numpy():
-    from sss import tracking as tr
+    from sss import endpoints as tr
 
     def numpy_version(field, mask, centre_xy, radius):
         h, w = field.shape

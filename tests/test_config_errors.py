@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sss.workflow.config import check_config, schema_errors, skeleton_params
+from sss.cases.config import check_config, schema_errors, skeleton_params
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "tests" / "data" / "config_tiny.yaml"

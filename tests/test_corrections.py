@@ -145,7 +145,7 @@ def test_command_line(video, tmp_path, capsys):
 
 
 def test_the_workflow_config_check_names_the_case(tmp_path):
-    from sss.workflow.config import corrections_errors
+    from sss.cases.config import corrections_errors
 
     (tmp_path / "c.yaml").write_text("- restart: {frame: 5, basal: [1, 2]}\n")
     case = {"source": {"video": "v.mp4"}, "corrections": "c.yaml"}

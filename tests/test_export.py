@@ -18,7 +18,7 @@ from sss.io.tracks import read_track
 from sss.params import SkeletonParams
 from sss.run import skeletonize_video
 from sss.synth import shapes
-from sss.workflow.config import skeleton_params
+from sss.cases.config import skeleton_params
 
 K = 7  # keypoints per curve in the exports
 FLAGGED = (3, 1)  # (row, arm) planted as flagged in the multi-arm skeleton

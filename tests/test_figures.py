@@ -117,7 +117,7 @@ def cases(tmp_path_factory):
 
     # drawn curves and the agreement table for the paper figures: the body's own curves, shifted
     from sss.io.skeleton_file import load_skeleton
-    from sss.workflow.drawn import save_drawn
+    from sss.cases.drawn import save_drawn
 
     sk = load_skeleton(body["skeleton"])
     curves = [{"spine": c[0][::10] + 2.0} for c in sk["points"]]

@@ -29,7 +29,7 @@ from sss.run import skeletonize_video
 from sss.synth import shapes
 from sss.synth.render import Style, body_coverage, compose_frame
 from sss.track import Tracker
-from sss.workflow.config import schema_errors
+from sss.cases.config import schema_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZE = (160, 240)  # (H, W) of most frames here

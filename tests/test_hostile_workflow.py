@@ -10,7 +10,7 @@ import pytest
 from conftest import write_video
 
 from sss.synth import shapes
-from sss.workflow.config import check_config, yaml_duplicate_keys
+from sss.cases.config import check_config, yaml_duplicate_keys
 
 ROOT = Path(__file__).resolve().parents[1]
 WORM = "data/tierpsy/test.avi"          # the vendored real video (next to the Snakefile)

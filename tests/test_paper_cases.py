@@ -1,5 +1,5 @@
 """The paper's own recordings (data/inoue) against the authors' drawn skeletons, and the extraction of
-drawn curves by colour (sss.workflow.drawn).
+drawn curves by colour (sss.cases.drawn).
 
 Tolerances of the real excerpts come from the whole-video runs (docs/paper_cases.md). Trout (135 ok
 frames of 178): ours -> theirs median 1.02 px, 95th percentile 1.38 px (our curve lies on their line);
@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from sss.curve import arc_length
-from sss.workflow.agreement import (
+from sss.cases.agreement import (
     agreement_table,
     arm_contacts,
     compare,
@@ -24,7 +24,7 @@ from sss.workflow.agreement import (
     shared_tips,
     summary,
 )
-from sss.workflow.drawn import (
+from sss.cases.drawn import (
     DrawnColour,
     DrawnSpec,
     drawn_curves,
@@ -88,7 +88,7 @@ def _case(name):
 def test_trout_excerpt_agrees_with_authors_centreline(tmp_path):
     from sss.io.skeleton_file import load_skeleton
     from sss.run import skeletonize_video
-    from sss.workflow.config import skeleton_params
+    from sss.cases.config import skeleton_params
 
     case = _case("paper_dead_trout")
     params = skeleton_params(None, {**case["skeletonize"], "frames": [0, 20]}, search_dirs=[ROOT])
@@ -186,7 +186,7 @@ def test_hydra_excerpt_agrees_with_authors_tentacles(tmp_path):
     of their drawn stem) lie 1.9 px apart (median), the tips 2.6-3.9 px."""
     from sss.io.skeleton_file import load_skeleton
     from sss.run import skeletonize_video
-    from sss.workflow.config import skeleton_params
+    from sss.cases.config import skeleton_params
 
     case = _case("paper_hydra")
     params = skeleton_params(None, {**case["skeletonize"], "frames": [0, 40]}, search_dirs=[ROOT])

@@ -19,7 +19,7 @@ from sss.analysis.placement import (
     tangent_index,
 )
 from sss.errors import InputError
-from sss.workflow.claims import placement_claims
+from sss.cases.claims import placement_claims
 
 N_POS, SIGMA = 30, 0.5
 PLANTED = {4: (0, 1), 17: (2, 3), 25: (4, 5)}        # position -> the delays its two components carry

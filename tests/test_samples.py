@@ -10,7 +10,7 @@ import yaml
 from conftest import snakemake, write_video
 
 from sss.synth import shapes
-from sss.workflow.samples import merge_sheet_cases, sheet_cases
+from sss.cases.samples import merge_sheet_cases, sheet_cases
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMAS = ROOT / "workflow" / "schemas"

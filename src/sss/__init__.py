@@ -3,7 +3,7 @@
     from sss import SkeletonParams, Tracker, skeletonize_video
 
 The layout follows the data flow (docs/architecture.md): :mod:`sss.params`, :mod:`sss.segment`,
-the per-frame steps (:mod:`sss.fields`, :mod:`sss.tracking`, :mod:`sss.backtrack`, :mod:`sss.curve`),
+the per-frame steps (:mod:`sss.fields`, :mod:`sss.endpoints`, :mod:`sss.backtrack`, :mod:`sss.curve`),
 :mod:`sss.track`, :mod:`sss.run`, with :mod:`sss.io` at the edges.
 """
 import os

@@ -6,8 +6,8 @@ from snakemake.utils import validate
 
 from sss.io.export import SUFFIXES
 from sss.io.skeleton_file import counted_animals, has_animal_axis
-from sss.workflow.config import case_animals, check_config, schema_errors, yaml_duplicate_keys
-from sss.workflow.samples import merge_sheet_cases
+from sss.cases.config import case_animals, check_config, schema_errors, yaml_duplicate_keys
+from sss.cases.samples import merge_sheet_cases
 
 
 def _stop(problems):

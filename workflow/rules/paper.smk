@@ -1,6 +1,6 @@
 # The paper's own recordings (data/inoue, the authors' GIFs): our skeleton against the skeletons the
 # authors drew over the frames. A case with an `agreement:` block (config/schema.yaml) gets
-#   drawn.npz      the drawn curves of every frame, by colour (sss.workflow.drawn.drawn_video)
+#   drawn.npz      the drawn curves of every frame, by colour (sss.cases.drawn.drawn_video)
 #   agreement.csv  per frame and arm: distances both ways, length ratio, end distances
 #   agreement.md   summary, worst frames and a reading of each difference, from those numbers
 # and its figures in PAPER_FIGURES (agreement, kinematics, arms; sss.plots.agreement / sss.plots.paper).

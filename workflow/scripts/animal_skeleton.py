@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from sss.io.animal_output import write_animal
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     out = Path(snakemake.output.npz)

@@ -1,7 +1,7 @@
 """One export of a case's skeleton (sss.io.export.export): DeepLabCut, SLEAP, NWB or movement."""
 from sss.io.export import export
 from sss.io.skeleton_file import open_points
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     n = open_points(snakemake.input.skeleton).shape[-2]  # [frames, (animals,) arms, N, 2]

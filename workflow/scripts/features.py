@@ -5,7 +5,7 @@ import pandas as pd
 
 from sss.analysis import tangent_features
 from sss.io.skeleton_file import open_points
-from sss.workflow.config import find_file, log_to
+from sss.cases.config import find_file, log_to
 
 with log_to(snakemake.log[0]) as log:
     m, src = snakemake.params.memory, snakemake.params.source

@@ -5,7 +5,7 @@ import pandas as pd
 
 from sss.analysis import arm_speed_correlation, leading_arm, point_correlation_blocks
 from sss.io.skeleton_file import load_skeleton
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     sk = load_skeleton(snakemake.input.skeleton)

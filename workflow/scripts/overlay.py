@@ -1,7 +1,7 @@
 """Overlay video: the skeleton drawn on every frame (views side by side for two cameras)."""
 from sss.io.skeleton_file import source_video
 from sss.plots.overlay import write_overlay
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     inp = snakemake.input

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 
 def sensor_positions(meta):

@@ -3,7 +3,7 @@ from pathlib import Path
 
 from sss.io.skeleton_file import source_video
 from sss.review import review
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     video = source_video(snakemake.input.get("video") or snakemake.input.get("meta"))

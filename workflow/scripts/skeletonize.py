@@ -6,7 +6,7 @@ from pathlib import Path
 from sss.io.skeleton_file import source_video
 from sss.run import skeletonize_corrected, skeletonize_video
 from sss.track.corrections import load_corrections
-from sss.workflow.config import log_to, skeleton_params
+from sss.cases.config import log_to, skeleton_params
 
 with log_to(snakemake.log[0]) as log:
     meta = snakemake.input.get("meta")

@@ -6,7 +6,7 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from sss.stereo import run
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 
 def arc(curve):

@@ -5,7 +5,7 @@ import pandas as pd
 
 from sss.plots.layout import save
 from sss.plots.summary import summary_figure
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 
 def reason_counts(frames: pd.DataFrame) -> pd.Series:

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 
 from sss.analysis import random_subsets, reconstruction_nmse, ridge_path, sweep
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     m = snakemake.params.memory

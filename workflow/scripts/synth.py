@@ -2,7 +2,7 @@
 from pathlib import Path
 
 from sss.synth import generate
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 with log_to(snakemake.log[0]) as log:
     src = snakemake.params.source

@@ -12,7 +12,7 @@ from sss.baseline import skimage_frame
 from sss.io.skeleton_file import load_skeleton, params_from_skeleton, source_video
 from sss.io.video import open_frames
 from sss.synth.shapes import curve_errors
-from sss.workflow.config import log_to
+from sss.cases.config import log_to
 
 
 def length(c):

@@ -1,8 +1,8 @@
 """Table 1 of all cases: one CSV and a Markdown rendering."""
 import pandas as pd
 
-from sss.workflow.config import log_to
-from sss.workflow.markdown import markdown_table
+from sss.cases.config import log_to
+from sss.cases.markdown import markdown_table
 
 with log_to(snakemake.log[0]) as log:
     table = pd.concat([pd.read_csv(p) for p in snakemake.input], ignore_index=True)

@@ -1,4 +1,4 @@
-"""Figure ``agreement``: our skeleton against the curves drawn over the frames (sss.workflow.agreement).
+"""Figure ``agreement``: our skeleton against the curves drawn over the frames (sss.cases.agreement).
 
 Top row: the distributions over frames of the two directed mean distances per curve, and the
 length ratio over time; bottom row: the worst frames with both curves drawn.
@@ -80,8 +80,8 @@ def panel_frame_pair(ax, gray, ours: np.ndarray, theirs: dict, title: str, margi
 def agreement_figure(inputs, params, case, worst: int = 3):
     """The agreement figure of a case (inputs: skeleton, source, agreement, drawn)."""
     from ..io.skeleton_file import load_skeleton, params_from_skeleton
-    from ..workflow.agreement import worst_frames
-    from ..workflow.drawn import load_drawn
+    from ..cases.agreement import worst_frames
+    from ..cases.drawn import load_drawn
 
     sk = load_skeleton(inputs["skeleton"])
     p = params_from_skeleton(inputs["skeleton"])

@@ -75,11 +75,11 @@ def kinematics(inputs, params, case):
 
 def stem_and_arm_lengths(points: np.ndarray, ok: np.ndarray, stride: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """(stem [frames], arms [frames, arms]) px: the stretch the ok curves share from the basal point
-    (:func:`sss.workflow.agreement.shared_stretch`, the body column up to where the arms part) and each ok
+    (:func:`sss.cases.agreement.shared_stretch`, the body column up to where the arms part) and each ok
     arm's length beyond it (NaN where an arm is flagged). points [frames, arms, N, 2]; every
     ``stride``-th point is used for the shared stretch (1000 points on a ~300 px arm: ~1 px)."""
     from ..curve import arc_length
-    from ..workflow.agreement import shared_stretch
+    from ..cases.agreement import shared_stretch
 
     stem = np.array([shared_stretch([c[::stride] for c, good in zip(frame, keep) if good])
                      for frame, keep in zip(points, ok)])
@@ -90,7 +90,7 @@ def stem_and_arm_lengths(points: np.ndarray, ok: np.ndarray, stride: int = 3) ->
 
 def drawn_stem_and_arm_lengths(curves: list[dict], stem: str, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """The same from the drawn curves (each run from the basal point through the hub, the stem
-    ``stem`` put in front, sss.workflow.drawn.prefix_stem): (stem length [frames], length beyond it
+    ``stem`` put in front, sss.cases.drawn.prefix_stem): (stem length [frames], length beyond it
     [frames, len(names)]) px, NaN where a curve was not found."""
     from ..curve import arc_length
 
@@ -106,7 +106,7 @@ def arms(inputs, params, case):
     body column, and the body column's length (basal point to where the arms part) over time; with
     drawn curves (an ``agreement:`` case) theirs dashed beside ours."""
     from ..io.skeleton_file import load_skeleton
-    from ..workflow.drawn import load_drawn
+    from ..cases.drawn import load_drawn
 
     sk = load_skeleton(inputs["skeleton"])
     n_arms = sk["points"].shape[1]

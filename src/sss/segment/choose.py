@@ -31,7 +31,7 @@ import cv2
 import numpy as np
 
 from ..fields import distance_field, travel_time
-from ..tracking import argmax_in
+from ..endpoints import argmax_in
 from .background import MedianBackground
 from .levels import body_bright, local_background, robust_stats
 from .segmenter import Segmenter

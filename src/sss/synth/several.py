@@ -203,7 +203,7 @@ def _layout(arena, count, length, frames, touching):
 N_FRAMES = 100
 QUICK_FRAMES = 100
 ARMS = 1
-ANIMALS = 3  # what the case suggests (sss.workflow.config reads it when the config leaves it out)
+ANIMALS = 3  # what the case suggests (sss.cases.config reads it when the config leaves it out)
 
 
 def school(frames: int, width: int, height: int):

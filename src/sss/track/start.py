@@ -8,7 +8,7 @@ from .. import backtrack as bt
 from ..errors import InputError
 from ..fields import extend_outside, travel_time
 from ..params import SkeletonParams
-from ..tracking import argmax_in, farthest_tips, snap_inside
+from ..endpoints import argmax_in, farthest_tips, snap_inside
 from .flags import body_length
 
 

@@ -11,7 +11,7 @@ from .. import backtrack as bt
 from ..errors import InputError
 from ..fields import distance_field, extend_outside
 from ..segment.choose import make_segmenter
-from ..tracking import basal_max_distance, basal_on_line, snap_inside, track_tips
+from ..endpoints import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
 from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, travel_time_from
 from .faint_end import FaintFloor, continue_tip, misses_faint_end

@@ -180,7 +180,7 @@ def write_claims(tables: dict, out) -> str:
     """Write results/claims.md from the tables; returns the text."""
     df = collect(tables)
     text = ("# Claims of the paper against this run\n\n"
-            "Written by the workflow (rule `claims`, `sss.workflow.claims`) from the tables in results/; "
+            "Written by the workflow (rule `claims`, `sss.cases.claims`) from the tables in results/; "
             "regenerate with `snakemake --cores 2`. 'holds' applies the test stated in sss/claims.py "
             "(e.g. saturation: C(100) >= 90% of the largest capacity).\n\n"
             + (markdown_table(df) if len(df) else "No claim tables in this configuration.") + "\n")

@@ -1,4 +1,5 @@
-"""Basal and tip points: the paper's epsilon-neighbourhood rules, arm identity, and automatic start."""
+"""The end points of each skeletal curve, the basal point s(t) and the tips d^n(t): the paper's
+epsilon-neighbourhood rules, arm identity, and automatic start."""
 from __future__ import annotations
 
 import numba

@@ -1,5 +1,5 @@
 """Agreement of our skeletons with the ones the paper's authors drew over their recordings, frame by
-frame and arm by arm (the drawn curves are read by :mod:`sss.workflow.drawn`).
+frame and arm by arm (the drawn curves are read by :mod:`sss.cases.drawn`).
 
 - :func:`curve_agreement`: mean distance ours -> theirs and theirs -> ours, length ratio, basal and
   tip end distances of one curve pair.
@@ -309,7 +309,7 @@ def agreement_markdown(table: pd.DataFrame, case: str, worst: int = 5, shows: li
     s = summary(table)
     flagged = 1 - table.groupby("frame")["ours_ok"].all().mean()
     lines = [f"# {case}: our skeleton against the authors' drawn skeletons", "",
-             "Written by the workflow (rule `agreement`, `sss.workflow.agreement`) from agreement.csv. Distances in "
+             "Written by the workflow (rule `agreement`, `sss.cases.agreement`) from agreement.csv. Distances in "
              "px: the mean distance from each of our points to their curve (ours -> theirs) and back "
              "(theirs -> ours), per frame; medians and 95th percentiles over the frames where our curve is "
              f"ok. {flagged:.1%} of the frames have at least one flagged arm. docs/paper_cases.md says "

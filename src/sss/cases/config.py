@@ -295,7 +295,7 @@ def log_to(path):
         root.setLevel(logging.INFO)
         logging.captureWarnings(True)
         try:
-            yield logging.getLogger("sss.workflow")
+            yield logging.getLogger("sss.cases")
         except Exception:
             logging.exception("rule failed")
             raise
