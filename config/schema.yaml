@@ -78,10 +78,10 @@ $defs:
         minimum: 2
         default: null
         description: frames to generate (null - the paper's length)
-      quick: {type: boolean, default: false, description: the generator's small, fast version}
-      video: {type: string, description: path to a video, image folder or TIFF (relative paths - working directory, then next to the Snakefile)}
-      input: {type: string, description: optional CSV frame,u of a binary input (memory task on your own data)}
-      sensors: {type: string, description: optional CSV frame,s0,s1,... of sensor signals (baseline and NMSE)}
+      quick: {type: boolean, default: false, description: "the generator's small, fast version"}
+      video: {type: string, description: "path to a video, image folder or TIFF (relative paths - working directory, then next to the Snakefile)"}
+      input: {type: string, description: "optional CSV frame,u of a binary input (memory task on your own data)"}
+      sensors: {type: string, description: "optional CSV frame,s0,s1,... of sensor signals (baseline and NMSE)"}
       origin: {type: string, description: "where to get the video when it is missing (repository, path, commit): the error says so"}
     oneOf:
       - required: [synth]
@@ -91,7 +91,7 @@ $defs:
     type: object
     additionalProperties: false
     description: >
-      overrides of sss.skeletonize.SkeletonParams (a synthetic case starts from its generator's
+      overrides of sss.params.SkeletonParams (a synthetic case starts from its generator's
       suggested parameters in meta.json; a video starts from the library defaults)
     properties:
       arms: {type: integer, minimum: 1}
@@ -117,6 +117,7 @@ $defs:
       alpha: {type: number, exclusiveMinimum: 0, maximum: 10}
       delta: {type: number, exclusiveMinimum: 0, maximum: 10}
       smooth: {type: integer, minimum: 0, maximum: 1000}
+      smooth_ends: {type: string, enum: [reflect, clamp]}
       n_points: {type: integer, minimum: 2, maximum: 100000}
       epsilon: {type: number, exclusiveMinimum: 0, maximum: 10000}
       frames: {anyOf: [{type: array, items: {type: [integer, "null"]}, minItems: 2, maxItems: 2}, {type: "null"}]}
@@ -179,7 +180,7 @@ $defs:
     additionalProperties: false
     required: [colours]
     description: >
-      compare the skeleton with curves drawn over the frames, by colour (sss.agreement.DrawnSpec;
+      compare the skeleton with curves drawn over the frames, by colour (sss.cases.drawn.DrawnSpec;
       results/<case>/agreement.csv, figure agreement); e.g. the authors' skeletons in the paper's GIFs
     properties:
       colours:
@@ -206,7 +207,7 @@ $defs:
       skeletonize: {$ref: "#/$defs/skeletonize", default: {}}
       corrections:
         description: >
-          the user's corrections of the skeleton (README, Correcting a run): the path of a YAML file
+          the user's corrections of the skeleton (the guide: how-to, corrections and review): the path of a YAML file
           (the skeleton reruns when it changes), or the entries inline - a list of flip: [a, b]
           (swap head and tail on frames a..b, one arm), restart: {frame: N, basal: [x, y],
           tips: [[x, y], ...]} (track on from these points from frame N), drop: [a, b] (frames a..b
@@ -223,7 +224,7 @@ $defs:
         default: 1
         description: >
           processes skeletonizing this case (a long video is cut into consecutive chunks tracked in
-          parallel, arm identity matched at the joins; sss.skeletonize.skeletonize_video workers)
+          parallel, arm identity matched at the joins; sss.run.skeletonize_video workers)
       temp_skeleton:
         type: boolean
         default: false
@@ -244,7 +245,7 @@ $defs:
         items: {type: string, enum: [dlc, sleap, nwb, movement]}
         default: []
         description: >
-          exports of the skeleton into results/<case>/export/ (sss.export; docs/formats.md, Exports):
+          exports of the skeleton into results/<case>/export/ (sss.io.export; docs/formats.md, Exports):
           dlc (DeepLabCut CSV + HDF5), sleap (analysis HDF5), nwb (ndx-pose), movement (netCDF)
       export_points:
         type: [integer, "null"]

@@ -249,13 +249,5 @@ def main() -> int:
     return 1 if failed else 0
 
 
-def test_readme_flags_table_is_the_reasons_table():
-    """The README's table of quality flags is sss.track.flags.REASONS, rendered: a new flag is added there."""
-    from sss.track.flags import reasons_table
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    start = readme.index("| reason | meaning |")
-    assert readme[start:readme.index("\n\n", start)] == reasons_table()
-
-
 if __name__ == "__main__":
     sys.exit(main())

@@ -75,7 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sk.add_argument("--corrections", metavar="FILE",
                     help="YAML corrections to apply: flip: [a, b], restart: {frame: N, basal: [x, y], tips: "
-                         "[[x, y], ...]}, drop: [a, b] (README, Correcting a run; sss review writes them)")
+                         "[[x, y], ...]}, drop: [a, b] (docs/howto/corrections.md; sss review writes them)")
 
     sy = sub.add_parser("synth", help="generate a synthetic case study with ground truth")
     sy.add_argument("case", help="dead_trout, brittle_star, hydra, soft_arm, stereo_arm or swimmers")

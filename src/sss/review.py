@@ -207,7 +207,7 @@ def _write_index(reviewdir: Path, outdir: Path, run: Run, stretches, images) -> 
                             images.get(k, "")])
     n, flagged = len(run.frame), int((~run.ok.all(axis=1)).sum())
     how = ("Copy a fix into a corrections file (corrections.yaml here holds them all, commented out) and run "
-           "`sss skeletonize ... --corrections FILE` again (README, Correcting a run).")
+           "`sss skeletonize ... --corrections FILE` again (docs/howto/corrections.md).")
     if "animal" in run.params:  # one animal cut from a run of several (sss.io.animal_output.write_animal)
         how = (f"This is animal {run.params['animal']} of a run with {run.params.get('animals_in_video')} animals: "
                "its fixes name it (`animal:`) and go into the corrections of the whole run (a restart is not "

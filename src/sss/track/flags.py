@@ -2,7 +2,7 @@
 
 A frame reported ok is a promise, so each check that can tell a wrong curve from a right one lives
 here. :data:`REASONS` is the table of every reason a frame or arm can be flagged with and what it
-means (the README prints it); the tracker calls the checks, the checks keep no state.
+means (docs/reference/flags.md prints it); the tracker calls the checks, the checks keep no state.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from ..curve import count_near, curve_length
 from ..segment import faint_extension
 from ..segment.levels import quick_median
 
-#: reason -> what it means (the README's table of quality flags)
+#: reason -> what it means (the guide's table of quality flags, docs/reference/flags.md)
 REASONS = {
     "empty_mask": "no body in the frame",
     "low_contrast": "the \"body\" hardly stands out from the background around it (`noise_sigmas` robust "
@@ -239,6 +239,6 @@ def faint_extensions(result, gray, seg, ends, reach: float, polarity: str, noise
 
 
 def reasons_table() -> str:
-    """:data:`REASONS` as the README's markdown table (tests/test_layout.py keeps the README in step)."""
+    """:data:`REASONS` as a markdown table (docs/gen_reference.py writes it into docs/reference/flags.md; tests/test_docs.py keeps that page in step)."""
     return "\n".join(["| reason | meaning |", "|---|---|"] + [f"| `{k}` | {v} |" for k, v in REASONS.items()])
 
