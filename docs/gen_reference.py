@@ -39,9 +39,11 @@ def _value(action) -> str:
     if action.choices:
         return " \\| ".join(f"`{c}`" for c in action.choices)
     if isinstance(action.metavar, tuple):
-        return " ".join(action.metavar)
+        return "`" + " ".join(action.metavar) + "`"
     name = action.metavar or action.dest.upper()
-    return f"{name} ..." if action.nargs in ("+", "*") else str(name)
+    if "|" in name:  # auto|floor|off|IMAGE: the pipes outside the code spans
+        return " \\| ".join(f"`{part}`" for part in name.split("|"))
+    return f"`{name} ...`" if action.nargs in ("+", "*") else f"`{name}`"
 
 
 def _default(action) -> str:
