@@ -27,6 +27,15 @@ def test_the_tutorial_starts_with_the_readmes_install():
     assert install.endswith("pip install -r environment.txt") and f"\n{install} && " in readme
 
 
+def test_the_readmes_example_is_the_tutorials():
+    """Each sss command of the README's example is a command of the tutorial, which the test below runs."""
+    readme = (ROOT / "README.md").read_text()
+    example = readme[readme.index("## An example"):readme.index("## Where the results land")]
+    commands = [line.split("#")[0].strip() for block in bash_blocks(example) for line in block.splitlines()]
+    tutorial = {line.strip() for block in bash_blocks(TUTORIAL.read_text()) for line in block.splitlines()}
+    assert commands and all(c in tutorial for c in commands if c), [c for c in commands if c not in tutorial]
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not (SHARED / "realdata" / "zebrafish_larva").is_dir(),
                     reason="the shared recordings (../shared/realdata/zebrafish_larva) are not beside the checkout")
