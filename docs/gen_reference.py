@@ -46,22 +46,30 @@ def _value(action) -> str:
     return f"`{name} ...`" if action.nargs in ("+", "*") else f"`{name}`"
 
 
-def _default(action) -> str:
-    if action.nargs == 0 or action.default in (None, False) or action.default is argparse.SUPPRESS:
+def _default(action, library: dict) -> str:
+    """The parser's default, else (an option the parser leaves unset) the library's, SkeletonParams'."""
+    if action.nargs == 0 or action.default is argparse.SUPPRESS or action.default is False:
         return ""
-    return f"`{action.default}`"
+    default = action.default if action.default is not None else library.get(action.dest)
+    if default is None:
+        return ""
+    return f"`{yaml.safe_dump(default, default_flow_style=True).strip().removesuffix('...').strip()}`"
 
 
 def cli_page() -> str:
     from sss.cli import _parser
+    from sss.params import SkeletonParams
 
+    library = {f.name: f.default for f in dataclasses.fields(SkeletonParams)}
+    meaning = _params_doc()
     parser = _parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     helps = {a.dest: a.help for a in sub._choices_actions}
     out = [HEADER.format(source="the argparse parser in src/sss/cli.py"), "# Command line\n",
            "Every `sss` command and option. Options of `skeletonize` and `inspect` are also keys of a "
            "workflow case's `skeletonize:` block, in snake_case ([configuration](config.md#skeletonize)). "
-           "`sss COMMAND --help` prints the same.\n"]
+           "`sss COMMAND --help` prints the same. An option the command leaves unset takes the library's "
+           "default (`sss.params.SkeletonParams`), shown here.\n"]
     for name, command in sub.choices.items():
         out.append(f"## sss {name}\n")
         out.append(f"{command.description or helps.get(name, '')}\n")
@@ -78,7 +86,9 @@ def cli_page() -> str:
             repeat = isinstance(a, argparse._AppendAction) and "repeatable" not in (a.help or "")
             extra = " (repeatable)" if repeat else ""
             extra += " (required)" if a.required else ""
-            out.append(f"| {flags} | {_value(a)} | {_default(a)} | {_cell((a.help or '') + extra)} |")
+            skeleton = name in ("skeletonize", "inspect") and a.dest in library
+            text = a.help or (meaning.get(a.dest, "") if skeleton else "")
+            out.append(f"| {flags} | {_value(a)} | {_default(a, library if skeleton else {})} | {_cell(text + extra)} |")
         out.append("")
     return "\n".join(out)
 
