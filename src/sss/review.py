@@ -1,6 +1,8 @@
 """The review sheet of a run (``sss review OUTDIR``): the stretches of frames a user should look at,
 one image each (:mod:`sss.plots.review_sheet`), with the corrections line that would fix it, and an
-index (review/index.md, index.csv) and a corrections template (review/corrections.yaml).
+index (review/index.md, index.csv) and a corrections template (review/corrections.yaml); and the
+review page, review/index.html (:mod:`sss.review_page`), to scrub through the run in a browser and
+make the corrections there.
 
 The stretches (frame numbers included at both ends, as a corrections file takes them):
 
@@ -31,6 +33,8 @@ CONTACT = {"arms_share_tip", "arms_share_path", "self_contact", "animals_touch"}
 ORIENTATION = {"orientation_unsure"}
 #: stretches drawn per run (the longest; the index lists every stretch)
 LIMIT = 20
+#: frame images of the review page at most (sss.review_page.data.image_rows)
+IMAGES = 1500
 
 
 @dataclass
@@ -171,12 +175,13 @@ def _stretch(run: Run, kind, first, last, why, good, after) -> Stretch:
     return s
 
 
-def review(outdir, reviewdir=None, limit: int = LIMIT, video=None, gap: int = 2) -> Path:
+def review(outdir, reviewdir=None, limit: int = LIMIT, video=None, gap: int = 2, images: int = IMAGES) -> Path:
     """Write the review of the run in ``outdir`` (a folder with skeleton.npz and frames.csv) into
     ``reviewdir`` (default ``outdir/review``): one PNG per stretch (the ``limit`` longest), index.md,
-    index.csv and corrections.yaml. ``video``: the source, if not the one in ``params``.
-    Returns index.md's path."""
+    index.csv, corrections.yaml and the review page index.html (with at most ``images`` frame
+    images). ``video``: the source, if not the one in ``params``. Returns index.md's path."""
     from .plots.review_sheet import draw_stretch, open_source
+    from .review_page import write_page
 
     outdir = Path(outdir)
     reviewdir = Path(reviewdir) if reviewdir is not None else outdir / "review"
@@ -187,13 +192,14 @@ def review(outdir, reviewdir=None, limit: int = LIMIT, video=None, gap: int = 2)
     stretches = find_stretches(run, gap)
     drawn = set(sorted(range(len(stretches)), key=lambda k: -stretches[k].frames)[:limit])
     source = open_source(video or run.params.get("source"), run.params, outdir)
-    images = {}
+    budget, images = images, {}
     for k, s in enumerate(stretches, 1):
         if k - 1 in drawn:
             name = f"stretch_{k:02d}_{s.kind}_{s.start}-{s.stop}.png"
             draw_stretch(reviewdir / name, run, s, k, source, outdir)
             images[k] = name
     _write_index(reviewdir, outdir, run, stretches, images)
+    write_page(reviewdir, run, stretches, source, outdir, budget)
     return reviewdir / "index.md"
 
 
@@ -215,6 +221,8 @@ def _write_index(reviewdir: Path, outdir: Path, run: Run, stretches, images) -> 
     md = [f"# Review of {outdir}", "",
           f"{n} frames, {flagged} with a flagged arm; {len(stretches)} stretch(es) to look at "
           f"({len(images)} drawn, the longest). {how}", "",
+          "Or open [index.html](index.html) in a browser: scrub through the run, flip, drop or restart, and "
+          "download the corrections file.", "",
           "| # | kind | frames | reasons | fix | sheet |", "|---|---|---|---|---|---|"]
     for k, s in enumerate(stretches, 1):
         sheet = f"[{images[k]}]({images[k]})" if k in images else "(not drawn)"

@@ -33,20 +33,36 @@ class open_source:
                     break
 
     def frames(self, indices, span: int = 200) -> list:
-        """The frames ``indices`` (sorted), read in one pass when they lie within ``span`` frames
-        (a GIF or a stream seeks slowly), else one by one."""
-        if self.path is None:
-            return [None] * len(indices)
-        ranges = [(indices[0], indices[-1] + 1)] if indices[-1] - indices[0] < span else \
-            [(k, k + 1) for k in indices]
-        got = {}
-        try:
-            for a, b in ranges:
-                got.update((k, gray) for k, gray in open_frames(self.path, self.roi, (a, b), self.channel)
-                           if k in indices)
-        except (InputError, OSError, ValueError):
-            pass
+        """The frames ``indices`` (sorted), None for those that cannot be read (see :meth:`stream`)."""
+        got = dict(self.stream(indices, span))
         return [got.get(k) for k in indices]
+
+    def stream(self, indices, span: int = 200):
+        """(k, grey frame) of the frames ``indices`` (sorted) that can be read, one at a time: each
+        group of them lying within ``span`` frames of the one before is read in one pass (a GIF or a
+        stream seeks slowly), so few or many frames spread over a long video cost no more memory
+        than one."""
+        if self.path is None or not len(indices):
+            return
+        wanted = set(int(k) for k in indices)
+        for a, b in _groups([int(k) for k in indices], span):
+            try:
+                for k, gray in open_frames(self.path, self.roi, (a, b + 1), self.channel):
+                    if k in wanted:
+                        yield k, gray
+            except (InputError, OSError, ValueError):
+                continue
+
+
+def _groups(indices: list[int], span: int) -> list[tuple[int, int]]:
+    """(first, last) of the runs of sorted ``indices`` whose neighbours lie under ``span`` apart."""
+    out = []
+    for k in indices:
+        if out and k - out[-1][1] < span:
+            out[-1][1] = k
+        else:
+            out.append([k, k])
+    return [(a, b) for a, b in out]
 
 
 def shown_rows(first: int, last: int, n: int, around: int = 2, inside: int = 4) -> list[int]:
