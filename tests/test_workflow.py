@@ -55,6 +55,7 @@ def test_several_animals_each_a_case_of_its_own(run):
         rows = pd.read_csv(res / "swimmers" / f"animal{k}" / "skeleton" / "frames.csv")
         assert rows["status"].tolist() == whole[whole["animal"] == k]["status"].tolist()
         assert (res / "swimmers" / f"animal{k}" / "review" / "index.md").exists()
+        assert (res / "swimmers" / f"animal{k}" / "review" / "index.html").exists()  # the review page
     assert not ok[5:7, 2].any() and ok[:5, 2].all() and ok[7:, 2].all()   # never touches; 5-6 dropped
     header = pd.read_csv(res / "swimmers" / "export" / "swimmers.csv", header=[0, 1, 2, 3], nrows=1).columns
     assert {c[1] for c in header[1:]} == {"animal1", "animal2", "animal3"}

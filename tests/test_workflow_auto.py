@@ -77,6 +77,7 @@ def test_each_counted_animal_gets_its_jobs(run):
             np.testing.assert_array_equal(d["points"], points[:, k - 1])
         assert (res / "swimmers" / f"animal{k}" / "skeleton" / "frames.csv").exists()
         assert (res / "swimmers" / f"animal{k}" / "review" / "index.md").exists()
+        assert (res / "swimmers" / f"animal{k}" / "review" / "index.html").exists()  # the review page
         assert (res / "figures" / "generic_swimmers" / f"animal{k}.png").stat().st_size > 5000
     assert not (res / "swimmers" / f"animal{truth + 1}").exists()
     assert not (res / "figures" / "generic_swimmers.png").exists()   # figures per animal, not of the whole
@@ -98,6 +99,7 @@ def test_a_count_of_one_is_a_one_body_case(run):
     assert not has_animal_axis(npz)                                   # the single body's format
     assert (res / "figures" / "generic_tierpsy_worm.png").stat().st_size > 5000
     assert (res / "tierpsy_worm" / "review" / "index.md").exists()
+    assert (res / "tierpsy_worm" / "review" / "index.html").exists()  # the review page
     assert not list((res / "tierpsy_worm").glob("animal*"))
 
 
@@ -115,4 +117,5 @@ def test_one_animal_with_an_animal_axis_is_an_animal_case(run):
     assert counted_animals(npz) == 1 and has_animal_axis(npz)
     assert (res / "figures" / "generic_worm_in_arena" / "animal1.png").stat().st_size > 5000
     assert (res / "worm_in_arena" / "animal1" / "review" / "index.md").exists()
+    assert (res / "worm_in_arena" / "animal1" / "review" / "index.html").exists()  # the review page
     assert not (res / "figures" / "generic_worm_in_arena.png").exists()

@@ -136,7 +136,8 @@ rule overlay:
 
 
 # The review sheets (sss review): one PNG per stretch to look at (at most 20, the longest), with the
-# corrections line that fixes it; index.md and corrections.yaml list them. Linked from the report.
+# corrections line that fixes it; index.md and corrections.yaml list them; and the review page index.html
+# (sss.review_page: scrub the run, make the corrections in the browser). The caption links the page.
 rule review:
     input:
         unpack(lambda w: {"skeleton": skeleton_of(w.case, w.view),

@@ -286,7 +286,7 @@ function drawTimeline(c) {
     k === view.stretch ? "#e65100" : colour("stretch"), 2));
   fixes.flips.forEach(([a, b]) => band(span(a, b), BAND.fixes[0], BAND.fixes[1] / 2, colour("flip"), 2));
   fixes.drops.forEach(([a, b]) => band(span(a, b), BAND.fixes[0] + BAND.fixes[1] / 2, BAND.fixes[1] / 2, colour("drop"), 2));
-  fixes.restarts.forEach((r) => band([xOfFrame(r.frame), xOfFrame(r.frame)], BAND.fixes[0], BAND.fixes[1], colour("restart"), 3));
+  fixes.restarts.forEach((r) => band([xOfFrame(r.frame), xOfFrame(r.frame)], 0, c.height / ratio, colour("restart"), 3));
   t.fillStyle = "rgba(30, 136, 229, 0.18)";
   const sel = span(selection.start, selection.stop);
   t.fillRect(sel[0], 0, Math.max(2, sel[1] - sel[0]), c.height);
@@ -316,7 +316,10 @@ function go(row) {
     states.push((ARMS > 1 ? "arm " + (a + 1) + ": " : "") + why);
   }
   const worst = Math.max(...Array.from({ length: ARMS }, (_, a) => RANK[statusOf(view.row, a)]));
+  const pending = [inRanges(fixes.flips, f) !== inRanges(appliedFlips, f) ? "flipped" : "",
+    inRanges(fixes.drops, f) ? "dropped" : "", fixes.restarts.some((x) => x.frame === f) ? "restarted here" : ""];
   $("frame-status").textContent = states.join("; ");
+  $("frame-fixes").textContent = pending.filter(Boolean).map((w) => "corrections: " + w).join(", ");
   $("frame-status").className = STATUS[RANK.indexOf(worst)];
   if (view.editing) $("restart-frame").textContent = f;
   needChunk(Math.floor((view.row + META.chunk / 2) / META.chunk));
@@ -347,7 +350,7 @@ function nextStretch(step) {
 
 // ---- making corrections
 function say(text, error = false) { $("message").textContent = text; $("message").className = error ? "error" : ""; }
-function changed(text) { say(text); showCorrections(); draw(); }
+function changed(text) { say(text); showCorrections(); go(view.row); }
 function flip() {
   if (ARMS !== 1) return say("flip swaps head and tail of a one-arm body; this run has " + ARMS + " arms", true);
   fixes.flips = xorRanges(fixes.flips, selection.start, selection.stop);
