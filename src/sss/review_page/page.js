@@ -229,9 +229,9 @@ function draw() {
   drawHandles(box);
   $("image-note").textContent = shown === null ? "no frame images (the video was not found)" :
     shown !== f ? "image of frame " + shown + " (the nearest written)" : "";
-  if (g && (!img || (img.complete && img.naturalWidth)) && !window.sssFirstDrawn) {
-    window.sssFirstDrawn = performance.now();
-    document.body.dataset.drawn = "1";
+  if (g && (!img || (img.complete && img.naturalWidth))) {  // drawn whole: curves and image (the tests wait on it)
+    window.sssShown = f;
+    if (!window.sssFirstDrawn) window.sssFirstDrawn = performance.now();
   }
   drawTimelines();
 }
