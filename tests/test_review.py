@@ -149,3 +149,22 @@ def test_a_jump_is_fixed_by_its_restart_line(tmp_path):
     npz = skeletonize_corrected(path, tmp_path / "fixed", PARAMS, parse_corrections([yaml.safe_load(fix)]),
                                 progress=False)
     assert np.load(npz)["ok"].all() and found(tmp_path / "fixed") == []
+
+
+def test_review_page_data_round_trip_and_bounds():
+    """The page's arrays (sss.review_page.data): curves in quarter pixels, NaN kept; a long run's images bounded."""
+    import base64
+
+    from sss.review import Stretch
+    from sss.review_page import data
+
+    points = np.array([[[[1.3, 2.6], [np.nan, 4.0], [5.1, 6.2]]]], np.float32)
+    rows = data.chunk_rows(points, points[:, 0, 0], points[:, :, -1], data.curve_indices(3))
+    back = np.frombuffer(base64.b64decode(data.b64(rows, np.int16)), "<i2").astype(float)
+    values = np.where(back == data.MISSING, np.nan, back / data.QUARTER)
+    np.testing.assert_allclose(values, [1.25, 2.5, 5.0, 6.25, 1.25, 2.5, np.nan, 4.0, 5.0, 6.25])
+    stretches = [Stretch("flagged", k, k + 3, k, k + 3, ["x"]) for k in range(500, 100_000, 1000)]
+    chosen = data.image_rows(100_000, stretches)
+    assert len(chosen) <= 1500 and {500, 503, 495, 508} <= set(chosen.tolist())
+    assert list(data.image_rows(30, stretches)) == list(range(30))
+    assert data.frame_numbers(np.arange(5, 9)) == {"start": 5} and "list" in data.frame_numbers(np.array([0, 2]))

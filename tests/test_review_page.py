@@ -148,3 +148,64 @@ def test_the_page_reads_the_corrections_a_run_was_made_with(run, browser, tmp_pa
     page, errors = open_page(browser, tmp_path / "again" / "review" / "index.html")
     assert page.inner_text("#corrections li.applied").startswith("drop: [5, 7] (applied in this run)")
     assert yaml.safe_load(page.evaluate("sssPage.yaml()")) == [{"drop": [5, 7]}] and errors == []
+
+
+def planted(folder, arms=1, **params):
+    """A 60-frame planted run (test_review.plant) with frames 10-13 flagged, ``params`` added, and its review."""
+    from test_review import plant
+
+    from sss.io.skeleton_file import load_skeleton, save_skeleton
+    from sss.review import review
+
+    run = plant(folder, 60, arms=arms, reasons={k: ["arms_share_tip" if arms > 1 else "empty_mask"]
+                                                for k in range(10, 14)})
+    d = load_skeleton(run / "skeleton.npz")
+    save_skeleton(run / "skeleton.npz", d["points"], d["basal"], d["tips"], d["ok"], d["frame"], d["fps"],
+                  {**d["params"], **params})
+    review(run)
+    return run / "review" / "index.html"
+
+
+def test_several_arms_restart_with_a_tip_each_and_cannot_flip(browser, tmp_path):
+    page, errors = open_page(browser, planted(tmp_path / "arms", arms=2))
+    assert page.is_disabled("#btn-flip") and page.inner_text("#image-note").startswith("no frame images")
+    go_to(page, 20)
+    page.keyboard.press("r")
+    page.keyboard.press("Enter")
+    [entry] = yaml.safe_load(page.evaluate("sssPage.yaml()"))
+    assert entry["restart"]["frame"] == 20 and len(entry["restart"]["tips"]) == 2 and errors == []
+    assert entry["restart"]["tips"] == [[320.0, 120.0], [320.0, 180.0]]  # the tracker's points
+
+
+def test_one_animal_of_several_names_it_and_cannot_restart(browser, tmp_path):
+    page, errors = open_page(browser, planted(tmp_path / "animal", animal=2, animals_in_video=3))
+    assert page.is_disabled("#btn-points")
+    page.keyboard.press("d")                                  # the first stretch is selected on opening
+    assert yaml.safe_load(page.evaluate("sssPage.yaml()")) == [{"drop": [10, 13], "animal": 2}] and errors == []
+
+
+def test_served_page_shows_each_frame_and_saves_the_corrections(run, browser):
+    """``sss review --serve``: the frame's own image decoded from the video; Save writes review/corrections.yaml."""
+    import threading
+
+    from sss.plots.review_sheet import open_source
+    from sss.review_page.serve import make_server
+
+    video, folder = run
+    server = make_server(folder / "run" / "review", open_source(video, {}, folder))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        page = browser.new_page(viewport={"width": 1200, "height": 800})
+        asked = []
+        page.on("request", lambda request: asked.append(request.url.rsplit("/", 2)[-2:]))
+        page.goto(f"http://127.0.0.1:{server.server_address[1]}/")
+        page.wait_for_function("window.sssShown !== undefined")
+        assert ["frame", f"{BLANK[0]}.jpg"] in asked            # decoded on demand, not frames/
+        page.keyboard.press("d")
+        page.click("#btn-save")
+        page.wait_for_function("document.getElementById('message').textContent.startsWith('saved')")
+        saved = folder / "run" / "review" / "corrections.yaml"
+        assert yaml.safe_load(saved.read_text()) == [{"drop": [BLANK[0], BLANK[-1]]}]
+    finally:
+        server.shutdown()
+        server.server_close()

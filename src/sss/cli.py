@@ -110,13 +110,15 @@ def _parser() -> argparse.ArgumentParser:
                         description="Find the stretches of a run a user should look at (flagged runs, jumps, "
                                     "contacts, swapped head and tail) and write one PNG each (frames before, in "
                                     "and after, curves drawn, the corrections line that fixes it), index.md, "
-                                    "index.csv and corrections.yaml into OUTDIR/review (or -o).")
+                                    "index.csv, corrections.yaml and the review page index.html (open it in a "
+                                    "browser: scrub, flip, drop, restart) into OUTDIR/review (or -o).")
     rv.add_argument("run", metavar="OUTDIR", help="the output folder of sss skeletonize (skeleton.npz, frames.csv)")
     rv.add_argument("-o", "--outdir", default=None, help="where to write the review (default OUTDIR/review)")
     rv.add_argument("--video", help="the video, if not where skeleton.npz params['source'] says")
     rv.add_argument("--limit", type=int, default=20, help="stretches drawn, the longest (default 20)")
-    rv.add_argument("--gap", type=int, default=2, help="flagged runs at most this many frames apart are one "
-                                                       "stretch (default 2)")
+    rv.add_argument("--gap", type=int, default=2, help="flagged runs at most this many frames apart: one stretch (default 2)")
+    rv.add_argument("--serve", type=int, nargs="?", const=0, metavar="PORT", help="then serve the page on "
+                    "127.0.0.1 (PORT, default any free one): every frame decoded when shown, corrections saved")
 
     st = sub.add_parser("stereo", help="3D skeletons from a front and a side view")
     st.add_argument("front", help="sss skeletonize output of the front camera")
@@ -368,7 +370,10 @@ def main(argv=None) -> int:
         elif args.command == "review":
             from .review import review
             index = review(args.run, args.outdir, args.limit, args.video, args.gap)
-            print(f"wrote {index}")
+            print(f"wrote {index} and the review page {index.parent / 'index.html'}")
+            if args.serve is not None:
+                from .review_page.serve import serve_run
+                serve_run(args.run, index.parent, args.video, args.serve)
         elif args.command == "stereo":
             from .stereo import run
             run(args.front, args.side, args.outdir, n_points=args.n_points)

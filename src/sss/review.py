@@ -180,7 +180,7 @@ def review(outdir, reviewdir=None, limit: int = LIMIT, video=None, gap: int = 2,
     ``reviewdir`` (default ``outdir/review``): one PNG per stretch (the ``limit`` longest), index.md,
     index.csv, corrections.yaml and the review page index.html (with at most ``images`` frame
     images). ``video``: the source, if not the one in ``params``. Returns index.md's path."""
-    from .plots.review_sheet import draw_stretch, open_source
+    from .plots.review_sheet import draw_stretch
     from .review_page import write_page
 
     outdir = Path(outdir)
@@ -191,7 +191,7 @@ def review(outdir, reviewdir=None, limit: int = LIMIT, video=None, gap: int = 2,
     run = Run.load(outdir)
     stretches = find_stretches(run, gap)
     drawn = set(sorted(range(len(stretches)), key=lambda k: -stretches[k].frames)[:limit])
-    source = open_source(video or run.params.get("source"), run.params, outdir)
+    source = run_frames(run, outdir, video)
     budget, images = images, {}
     for k, s in enumerate(stretches, 1):
         if k - 1 in drawn:
@@ -201,6 +201,14 @@ def review(outdir, reviewdir=None, limit: int = LIMIT, video=None, gap: int = 2,
     _write_index(reviewdir, outdir, run, stretches, images)
     write_page(reviewdir, run, stretches, source, outdir, budget)
     return reviewdir / "index.md"
+
+
+def run_frames(run: Run, outdir, video=None):
+    """The frames of ``run`` (:class:`sss.plots.review_sheet.open_source`): from ``video``, else the
+    video its ``params["source"]`` names (as given, or inside ``outdir``)."""
+    from .plots.review_sheet import open_source
+
+    return open_source(video or run.params.get("source"), run.params, outdir)
 
 
 def _write_index(reviewdir: Path, outdir: Path, run: Run, stretches, images) -> None:

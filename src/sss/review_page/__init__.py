@@ -67,11 +67,16 @@ def write_images(folder: Path, source, frames: list[int]) -> tuple[tuple | None,
     for k, gray in source.stream(frames):
         written.append(int(k))
         shape = gray.shape
-        f = min(1.0, IMAGE_SIDE / max(gray.shape[:2]))
-        if f < 1:
-            gray = cv2.resize(gray, (round(gray.shape[1] * f), round(gray.shape[0] * f)), interpolation=cv2.INTER_AREA)
-        cv2.imwrite(str(folder / f"{k}.jpg"), gray, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+        (folder / f"{k}.jpg").write_bytes(jpeg(gray))
     return shape, written
+
+
+def jpeg(gray: np.ndarray) -> bytes:
+    """A frame as the page's JPEG: reduced to IMAGE_SIDE on its long side when larger."""
+    f = min(1.0, IMAGE_SIDE / max(gray.shape[:2]))
+    if f < 1:
+        gray = cv2.resize(gray, (round(gray.shape[1] * f), round(gray.shape[0] * f)), interpolation=cv2.INTER_AREA)
+    return cv2.imencode(".jpg", gray, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])[1].tobytes()
 
 
 def page_meta(run, stretches, outdir, source, curve_points: int, shape, images: list[int]) -> dict:
@@ -88,7 +93,7 @@ def page_meta(run, stretches, outdir, source, curve_points: int, shape, images: 
         "reasons": names, "reason_index": data.b64(index, np.uint16), "images": images,
         "stretches": [{"kind": s.kind, "start": s.start, "stop": s.stop, "first": s.first, "last": s.last,
                        "reasons": s.reasons, "fixes": s.fixes} for s in stretches],
-        "applied": run.params.get("corrections") or [],
+        "applied": run.params.get("corrections") or [], "serve": False,
     }
 
 

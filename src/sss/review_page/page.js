@@ -77,14 +77,21 @@ function nearestImage(f) {
   const candidates = [IMAGES[Math.max(0, i - 1)], IMAGES[Math.min(IMAGES.length - 1, i)]];
   return candidates.reduce((best, k) => (Math.abs(k - f) < Math.abs(best - f) ? k : best));
 }
-function image(f) {
-  if (imageCache.has(f)) return imageCache.get(f);
+function image(f, live) {  // live: decoded from the video by sss review --serve
+  const key = (live ? "live/" : "") + f;
+  if (imageCache.has(key)) return imageCache.get(key);
   const img = new Image();
   img.onload = draw;
-  img.src = META.serve ? "frame/" + f + ".jpg" : "frames/" + f + ".jpg";
-  imageCache.set(f, img);
+  img.onerror = () => { img.failed = true; draw(); };
+  img.src = (live ? "frame/" : "frames/") + f + ".jpg";
+  imageCache.set(key, img);
   if (imageCache.size > 80) imageCache.delete(imageCache.keys().next().value);
   return img;
+}
+function shownImage(f) {  // [the frame whose image is shown, its image]: its own when served, else the nearest
+  if (META.serve && !image(f, true).failed) return [f, image(f, true)];
+  const k = nearestImage(f);
+  return k === null ? [null, null] : [k, image(k, false)];
 }
 
 // ---- state
@@ -221,7 +228,7 @@ function draw() {
   const [x0, y0, s] = box;
   ctx.fillStyle = "#777";
   ctx.fillRect(0, 0, canvas.width, canvas.height);
-  const shown = nearestImage(f), img = shown === null ? null : image(shown);
+  const [shown, img] = shownImage(f);
   if (img && img.complete && img.naturalWidth) {
     ctx.drawImage(img, -x0 * s, -y0 * s, META.width * s, META.height * s);
   }
@@ -229,7 +236,7 @@ function draw() {
   drawHandles(box);
   $("image-note").textContent = shown === null ? "no frame images (the video was not found)" :
     shown !== f ? "image of frame " + shown + " (the nearest written)" : "";
-  if (g && (!img || (img.complete && img.naturalWidth))) {  // drawn whole: curves and image (the tests wait on it)
+  if (g && (!img || img.failed || (img.complete && img.naturalWidth))) {  // drawn whole: curves and image (the tests wait on it)
     window.sssShown = f;
     if (!window.sssFirstDrawn) window.sssFirstDrawn = performance.now();
   }
