@@ -370,10 +370,11 @@ function drop() {
 function startPoints() {
   if (ONE_ANIMAL) return say("this is one animal of " + META.animals_in_video + ": a restart is not possible here " +
     "(run that animal alone with --include around it)", true);
-  const g = geometry(view.row);
+  // the stretch's own restart points inside it (the tracker's are what went wrong there), else the tracker's
+  const g = geometry(view.row), s = META.stretches[view.stretch];
+  const fix = s && s.fixes.find((e) => e.restart), inside = s && s.first <= view.row && view.row <= s.last;
   let basal = g && g.basal, tips = g && g.tips;
-  const fix = view.stretch >= 0 && META.stretches[view.stretch].fixes.find((e) => e.restart);
-  if (!(finite(basal) && tips.every(finite)) && fix) ({ basal, tips } = fix.restart);
+  if (fix && (inside || !(finite(basal) && tips.every(finite)))) ({ basal, tips } = fix.restart);
   if (!(finite(basal) && tips && tips.every(finite))) {
     basal = [META.width * 0.4, META.height / 2];
     tips = Array.from({ length: ARMS }, (_, a) => [META.width * 0.6, META.height * (a + 1) / (ARMS + 1)]);
