@@ -35,8 +35,10 @@ def run(tmp_path_factory):
     for k in BLANK:
         frames[k] = np.full_like(frames[k], 200)
     video = write_video(folder / "tube.mp4", frames)
-    assert main(["skeletonize", str(video), "-o", str(folder / "run"), *OPTIONS]) == 0
-    assert main(["review", str(folder / "run")]) == 0
+    with pytest.MonkeyPatch.context() as mp:  # relative paths: the page (its screenshot) names no temporary folder
+        mp.chdir(folder)
+        assert main(["skeletonize", "tube.mp4", "-o", "run", *OPTIONS]) == 0
+        assert main(["review", "run"]) == 0
     return video, folder
 
 
