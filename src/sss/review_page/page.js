@@ -306,7 +306,8 @@ for (const c of [overview, detail]) {
     const [a0, a1] = timelineRange(c), rect = c.getBoundingClientRect();
     const row = Math.min(N - 1, Math.max(0, Math.floor(a0 + ((event.clientX - rect.left) / rect.width) * (a1 - a0))));
     const k = META.stretches.findIndex((s) => s.first <= row && row <= s.last);
-    if (k >= 0 && event.clientY - rect.top < (BAND.stretch[0] + BAND.stretch[1] + 2)) chooseStretch(k, false);
+    if (event.shiftKey) setSelection(frameOf(view.row), frameOf(row));  // select from here to there
+    else if (k >= 0 && event.clientY - rect.top < (BAND.stretch[0] + BAND.stretch[1] + 2)) chooseStretch(k, false);
     go(row);
   });
 }
