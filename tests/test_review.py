@@ -168,3 +168,13 @@ def test_review_page_data_round_trip_and_bounds():
     assert len(chosen) <= 1500 and {500, 503, 495, 508} <= set(chosen.tolist())
     assert list(data.image_rows(30, stretches)) == list(range(30))
     assert data.frame_numbers(np.arange(5, 9)) == {"start": 5} and "list" in data.frame_numbers(np.array([0, 2]))
+
+
+def test_a_run_of_several_animals_is_reviewed_one_animal_at_a_time(tmp_path):
+    from sss.errors import InputError
+
+    points = np.zeros((4, 2, 1, 10, 2), np.float32)
+    save_skeleton(tmp_path / "skeleton.npz", points, points[:, :, 0, 0], points[:, :, :, -1],
+                  np.ones((4, 2, 1), bool), np.arange(4), 25.0, {"animals": 2})
+    with pytest.raises(InputError, match="holds 2 animals: review one animal at a time"):
+        Run.load(tmp_path)

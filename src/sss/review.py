@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
 from .io.skeleton_file import load_skeleton
 from .track.corrections import DROPPED, format_entry
 
@@ -73,6 +74,10 @@ class Run:
     def load(cls, outdir) -> "Run":
         outdir = Path(outdir)
         data = load_skeleton(outdir / "skeleton.npz")
+        if data["points"].ndim == 5:
+            raise InputError(f"{outdir / 'skeleton.npz'} holds {data['points'].shape[1]} animals: review one animal "
+                             "at a time (the workflow writes each into results/<case>/animal<k>/skeleton/; "
+                             "sss.io.animal_output.write_animal cuts one out)")
         arms = data["ok"].shape[1]
         with open(outdir / "frames.csv", newline="") as f:
             rows = [set(filter(None, row["reason"].split(";"))) for row in csv.DictReader(f)]
