@@ -58,3 +58,21 @@ def test_a_body_whose_frame_a_strong_gradient_leaves_without_a_core_is_a_miss():
     assert evidence is not None and evidence.misses_body and evidence.strict_length == 0
     assert evidence.reach_beyond == pytest.approx(v.truth(rec)["length"][1], rel=0.15)
     assert frame_evidence(empty, 0, SkeletonParams()) is None
+
+
+def test_a_static_shape_of_the_scene_is_no_missed_body_and_a_moving_larva_is():
+    # under a moving projected grating the strict mask holds no core; the sensitive mask finds the
+    # generated larva (ground truth: 23 noise sigmas), which swims off its place over the recording:
+    # evidence. The same frame with the other frames of the recording showing the larva in the same
+    # place (a static shape: the recording's first frame given again) is the scene's, no evidence.
+    from dataclasses import replace
+
+    from sss.segment.choose import frame_evidence
+    from sss.synth import variations as v
+
+    rec = replace(v.default_recording("larva", 40), background="projected")
+    frames = [v.recorded_frame(rec, v.clean_frame(rec, k), k) for k in (0, 20, 39)]
+    moving = frame_evidence(frames[0], 0, SkeletonParams(), others=frames[1:])
+    assert moving is not None and moving.misses_body and moving.strict_length == 0
+    assert moving.reach_beyond == pytest.approx(v.truth(rec)["length"][0], rel=0.15)
+    assert frame_evidence(frames[0], 0, SkeletonParams(), others=[frames[0]] * 2) is None

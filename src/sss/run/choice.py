@@ -10,6 +10,8 @@ import logging
 import time
 from dataclasses import replace
 
+import numpy as np
+
 from ..io.video import in_channel, open_frames
 from ..params import SkeletonParams
 from ..segment.channel import choose_channel, is_colour
@@ -87,6 +89,13 @@ def decision_evidence(source, params, frame_range, background=None, sample=None)
     for k, (index, frame) in enumerate(frames):
         if decided(evidence, len(frames) - k):
             break
-        if (found := frame_evidence(frame, index, params, background)) is not None:
+        if (found := frame_evidence(frame, index, params, background, far_from(frames, k))) is not None:
             evidence.append(found)
     return evidence
+
+
+def far_from(frames, k: int, count: int = 3) -> list:
+    """``count`` of the sample's frames spread over it, none of them frame ``k`` (what a static shape
+    of the scene looks the same on and an animal does not)."""
+    picks = {int(round(x)) for x in np.linspace(0, len(frames) - 1, count + 1)} - {k}
+    return [frames[j][1] for j in sorted(picks)[:count]]

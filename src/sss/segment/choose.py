@@ -87,16 +87,18 @@ class Evidence:
         return {k: (round(v, 2) if isinstance(v, float) else v) for k, v in asdict(self).items()}
 
 
-def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Evidence | None:
+def frame_evidence(frame: np.ndarray, index: int, params, background=None, others=()) -> Evidence | None:
     """The evidence of one frame (grey or BGR), or None when the strict segmentation finds no body
-    that stands out or none longer than epsilon (a blank frame, a speck, a body coming into view)."""
+    that stands out or none longer than epsilon (a blank frame, a speck, a body coming into view).
+    ``others``: frames of the same recording far from this one, to tell a body from the scene's static
+    structure where the strict mask holds none (:func:`_missed_whole`)."""
     cands = candidates(params)
     strict_seg = Segmenter(cands["hysteresis"], matched(background, cands["hysteresis"]))
     gray, bgr = strict_seg.grey(frame)
     strict = strict_seg.segment(gray, bgr)
     sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     if strict is None or strict.low_contrast:
-        return _missed_whole(frame, index, params, sensitive_seg)
+        return _missed_whole(frame, index, params, sensitive_seg, others)
     S = in_frame(strict, gray.shape)
     length, end_a, end_b = longest_path(S)
     if length < params.epsilon:
@@ -116,24 +118,40 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None) -> Ev
     return Evidence(index, length, reach, contained, sigmas, bool(misses))
 
 
-def _missed_whole(frame, index: int, params, sensitive_seg) -> Evidence | None:
+def _missed_whole(frame, index: int, params, sensitive_seg, others=()) -> Evidence | None:
     """The evidence of a frame where the strict mask holds no body: that it misses the whole body
     when the sensitive mask finds one longer than epsilon that stands out from its local floor by 2
     ``noise_sigmas`` (what the strict core asks of the whole frame's spread, which a gradient of light
-    or a projected pattern widens: :func:`sss.segment.hysteresis.hysteresis_foreground`); else None
-    (no body)."""
+    or a projected pattern widens: :func:`sss.segment.hysteresis.hysteresis_foreground`) and is no
+    static part of the scene (:func:`_static`); else None (no body)."""
     smooth, sbgr = sensitive_seg.grey(frame)
     sensitive = sensitive_seg.segment(smooth, sbgr)
     if sensitive is None:
         return None
     A = in_frame(sensitive, smooth.shape)
     sigmas = _body_sigmas(smooth, A, sensitive_seg.polarity)
-    if not sigmas >= 2 * params.noise_sigmas:
+    if not sigmas >= 2 * params.noise_sigmas or _static(A, others, sensitive_seg):
         return None
     length = longest_path(A)[0]
     if length < params.epsilon:
         return None
     return Evidence(index, 0.0, length, 1.0, sigmas, True)
+
+
+def _static(A, others, sensitive_seg) -> bool:
+    """Whether the body A is the scene's, not an animal's: the sensitive mask of every one of the
+    ``others`` frames holds it again, in the same place (overlapping it by half its pixels or more: a
+    dish's wall, a drawn line); an animal moves off its place, or changes its shape, somewhere in a
+    recording."""
+    for other in others:
+        smooth, bgr = sensitive_seg.grey(other)
+        seg = sensitive_seg.segment(smooth, bgr)
+        if seg is None:
+            return False
+        B = in_frame(seg, smooth.shape)
+        if np.count_nonzero(A & B) < 0.5 * np.count_nonzero(A | B):
+            return False
+    return bool(len(others))
 
 
 def matched(background, params):
