@@ -52,7 +52,7 @@ def test_the_tutorial_runs_as_written(tmp_path):
                               capture_output=True, text=True, timeout=600)
         assert done.returncode == 0, f"the tutorial's block\n{block}\nfailed:\n{done.stdout[-3000:]}{done.stderr[-3000:]}"
     out = repo / "out" / "larva"
-    for name in ("skeleton.npz", "frames.csv", "preview.png", "floor.png", "review/index.md",
+    for name in ("skeleton.npz", "frames.csv", "preview.png", "floor.png", "review/index.md", "review/index.html",
                  "review/corrections.yaml", "larva.nc", "larva.csv", "larva.h5"):
         assert (out / name).is_file(), f"the tutorial says it writes out/larva/{name}"
     for name in ("figures/generic_larva.png", "larva/overlay.mp4", "larva/export/larva.nc", "summary.csv",
