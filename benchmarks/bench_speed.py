@@ -64,6 +64,16 @@ while True:
     g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY); n += 1
 print(n, time.perf_counter() - t)
 """
+#: the decode of the first argv[2] frames (in-loop seconds)
+DECODE_N = """
+import sys, time, cv2
+cap = cv2.VideoCapture(sys.argv[1]); n = 0; stop = int(sys.argv[2]); t = time.perf_counter()
+while n < stop:
+    ok, f = cap.read()
+    if not ok: break
+    g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY); n += 1
+print(n, time.perf_counter() - t)
+"""
 
 
 def sss_command(src: Path | None = None):
@@ -474,6 +484,11 @@ def main():
                     "release_src folder) instead of this checkout's src/")
     ap.add_argument("--skip-runs", action="store_true",
                     help="only the per-stage breakdown (the command timings from the last full run)")
+    ap.add_argument("--split", action="store_true",
+                    help="issue 30's figures only: per video the whole command, the per-frame cost and the "
+                    "start-up beside the decode of the same frames, back to back with --previous "
+                    "(benchmarks/speed_split.py)")
+    ap.add_argument("--videos", help="with --split: labels to run, comma-separated (default all)")
     ap.add_argument("--write-docs", action="store_true")
     args = ap.parse_args()
     workdir = Path(args.workdir)
@@ -481,6 +496,19 @@ def main():
     for arms, (name, shape) in VIDEOS.items():
         if not (workdir / name).exists():
             print(make_video(workdir / name, shape, N_FRAMES, (640, 480)), flush=True)
+    if args.split:
+        import speed_split
+
+        speed_split.make_split_videos(workdir, N_FRAMES)
+        labels = args.videos.split(",") if args.videos else None
+        best, codes, n = speed_split.run_split(workdir, args.repeat, args.previous, labels, N_FRAMES)
+        text = "\n".join([f"Timed on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {library_stamp()}; "
+                          f"load average {os.getloadavg()[0]:.1f} at the end.", ""] + speed_split.split_table(best, codes, n))
+        print(text)
+        if args.write_docs:
+            update_docs("speed-split", f"Command: `python benchmarks/bench_speed.py --split --workdir {workdir} "
+                        f"--repeat {args.repeat} --previous {args.previous[:10]} --write-docs`\n\n{text}")
+        return
     import json
 
     cache = workdir / "speed_runs.json"
