@@ -78,6 +78,20 @@ class FrameSource:
                 self.decoded += 1
                 yield index, _prepare(frame, self.roi, self.channel)
 
+    def picked(self, wanted) -> Iterator[tuple[int, np.ndarray | None]]:
+        """:meth:`with_damaged` restricted to the indices in the set ``wanted``, in one pass: a video's
+        other frames are only decoded (``grab``), not converted, so the frames yielded are those a
+        full pass gives."""
+        self.decoded, self.damaged, self.last_index = 0, 0, None
+        for index, frame in _raw_frames(self.path, self.start, self.stop, keep_damaged=True, wanted=wanted):
+            self.last_index = index
+            if frame is None:
+                self.damaged += 1
+                yield index, None
+            elif index in wanted:
+                self.decoded += 1
+                yield index, _prepare(frame, self.roi, self.channel)
+
     def __len__(self) -> int:
         return max(0, min(self.stop, self.n_frames) - self.start)
 
@@ -188,15 +202,16 @@ def _probe(path: Path) -> tuple[float, int]:
     return fps, count if count > 0 else UNKNOWN_COUNT
 
 
-def _raw_frames(path: Path, start: int, stop: int, keep_damaged: bool = False):
+def _raw_frames(path: Path, start: int, stop: int, keep_damaged: bool = False, wanted=None):
     """(true index, frame as read) of frames [start, stop); frame None for a damaged frame,
-    which is left out unless ``keep_damaged``."""
-    for index, frame in _source_frames(path, start, stop):
+    which is left out unless ``keep_damaged``. ``wanted``: a set of indices; a video's other frames
+    are decoded but neither converted nor yielded (other sources yield every frame)."""
+    for index, frame in _source_frames(path, start, stop, wanted):
         if frame is not None or keep_damaged:
             yield index, frame
 
 
-def _source_frames(path: Path, start: int, stop: int) -> Iterator[tuple[int, np.ndarray | None]]:
+def _source_frames(path: Path, start: int, stop: int, wanted=None) -> Iterator[tuple[int, np.ndarray | None]]:
     if path.is_dir():
         files = _image_files(path)
         yield from _sequence([partial(_read_image, f, must=False) for f in files], start, stop,
@@ -211,7 +226,7 @@ def _source_frames(path: Path, start: int, stop: int) -> Iterator[tuple[int, np.
     else:
         index = avi_mjpeg_index(path)
         yield from (indexed_jpeg_frames(path, index, start, stop) if index is not None
-                    else _video_frames(path, start, stop))
+                    else _video_frames(path, start, stop, wanted))
 
 
 def _sequence(readers, start: int, stop: int, names: list[str], first_name: str):
@@ -243,11 +258,13 @@ def _capture(path: Path):
     return cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
 
 
-def _video_frames(path: Path, start: int, stop: int):
+def _video_frames(path: Path, start: int, stop: int, wanted=None):
     """Frames [start, stop) through FFmpeg; (index, None) for a frame it could not decode in the middle.
 
     A stream that cannot seek (a raw MJPEG stream) is read from its start and the frames before
-    ``start`` are discarded, so the indices stay true."""
+    ``start`` are discarded, so the indices stay true. ``wanted``: a set of indices; the other frames
+    are grabbed (decoded) but not retrieved (converted) nor yielded (``read`` is ``grab`` then
+    ``retrieve``, so the frames yielded are the same)."""
     cap = _capture(path)
     try:
         if start and not _seek(cap, start):
@@ -258,7 +275,10 @@ def _video_frames(path: Path, start: int, stop: int):
         fps = cap.get(cv2.CAP_PROP_FPS) or 0.0
         index, failed = start, []
         while index < stop and len(failed) < MAX_FAILED_RUN:
-            ok, frame = cap.read()
+            if wanted is None:
+                ok, frame = cap.read()
+            else:
+                ok, frame = cap.grab(), None
             if not ok:
                 failed.append(index)
                 index += 1
@@ -266,9 +286,15 @@ def _video_frames(path: Path, start: int, stop: int):
             if failed and fps > 0:  # where the stream resumes, from its timestamp
                 index = max(index, int(round(cap.get(cv2.CAP_PROP_POS_MSEC) * fps / 1000)))
                 failed += range(failed[-1] + 1, min(index, stop))
+            if wanted is not None and index in wanted and index < stop:
+                ok, frame = cap.retrieve()
+                if not ok:  # as read() would have said
+                    failed.append(index)
+                    index += 1
+                    continue
             yield from ((k, None) for k in failed)
             failed = []
-            if index < stop:
+            if index < stop and frame is not None:
                 yield index, frame
             index += 1
     finally:

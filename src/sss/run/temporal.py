@@ -57,8 +57,34 @@ def spread_frames(source, params, count: int | None = None, frame_range=None, ch
     if count is None:
         count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
     n = min(len(frames), 10**6)
-    picks = np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
-    if len(picks) >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
+    picks = _picks(frames, n, count)
+    # the samples of the whole recording a run's start reads one after another (the decision's, the
+    # floor's): read together, the others' frames kept for their turn (see _Kept)
+    kept = _KEPT.frames(source, params.roi, channel) if frame_range is None else {}
+    mine = set(picks.tolist())
+    others = set()
+    if frame_range is None:
+        expected = [set(_picks(frames, n, c).tolist()) for c in _KEPT.expected]
+        _KEPT.expected = tuple(c for c, e in zip(_KEPT.expected, expected) if e != mine)  # this one served
+        others = set().union(*[e for e in expected if e != mine])
+    todo = np.array(sorted((mine | others) - set(kept)), int)
+    got = dict(_read_spread(source, params, frames, n, todo, channel, len(picks)))
+    for index in set(got) - mine:
+        kept[index] = got.pop(index)
+    out = sorted([(i, kept[i].copy()) for i in mine if i in kept] + list(got.items()), key=lambda item: item[0])
+    if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
+        step = max(1, n // count)
+        out = [item for k, item in enumerate(frames) if k % step == 0][:count]
+    return out
+
+
+def _read_spread(source, params, frames, n, picks, channel, asked) -> list[tuple[int, np.ndarray]]:
+    """(index, frame) of the frames at ``picks`` (sorted) of ``frames`` (``n`` of them) that decode: in
+    one pass when the sample (``asked`` frames) is most of the frames, else by seeks, the rest in one
+    pass once the seeks left would cost more."""
+    if not len(picks):
+        return []
+    if asked >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
         return _in_one_pass(frames, picks)
     # a seek decodes from the keyframe before it, which in some files is the file's start: when the
     # seeks left would cost more (at the last seek's cost) than one pass over the frames left, that
@@ -75,16 +101,58 @@ def spread_frames(source, params, count: int | None = None, frame_range=None, ch
         if len(left) and (time.perf_counter() - tick) * len(left) > (end - pick) * per_frame:
             out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
             break
-    if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
-        step = max(1, n // count)
-        out = [item for k, item in enumerate(frames) if k % step == 0][:count]
     return out
 
 
+def _picks(frames, n: int, count: int | None) -> np.ndarray:
+    """The indices of ``count`` frames spread evenly over ``frames`` (``n`` of them); ``count`` None:
+    TEMPORAL_SAMPLE, fewer for frames so large that they would hold more than TEMPORAL_BYTES."""
+    if count is None:
+        count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
+    return np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
+
+
+def _merged(a: list, b: list) -> list:
+    return sorted(a + b, key=lambda item: item[0])
+
+
+class _Kept:
+    """Frames of the whole recording read in a pass for another sample of it (the decision's frames
+    and the floor's are both spread over the recording: one pass reads both). Held until
+    :func:`forget_kept` (the run's start is over), for one recording at a time."""
+
+    def __init__(self):
+        self.key, self.store, self.expected = None, {}, ()
+
+    def frames(self, source, roi, channel) -> dict:
+        key = (str(source), _modified(source), tuple(roi or ()), channel)
+        if key != self.key:
+            self.key, self.store = key, {}
+        return self.store
+
+    def forget(self):
+        self.key, self.store, self.expected = None, {}, ()
+
+
+_KEPT = _Kept()
+
+
+def expect_samples(*counts) -> None:
+    """The samples of the whole recording (their ``count``, None: the floor's) that the run's start
+    will read: a read of one of them reads the others' frames too, kept until :func:`forget_kept`."""
+    _KEPT.expected = counts
+
+
+def forget_kept() -> None:
+    """Drop the frames kept between the samples of a run's start."""
+    _KEPT.forget()
+
+
 def _in_one_pass(frames, picks) -> list[tuple[int, np.ndarray]]:
-    """(index, frame) of the frames of ``frames`` whose index is in ``picks``, read in one pass."""
+    """(index, frame) of the frames of ``frames`` whose index is in ``picks``, read in one pass (the
+    others decoded only)."""
     wanted = set(np.asarray(picks).tolist())
-    return [(index, gray) for index, gray in frames.with_damaged() if index in wanted and gray is not None]
+    return [(index, gray) for index, gray in frames.picked(wanted) if gray is not None]
 
 
 def _seconds_per_frame(frames, probe: int = 3) -> float:

@@ -150,10 +150,41 @@ def percentile(stack: np.ndarray, q: float) -> np.ndarray:
     position = q / 100 * (len(stack) - 1)
     below = int(np.floor(position))
     above = min(below + 1, len(stack) - 1)
-    ordered = np.partition(np.ascontiguousarray(np.moveaxis(stack, 0, -1)), sorted({below, above}), axis=-1)
-    a, b = ordered[..., below].astype(np.float64), ordered[..., above].astype(np.float64)
+    ranked = _order_statistics(stack, below, above)
+    if ranked is not None:
+        a, b = (r.astype(np.float64) for r in ranked)
+    else:
+        ordered = np.partition(np.ascontiguousarray(np.moveaxis(stack, 0, -1)), sorted({below, above}), axis=-1)
+        a, b = ordered[..., below].astype(np.float64), ordered[..., above].astype(np.float64)
     t = position - below
     return a + (b - a) * t if t < 0.5 else b - (b - a) * (1 - t)
+
+
+def _order_statistics(stack: np.ndarray, below: int, above: int, most: int = 12):
+    """The ``below``-th and ``above``-th smallest values along axis 0 of a uint8 ``stack`` (the same
+    values a partition gives), when they are among the ``most`` largest or smallest: each frame
+    passed through a sorted register of that many per-pixel extremes (elementwise max and min);
+    None otherwise."""
+    n = len(stack)
+    if stack.dtype != np.uint8 or not n:
+        return None
+    top = n - below  # the below-th smallest is the top-th largest
+    if top <= most:
+        keep, pick, take = np.maximum, np.minimum, (top - 1, n - 1 - above)  # registers: largest first
+    elif above + 1 <= most:
+        keep, pick, take = np.minimum, np.maximum, (below, above)  # registers: smallest first
+    else:
+        return None
+    size = max(take) + 1
+    registers = [np.full(stack.shape[1:], 0 if keep is np.maximum else 255, np.uint8) for _ in range(size)]
+    spare = np.empty(stack.shape[1:], np.uint8)
+    for frame in stack:
+        value = frame.copy()
+        for register in registers:  # insert: the register keeps the extreme, the other goes on down
+            keep(register, value, out=spare)
+            pick(register, value, out=value)
+            register[...] = spare
+    return registers[take[0]], registers[take[1]]
 
 
 def smoothed(image: np.ndarray, presmooth: float) -> np.ndarray:
