@@ -85,6 +85,7 @@ def run_split(workdir: Path, repeat: int, previous: str, labels=None, n_frames: 
                                                  "--no-progress", "--frames", f"{a}:{b}"] + extra, False, env)
                     kept = best[label][code]
                     kept[key] = min(kept.get(key, np.inf), wall)
+                    kept["cpu_" + key] = min(kept.get("cpu_" + key, np.inf), cpu)
                     print(dict(video=label, code=code, run=key, wall=round(wall, 3), cpu=round(cpu, 2),
                                load=os.getloadavg()[0]), flush=True)
     return best, [code for code, _ in codes], n_frames
@@ -97,9 +98,11 @@ def split_table(best, codes, n_frames: int) -> list[str]:
            f"the whole command ({n_frames} frames), the per-frame cost ((wall of the {n_frames}-frame run - wall of "
            f"the {SHORT}-frame run) / {span}) and the start-up (the wall time of a one-frame run, `--frames 0:1`), each "
            "beside the decode of the same frames (OpenCV read + grey, in-loop; per frame: the difference of the "
-           f"{n_frames}- and {SHORT}-frame reads over {span}).", "",
+           f"{n_frames}- and {SHORT}-frame reads over {span}). CPU: the same differences of the commands' user + sys "
+           "time (all processes), less affected by other jobs on the shared cores than the wall time.", "",
            "| video | code | whole command s | decode s | x | per frame ms | decode ms/frame | x | bar | "
-           "start-up s | decode of 1 frame ms |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "start-up s | decode of 1 frame ms | CPU per frame ms | CPU start-up s |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label, rows in best.items():
         d = rows["decode"]
         decode_frame = (d["long"] - d["short"]) / span
@@ -112,9 +115,12 @@ def split_table(best, codes, n_frames: int) -> list[str]:
                 if code == "this checkout" else "(reported)"
             out.append(f"| {label} | {code} | {r['long']:.2f} | {d['long']:.2f} | {r['long'] / d['long']:.1f} | "
                        f"{1e3 * per_frame:.2f} | {1e3 * decode_frame:.2f} | {ratio:.1f} | {verdict} | "
-                       f"{r['one']:.2f} | {1e3 * d['one']:.1f} |")
+                       f"{r['one']:.2f} | {1e3 * d['one']:.1f} | {1e3 * (r['cpu_long'] - r['cpu_short']) / span:.2f} | "
+                       f"{r['cpu_one']:.2f} |")
         this, prev = rows[codes[0]], rows[codes[1]]
         out.append(f"| {label} | this / previous | {this['long'] / prev['long']:.2f} | | | "
                    f"{(this['long'] - this['short']) / (prev['long'] - prev['short']):.2f} | | | | "
-                   f"{this['one'] / prev['one']:.2f} | |")
+                   f"{this['one'] / prev['one']:.2f} | | "
+                   f"{(this['cpu_long'] - this['cpu_short']) / (prev['cpu_long'] - prev['cpu_short']):.2f} | "
+                   f"{this['cpu_one'] / prev['cpu_one']:.2f} |")
     return out
