@@ -75,11 +75,13 @@ def _update(i, patch, pr, pc, speed, dist, flag, h, w, use0, use1):
                     if n2 != -1 and flag[n2] == _FROZEN and \
                             ((dist[n2] <= value1 and value1 >= 0) or (dist[n2] >= value1 and value1 <= 0)):
                         value2 = dist[n2]
-                        r1, c1 = (r + j, col) if dim == 0 else (r, col + j)
-                        r2, c2 = (r + 2 * j, col) if dim == 0 else (r, col + 2 * j)
-                        p2 = _phi(patch, pr, pc, r2, c2)
-                        if p2 * _phi(patch, pr, pc, r1, c1) < 0 or p2 * _phi(patch, pr, pc, r, col) < 0:
-                            value2 *= -1
+                        # phi is 1 (positive) outside the patch: only near it can the sign change
+                        if pr - 2 <= r < pr + patch.shape[0] + 2 and pc - 2 <= col < pc + patch.shape[1] + 2:
+                            r1, c1 = (r + j, col) if dim == 0 else (r, col + j)
+                            r2, c2 = (r + 2 * j, col) if dim == 0 else (r, col + 2 * j)
+                            p2 = _phi(patch, pr, pc, r2, c2)
+                            if p2 * _phi(patch, pr, pc, r1, c1) < 0 or p2 * _phi(patch, pr, pc, r, col) < 0:
+                                value2 *= -1
         if value2 < _MAX:
             tp = _ONE_THIRD * (4 * value1 - value2)
             a += 1.0 * _AA
@@ -89,8 +91,7 @@ def _update(i, patch, pr, pc, speed, dist, flag, h, w, use0, use1):
             a += 1.0
             b -= 1.0 * 2 * value1
             c += 1.0 * (value1 * value1)
-    s = speed[i]
-    c -= 1 / (s * s)
+    c -= speed[i]  # 1 / (s * s) of the point's speed s, computed once per point
     det = b * b - 4 * a * c
     if det >= 0:
         return (-b + math.sqrt(det)) / 2.0 / a, True
@@ -196,7 +197,8 @@ def _march(D, body2, alpha, cap, patch, pr, pc, flag, speed, pos, heap_val, heap
             flag[i] = _FAR
             n_body += 1
             # exp(min(alpha D, cap)): the product and the minimum in float32 as NumPy does them
-            speed[i] = math.exp(np.float64(min(alpha * Df[i], cap)))
+            s = math.exp(np.float64(min(alpha * Df[i], cap)))
+            speed[i] = 1 / (s * s)
         else:
             flag[i] = _MASK
     # distanceMarcher::initalizeFrozen: phi is 1 outside the patch, so only the patch and its rim
@@ -252,7 +254,7 @@ def _march(D, body2, alpha, cap, patch, pr, pc, flag, speed, pos, heap_val, heap
         return out, 2
     for k in range(n_frozen):  # travelTimeMarcher::initalizeFrozen: distance to time
         i = frozen[k]
-        dist[i] = abs(dist[i] / speed[i])
+        dist[i] = abs(dist[i] / math.exp(np.float64(min(alpha * Df[i], cap))))
     size = 0  # pos: the heap position of each narrow point (read only there)
     # initalizeNarrow: far points next to a frozen one (the values do not depend on the order)
     for k in range(n_frozen):
@@ -286,16 +288,19 @@ def _march(D, body2, alpha, cap, patch, pr, pc, flag, speed, pos, heap_val, heap
             ac = addr - ar * w
             for dim in range(2):
                 for j in (-1, 1):
-                    n = _near(addr, ar, ac, dim, j, h, w, flag, _FROZEN)
-                    if n != -1 and flag[n] != _FROZEN:
-                        if flag[n] == _NARROW:
+                    n = _near(addr, ar, ac, dim, j, h, w, flag, _MASK)
+                    if n == -1:
+                        continue
+                    fn = flag[n]
+                    if fn != _FROZEN:
+                        if fn == _NARROW:
                             d = _update_point(n, patch, pr, pc, speed, dist, flag, h, w)
                             if not np.isfinite(d):
                                 return out, 1
                             if d != 0.0:
                                 _set(heap_val, heap_idx, pos, size, pos[n], abs(d))
                                 dist[n] = d
-                        elif flag[n] == _FAR:
+                        elif fn == _FAR:
                             d = _update_point(n, patch, pr, pc, speed, dist, flag, h, w)
                             if not np.isfinite(d):
                                 return out, 1
@@ -304,8 +309,7 @@ def _march(D, body2, alpha, cap, patch, pr, pc, flag, speed, pos, heap_val, heap
                                 flag[n] = _NARROW
                                 size = _push(heap_val, heap_idx, pos, size, n, abs(d))
                     # the far point of the second-order stencil, over a frozen point
-                    local = _near(addr, ar, ac, dim, j, h, w, flag, _MASK)
-                    if local != -1 and flag[local] == _FROZEN:
+                    else:
                         n2 = _near(addr, ar, ac, dim, 2 * j, h, w, flag, _FROZEN)
                         if n2 != -1 and flag[n2] == _NARROW:
                             d = _update_point(n2, patch, pr, pc, speed, dist, flag, h, w)
