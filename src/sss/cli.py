@@ -211,9 +211,13 @@ def skeleton_params(args):
 
 
 def _skeletonize(args) -> None:
+    params = skeleton_params(args)
+    if not args.corrections:  # the start's sample decoded in a thread while the library loads
+        from .io import prefetch
+
+        prefetch.start(args.input, params)
     from .run import skeletonize_video
 
-    params = skeleton_params(args)
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be 1 or more (1: no parallel processes), got {args.workers}")
     workers = args.workers if args.workers is not None else min(4, len(os.sched_getaffinity(0)))

@@ -6,17 +6,18 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
+from ..io import prefetch
 from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
-from ..segment.choose import DECISION_FRAMES, chooses
+from ..segment.choose import chooses
 from .arena import resolve_arena
 from .choice import recording_sample, resolve, resolve_channel
 from .parallel import chunk_ranges, track_parallel
 from .sequential import background_model, track_range
 from .survey import survey_body, surveys
-from .temporal import expect_samples, forget_kept, resolve_faint_ends
-from .warm import sample_while_warming
+from .temporal import resolve_faint_ends
+from .warm import warm_compiled
 from .workers import remove_stale_chunks
 
 log = logging.getLogger("sss")
@@ -53,9 +54,11 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     asked, model = params, background  # as asked, and the background model before the threshold blurs it
     reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include) \
         or params.animals == "auto"
-    if reads_sample and traces_or_checks(params):  # the floor's frames read with the sample's
-        expect_samples(DECISION_FRAMES, None)
-    sample = sample_while_warming(recording_sample, source, params, colour_sample) if reads_sample else None
+    if reads_sample and not prefetch.reading(source, params.roi):  # (``sss skeletonize`` started it already)
+        prefetch.start(source, params)
+    if reads_sample:  # the compiled functions loaded while the sample is decoded in another thread
+        warm_compiled()
+    sample = recording_sample(source, params, colour_sample) if reads_sample else None
     params, arena = resolve_arena(replace(params, animals=1), sample)
     in_arena = params
     params, notes, background = resolve(source, params, background, sample)
@@ -65,7 +68,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         if counted["certain"] and counted["count"] > 1:
             log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
                      len(sample))
-            forget_kept()
+            prefetch.forget()
             return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
                                  preview=preview, counted=counted, workers=workers)
         per_frame = counted["per_frame"]
@@ -77,20 +80,13 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     notes = {**channel, **arena, **notes}
     params, notes = resolve_faint_ends(source, params, notes, outdir)
     params, survey = survey_body(source, params, background, sample)
-    forget_kept()  # the frames the start's samples shared
+    prefetch.forget()  # the frames read ahead for the start's samples
     notes = {**notes, **survey}
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:
         return track_range(source, params, frames.start, frames.stop, outdir, background,
                            progress=progress, preview=preview, final=True, notes=notes)["path"]
     return track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps, notes)
-
-
-def traces_or_checks(params) -> bool:
-    """Whether the run's start will likely make the floor for a faint end (one end-to-end curve on
-    frames as read; :func:`sss.run.temporal.resolve_faint_ends` decides)."""
-    return params.faint_ends in ("auto", "floor") and params.arms == 1 and params.resolved_mode() == "end" \
-        and params.remove_colour is None and params.colour_range is None and params.masks is None
 
 
 def uncertain_count_line(per_frame, on_floor) -> str:

@@ -23,16 +23,17 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..io import prefetch
 from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment.background import TemporalBackground
 from ..segment.threshold import auto_polarity
 from ..track.faint_end import read_floor
 
-#: frames the temporal background is made from (spread over the video), at most TEMPORAL_BYTES of them
-TEMPORAL_SAMPLE, TEMPORAL_BYTES = 60, 64 * 2**20
-#: fewer frames than this: no temporal background
-MIN_FRAMES = 10
+#: frames the temporal background is made from (spread over the video), at most TEMPORAL_BYTES of them;
+#: fewer frames than MIN_FRAMES: no temporal background (the numbers live in sss.io.prefetch, which
+#: reads a run's samples ahead)
+TEMPORAL_SAMPLE, TEMPORAL_BYTES, MIN_FRAMES = prefetch.TEMPORAL_SAMPLE, prefetch.TEMPORAL_BYTES, prefetch.MIN_FRAMES
 #: the floor image written beside the skeleton when a faint end is traced against it
 FLOOR_FILE = "floor.png"
 
@@ -54,24 +55,14 @@ def spread_frames(source, params, count: int | None = None, frame_range=None, ch
     TEMPORAL_BYTES."""
     channel = channel or params.channel
     frames = open_frames(source, params.roi, frame_range, channel)
-    if count is None:
-        count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
+    count = prefetch.sample_count(frames.shape, count)
     n = min(len(frames), 10**6)
-    picks = _picks(frames, n, count)
-    # the samples of the whole recording a run's start reads one after another (the decision's, the
-    # floor's): read together, the others' frames kept for their turn (see _Kept)
-    kept = _KEPT.frames(source, params.roi, channel) if frame_range is None else {}
-    mine = set(picks.tolist())
-    others = set()
-    if frame_range is None:
-        expected = [set(_picks(frames, n, c).tolist()) for c in _KEPT.expected]
-        _KEPT.expected = tuple(c for c, e in zip(_KEPT.expected, expected) if e != mine)  # this one served
-        others = set().union(*[e for e in expected if e != mine])
-    todo = np.array(sorted((mine | others) - set(kept)), int)
-    got = dict(_read_spread(source, params, frames, n, todo, channel, len(picks)))
-    for index in set(got) - mine:
-        kept[index] = got.pop(index)
-    out = sorted([(i, kept[i].copy()) for i in mine if i in kept] + list(got.items()), key=lambda item: item[0])
+    picks = prefetch.picks(frames.start, n, count)
+    # the samples of the whole recording a run's start reads, read ahead (sss.io.prefetch)
+    ahead = prefetch.grey_frames(source, params.roi, channel) if frame_range is None else {}
+    todo = np.array([i for i in picks.tolist() if i not in ahead], int)
+    out = sorted([(i, ahead[i].copy()) for i in picks.tolist() if i in ahead] +
+                 _read_spread(source, params, frames, n, todo, channel, len(picks)), key=lambda item: item[0])
     if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
         step = max(1, n // count)
         out = [item for k, item in enumerate(frames) if k % step == 0][:count]
@@ -102,50 +93,6 @@ def _read_spread(source, params, frames, n, picks, channel, asked) -> list[tuple
             out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
             break
     return out
-
-
-def _picks(frames, n: int, count: int | None) -> np.ndarray:
-    """The indices of ``count`` frames spread evenly over ``frames`` (``n`` of them); ``count`` None:
-    TEMPORAL_SAMPLE, fewer for frames so large that they would hold more than TEMPORAL_BYTES."""
-    if count is None:
-        count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
-    return np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
-
-
-def _merged(a: list, b: list) -> list:
-    return sorted(a + b, key=lambda item: item[0])
-
-
-class _Kept:
-    """Frames of the whole recording read in a pass for another sample of it (the decision's frames
-    and the floor's are both spread over the recording: one pass reads both). Held until
-    :func:`forget_kept` (the run's start is over), for one recording at a time."""
-
-    def __init__(self):
-        self.key, self.store, self.expected = None, {}, ()
-
-    def frames(self, source, roi, channel) -> dict:
-        key = (str(source), _modified(source), tuple(roi or ()), channel)
-        if key != self.key:
-            self.key, self.store = key, {}
-        return self.store
-
-    def forget(self):
-        self.key, self.store, self.expected = None, {}, ()
-
-
-_KEPT = _Kept()
-
-
-def expect_samples(*counts) -> None:
-    """The samples of the whole recording (their ``count``, None: the floor's) that the run's start
-    will read: a read of one of them reads the others' frames too, kept until :func:`forget_kept`."""
-    _KEPT.expected = counts
-
-
-def forget_kept() -> None:
-    """Drop the frames kept between the samples of a run's start."""
-    _KEPT.forget()
 
 
 def _in_one_pass(frames, picks) -> list[tuple[int, np.ndarray]]:

@@ -1,9 +1,7 @@
 """The compiled per-frame functions loaded from numba's on-disk cache while the run's start decodes
-its sample of the recording in another thread (decoding releases the GIL; loading the first compiled
-function initialises numba's target, about half a second): :func:`sample_while_warming`."""
+its sample of the recording in another thread (:mod:`sss.io.prefetch`; decoding releases the GIL,
+and loading the first compiled function initialises numba's target, about half a second)."""
 from __future__ import annotations
-
-import threading
 
 import numpy as np
 
@@ -25,26 +23,3 @@ def warm_compiled() -> None:
     bt.descend(T_out, 9.0, 4.0, 2.0, 4.0, 0.5, 1.0, 50, 5)
     bt._bilinear(D, 5.0, 4.0)
     resample(np.array([[1.0, 4.0], [4.0, 4.2], [7.0, 4.0], [10.0, 3.9]]), 20)
-
-
-def sample_while_warming(read, *args):
-    """``read(*args)`` in a thread while this one loads the compiled functions; its result (its
-    exception raised here)."""
-    out = {}
-
-    def run():
-        try:
-            out["value"] = read(*args)
-        except BaseException as error:  # noqa: BLE001 - raised in the caller's thread
-            out["error"] = error
-
-    thread = threading.Thread(target=run, name="sss-sample", daemon=True)
-    thread.start()
-    try:
-        warm_compiled()
-    except Exception:  # noqa: BLE001 - a warm-up only: the run compiles what it needs itself
-        pass
-    thread.join()
-    if "error" in out:
-        raise out["error"]
-    return out["value"]
