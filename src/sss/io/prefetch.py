@@ -137,6 +137,11 @@ def grey_frames(path, roi, channel: str) -> dict:
     return _AHEAD.frames if _key(path, roi) == _AHEAD.key else {}
 
 
+def wait() -> None:
+    """Wait for the reading ahead to finish (before a worker process forks), keeping its frames."""
+    _AHEAD.wait()
+
+
 def forget() -> None:
     """Drop the frames read ahead (the run's start is over)."""
     _AHEAD.wait()

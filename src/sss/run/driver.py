@@ -68,9 +68,12 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         if counted["certain"] and counted["count"] > 1:
             log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
                      len(sample))
-            prefetch.forget()
-            return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
-                                 preview=preview, counted=counted, workers=workers)
+            prefetch.wait()  # done reading before any worker forks; its floor frames kept for the animals' floor
+            try:
+                return track_animals(source, replace(asked, animals=counted["count"]), outdir, model,
+                                     progress=progress, preview=preview, counted=counted, workers=workers)
+            finally:
+                prefetch.forget()
         per_frame = counted["per_frame"]
         if max(per_frame, default=0) > 1:
             on_floor = counted_on_floor(source, in_arena, sample)
