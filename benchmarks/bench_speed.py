@@ -26,6 +26,14 @@ and where the time goes per frame.
     python benchmarks/bench_speed.py [--workdir /tmp/sss_bench_speed] [--repeat 2] [--pinned]
         [--previous REF] [--write-docs]
 
+6. ``--split`` (issue 30's bar) instead: per video (one arm, five arms, a larva with its faint tail
+   traced, three larvae) the whole command, the per-frame cost (the difference of a 1,500-frame and
+   a 100-frame run over the 1,400 frames between them) and the start-up (a one-frame run), each
+   beside the decode of the same frames, wall and CPU, this checkout and ``--previous`` alternated
+   in the same rounds (``benchmarks/speed_split.py``; ``--videos LABEL,...`` for some of them):
+
+    python benchmarks/bench_speed.py --split [--previous REF] [--repeat 2] [--write-docs]
+
 The in-process breakdown imports ``sss`` from this checkout's ``src/``.
 """
 from __future__ import annotations
