@@ -77,6 +77,7 @@ def run_split(workdir: Path, repeat: int, previous: str, labels=None, n_frames: 
                 seconds = decode_seconds(video, b)
                 kept = best[label]["decode"]
                 kept[key] = min(kept.get(key, np.inf), seconds)
+                kept.setdefault("rounds", {}).setdefault(round_, {})[key] = seconds
             for key, (a, b) in runs.items():
                 for code, src in (codes if round_ % 2 == 0 else codes[::-1]):
                     argv, env = release.sss_command(src)
@@ -86,9 +87,19 @@ def run_split(workdir: Path, repeat: int, previous: str, labels=None, n_frames: 
                     kept = best[label][code]
                     kept[key] = min(kept.get(key, np.inf), wall)
                     kept["cpu_" + key] = min(kept.get("cpu_" + key, np.inf), cpu)
+                    kept.setdefault("rounds", {}).setdefault(round_, {}).update({key: wall, "cpu_" + key: cpu})
                     print(dict(video=label, code=code, run=key, wall=round(wall, 3), cpu=round(cpu, 2),
                                load=os.getloadavg()[0]), flush=True)
     return best, [code for code, _ in codes], n_frames
+
+
+def median_step(r: dict, prefix: str, span: int = 1500 - SHORT) -> float:
+    """The median over the rounds of each round's (long - short) / span, s per frame."""
+    return float(np.median([(x[prefix + "long"] - x[prefix + "short"]) / span for x in r["rounds"].values()]))
+
+
+def median_decode(d: dict, span: int = 1500 - SHORT) -> float:
+    return float(np.median([(x["long"] - x["short"]) / span for x in d["rounds"].values()]))
 
 
 def split_table(best, codes, n_frames: int) -> list[str]:
@@ -99,10 +110,13 @@ def split_table(best, codes, n_frames: int) -> list[str]:
            f"the {SHORT}-frame run) / {span}) and the start-up (the wall time of a one-frame run, `--frames 0:1`), each "
            "beside the decode of the same frames (OpenCV read + grey, in-loop; per frame: the difference of the "
            f"{n_frames}- and {SHORT}-frame reads over {span}). CPU: the same differences of the commands' user + sys "
-           "time (all processes), less affected by other jobs on the shared cores than the wall time.", "",
+           "time (all processes), less affected by other jobs on the shared cores than the wall time. The bests of the "
+           "long and the short runs come from different rounds; the last two columns pair each round's own runs "
+           "(the median of the rounds' differences).", "",
            "| video | code | whole command s | decode s | x | per frame ms | decode ms/frame | x | bar | "
-           "start-up s | decode of 1 frame ms | CPU per frame ms | CPU start-up s |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "start-up s | decode of 1 frame ms | CPU per frame ms | CPU start-up s | per frame, median of the rounds' "
+           "differences: ms, x decode | CPU per frame, median of the rounds' ms |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label, rows in best.items():
         d = rows["decode"]
         decode_frame = (d["long"] - d["short"]) / span
@@ -116,11 +130,13 @@ def split_table(best, codes, n_frames: int) -> list[str]:
             out.append(f"| {label} | {code} | {r['long']:.2f} | {d['long']:.2f} | {r['long'] / d['long']:.1f} | "
                        f"{1e3 * per_frame:.2f} | {1e3 * decode_frame:.2f} | {ratio:.1f} | {verdict} | "
                        f"{r['one']:.2f} | {1e3 * d['one']:.1f} | {1e3 * (r['cpu_long'] - r['cpu_short']) / span:.2f} | "
-                       f"{r['cpu_one']:.2f} |")
+                       f"{r['cpu_one']:.2f} | {1e3 * median_step(r, '') :.2f}, "
+                       f"{median_step(r, '') / median_decode(d):.1f} | {1e3 * median_step(r, 'cpu_'):.2f} |")
         this, prev = rows[codes[0]], rows[codes[1]]
         out.append(f"| {label} | this / previous | {this['long'] / prev['long']:.2f} | | | "
                    f"{(this['long'] - this['short']) / (prev['long'] - prev['short']):.2f} | | | | "
                    f"{this['one'] / prev['one']:.2f} | | "
                    f"{(this['cpu_long'] - this['cpu_short']) / (prev['cpu_long'] - prev['cpu_short']):.2f} | "
-                   f"{this['cpu_one'] / prev['cpu_one']:.2f} |")
+                   f"{this['cpu_one'] / prev['cpu_one']:.2f} | {median_step(this, '') / median_step(prev, ''):.2f} | "
+                   f"{median_step(this, 'cpu_') / median_step(prev, 'cpu_'):.2f} |")
     return out

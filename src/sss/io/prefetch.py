@@ -89,7 +89,8 @@ def start(path, params) -> None:
             n = min(len(frames), 10**6)
             wanted = sorted({int(i) for c in counts for i in picks(frames.start, n, sample_count(frames.shape, c))})
             for index, gray in _read(path, params.roi, frames, n, wanted, len(picks(frames.start, n, DECISION_FRAMES))):
-                store[index] = gray
+                if gray is not None:  # (a damaged frame: not decoded, as a read of it says)
+                    store[index] = gray
         except Exception:  # noqa: BLE001 - the run reads what is missing itself, and says what is wrong
             store.clear()
 

@@ -90,7 +90,10 @@ def _read_spread(source, params, frames, n, picks, channel, asked) -> list[tuple
         left = picks[k + 1:]
         end = frames.start + n
         if len(left) and (time.perf_counter() - tick) * len(left) > (end - pick) * per_frame:
-            out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
+            try:
+                out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
+            except InputError:  # a file cut short before the frames left (the caller reads every k-th)
+                pass
             break
     return out
 
