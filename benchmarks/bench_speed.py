@@ -26,6 +26,14 @@ and where the time goes per frame.
     python benchmarks/bench_speed.py [--workdir /tmp/sss_bench_speed] [--repeat 2] [--pinned]
         [--previous REF] [--write-docs]
 
+6. ``--split`` (issue 30's bar) instead: per video (one arm, five arms, a larva with its faint tail
+   traced, three larvae) the whole command, the per-frame cost (the difference of a 1,500-frame and
+   a 100-frame run over the 1,400 frames between them) and the start-up (a one-frame run), each
+   beside the decode of the same frames, wall and CPU, this checkout and ``--previous`` alternated
+   in the same rounds (``benchmarks/speed_split.py``; ``--videos LABEL,...`` for some of them):
+
+    python benchmarks/bench_speed.py --split [--previous REF] [--repeat 2] [--write-docs]
+
 The in-process breakdown imports ``sss`` from this checkout's ``src/``.
 """
 from __future__ import annotations
@@ -59,6 +67,16 @@ DECODE = """
 import sys, time, cv2
 cap = cv2.VideoCapture(sys.argv[1]); n = 0; t = time.perf_counter()
 while True:
+    ok, f = cap.read()
+    if not ok: break
+    g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY); n += 1
+print(n, time.perf_counter() - t)
+"""
+#: the decode of the first argv[2] frames (in-loop seconds)
+DECODE_N = """
+import sys, time, cv2
+cap = cv2.VideoCapture(sys.argv[1]); n = 0; stop = int(sys.argv[2]); t = time.perf_counter()
+while n < stop:
     ok, f = cap.read()
     if not ok: break
     g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY); n += 1
@@ -474,6 +492,11 @@ def main():
                     "release_src folder) instead of this checkout's src/")
     ap.add_argument("--skip-runs", action="store_true",
                     help="only the per-stage breakdown (the command timings from the last full run)")
+    ap.add_argument("--split", action="store_true",
+                    help="issue 30's figures only: per video the whole command, the per-frame cost and the "
+                    "start-up beside the decode of the same frames, back to back with --previous "
+                    "(benchmarks/speed_split.py)")
+    ap.add_argument("--videos", help="with --split: labels to run, comma-separated (default all)")
     ap.add_argument("--write-docs", action="store_true")
     args = ap.parse_args()
     workdir = Path(args.workdir)
@@ -481,6 +504,19 @@ def main():
     for arms, (name, shape) in VIDEOS.items():
         if not (workdir / name).exists():
             print(make_video(workdir / name, shape, N_FRAMES, (640, 480)), flush=True)
+    if args.split:
+        import speed_split
+
+        speed_split.make_split_videos(workdir, N_FRAMES)
+        labels = args.videos.split(",") if args.videos else None
+        best, codes, n = speed_split.run_split(workdir, args.repeat, args.previous, labels, N_FRAMES)
+        text = "\n".join([f"Timed on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {library_stamp()}; "
+                          f"load average {os.getloadavg()[0]:.1f} at the end.", ""] + speed_split.split_table(best, codes, n))
+        print(text)
+        if args.write_docs:
+            update_docs("speed-split", f"Command: `python benchmarks/bench_speed.py --split --workdir {workdir} "
+                        f"--repeat {args.repeat} --previous {args.previous[:10]} --write-docs`\n\n{text}")
+        return
     import json
 
     cache = workdir / "speed_runs.json"

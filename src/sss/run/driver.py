@@ -6,6 +6,7 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
+from ..io import prefetch
 from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
@@ -16,6 +17,7 @@ from .parallel import chunk_ranges, track_parallel
 from .sequential import background_model, track_range
 from .survey import survey_body, surveys
 from .temporal import resolve_faint_ends
+from .warm import warm_compiled
 from .workers import remove_stale_chunks
 
 log = logging.getLogger("sss")
@@ -52,6 +54,10 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     asked, model = params, background  # as asked, and the background model before the threshold blurs it
     reads_sample = chooses(params) or surveys(params) or (params.arena == "auto" and not params.include) \
         or params.animals == "auto"
+    if reads_sample and not prefetch.reading(source, params.roi):  # (``sss skeletonize`` started it already)
+        prefetch.start(source, params)
+    if reads_sample:  # the compiled functions loaded while the sample is decoded in another thread
+        warm_compiled()
     sample = recording_sample(source, params, colour_sample) if reads_sample else None
     params, arena = resolve_arena(replace(params, animals=1), sample)
     in_arena = params
@@ -62,8 +68,12 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
         if counted["certain"] and counted["count"] > 1:
             log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
                      len(sample))
-            return track_animals(source, replace(asked, animals=counted["count"]), outdir, model, progress=progress,
-                                 preview=preview, counted=counted, workers=workers)
+            prefetch.wait()  # done reading before any worker forks; its floor frames kept for the animals' floor
+            try:
+                return track_animals(source, replace(asked, animals=counted["count"]), outdir, model,
+                                     progress=progress, preview=preview, counted=counted, workers=workers)
+            finally:
+                prefetch.forget()
         per_frame = counted["per_frame"]
         if max(per_frame, default=0) > 1:
             on_floor = counted_on_floor(source, in_arena, sample)
@@ -73,6 +83,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     notes = {**channel, **arena, **notes}
     params, notes = resolve_faint_ends(source, params, notes, outdir)
     params, survey = survey_body(source, params, background, sample)
+    prefetch.forget()  # the frames read ahead for the start's samples
     notes = {**notes, **survey}
     ranges = chunk_ranges(frames, workers)
     if len(ranges) == 1:

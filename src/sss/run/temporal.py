@@ -23,16 +23,17 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
+from ..io import prefetch
 from ..io.video import open_frames
 from ..params import SkeletonParams
 from ..segment.background import TemporalBackground
 from ..segment.threshold import auto_polarity
 from ..track.faint_end import read_floor
 
-#: frames the temporal background is made from (spread over the video), at most TEMPORAL_BYTES of them
-TEMPORAL_SAMPLE, TEMPORAL_BYTES = 60, 64 * 2**20
-#: fewer frames than this: no temporal background
-MIN_FRAMES = 10
+#: frames the temporal background is made from (spread over the video), at most TEMPORAL_BYTES of them;
+#: fewer frames than MIN_FRAMES: no temporal background (the numbers live in sss.io.prefetch, which
+#: reads a run's samples ahead)
+TEMPORAL_SAMPLE, TEMPORAL_BYTES, MIN_FRAMES = prefetch.TEMPORAL_SAMPLE, prefetch.TEMPORAL_BYTES, prefetch.MIN_FRAMES
 #: the floor image written beside the skeleton when a faint end is traced against it
 FLOOR_FILE = "floor.png"
 
@@ -54,11 +55,27 @@ def spread_frames(source, params, count: int | None = None, frame_range=None, ch
     TEMPORAL_BYTES."""
     channel = channel or params.channel
     frames = open_frames(source, params.roi, frame_range, channel)
-    if count is None:
-        count = int(np.clip(TEMPORAL_BYTES // max(frames.shape[0] * frames.shape[1], 1), MIN_FRAMES, TEMPORAL_SAMPLE))
+    count = prefetch.sample_count(frames.shape, count)
     n = min(len(frames), 10**6)
-    picks = np.unique(np.linspace(frames.start, frames.start + max(n, 1) - 1, count).astype(int))
-    if len(picks) >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
+    picks = prefetch.picks(frames.start, n, count)
+    # the samples of the whole recording a run's start reads, read ahead (sss.io.prefetch)
+    ahead = prefetch.grey_frames(source, params.roi, channel) if frame_range is None else {}
+    todo = np.array([i for i in picks.tolist() if i not in ahead], int)
+    out = sorted([(i, ahead[i].copy()) for i in picks.tolist() if i in ahead] +
+                 _read_spread(source, params, frames, n, todo, channel, len(picks)), key=lambda item: item[0])
+    if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
+        step = max(1, n // count)
+        out = [item for k, item in enumerate(frames) if k % step == 0][:count]
+    return out
+
+
+def _read_spread(source, params, frames, n, picks, channel, asked) -> list[tuple[int, np.ndarray]]:
+    """(index, frame) of the frames at ``picks`` (sorted) of ``frames`` (``n`` of them) that decode: in
+    one pass when the sample (``asked`` frames) is most of the frames, else by seeks, the rest in one
+    pass once the seeks left would cost more."""
+    if not len(picks):
+        return []
+    if asked >= n / 2:  # most of the frames: one pass reads them faster than a seek for each
         return _in_one_pass(frames, picks)
     # a seek decodes from the keyframe before it, which in some files is the file's start: when the
     # seeks left would cost more (at the last seek's cost) than one pass over the frames left, that
@@ -73,18 +90,19 @@ def spread_frames(source, params, count: int | None = None, frame_range=None, ch
         left = picks[k + 1:]
         end = frames.start + n
         if len(left) and (time.perf_counter() - tick) * len(left) > (end - pick) * per_frame:
-            out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
+            try:
+                out += _in_one_pass(open_frames(source, params.roi, (int(pick) + 1, end), channel), left)
+            except InputError:  # a file cut short before the frames left (the caller reads every k-th)
+                pass
             break
-    if len(out) < len(picks) / 2:  # the file ends early: every k-th of the frames it holds
-        step = max(1, n // count)
-        out = [item for k, item in enumerate(frames) if k % step == 0][:count]
     return out
 
 
 def _in_one_pass(frames, picks) -> list[tuple[int, np.ndarray]]:
-    """(index, frame) of the frames of ``frames`` whose index is in ``picks``, read in one pass."""
+    """(index, frame) of the frames of ``frames`` whose index is in ``picks``, read in one pass (the
+    others decoded only)."""
     wanted = set(np.asarray(picks).tolist())
-    return [(index, gray) for index, gray in frames.with_damaged() if index in wanted and gray is not None]
+    return [(index, gray) for index, gray in frames.picked(wanted) if gray is not None]
 
 
 def _seconds_per_frame(frames, probe: int = 3) -> float:
