@@ -12,7 +12,7 @@ def warm_compiled() -> None:
     from .. import backtrack as bt
     from ..curve import resample
     from ..fields import distance_field, extend_outside, travel_time
-    from ..tracking import argmax_in_disc
+    from ..endpoints import argmax_in_disc
 
     mask = np.zeros((9, 12), bool)
     mask[2:7, 1:11] = True
