@@ -372,12 +372,8 @@ def main(argv=None) -> int:
                                                 args.columns, args.cell_size, args.zoom)
             print(f"{line}\nwrote {png} and {table}")
         elif args.command == "review":
-            from .review import review
-            index = review(args.run, args.outdir, args.limit, args.video, args.gap)
-            print(f"wrote {index} and the review page {index.parent / 'index.html'}")
-            if args.serve is not None:
-                from .review_page.serve import serve_run
-                serve_run(args.run, index.parent, args.video, args.serve)
+            from .review_page.serve import review_command
+            review_command(args)
         elif args.command == "stereo":
             from .stereo import run
             run(args.front, args.side, args.outdir, n_points=args.n_points)

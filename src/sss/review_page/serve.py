@@ -96,6 +96,16 @@ def make_server(reviewdir, source, port: int = 0) -> ThreadingHTTPServer:
         raise InputError(f"cannot serve on {HOST}:{port} ({exc.strerror or exc}); choose another --port") from None
 
 
+def review_command(args) -> None:
+    """``sss review``: the sheets, index and review page of the run ``args.run``, then (``--serve``) the page served."""
+    from ..review import review
+
+    index = review(args.run, args.outdir, args.limit, args.video, args.gap)
+    print(f"wrote {index} and the review page {index.parent / 'index.html'}")
+    if args.serve is not None:
+        serve_run(args.run, index.parent, args.video, args.serve)
+
+
 def serve_run(outdir, reviewdir, video=None, port: int = 0) -> None:
     """Serve the review page of the run in ``outdir`` (written into ``reviewdir``) until Ctrl-C, the
     frames read from ``video`` (default: the run's ``params["source"]``)."""
