@@ -67,12 +67,13 @@ def test_a_static_shape_of_the_scene_is_no_missed_body_and_a_moving_larva_is():
     # place (a static shape: the recording's first frame given again) is the scene's, no evidence.
     from dataclasses import replace
 
-    from sss.segment.choose import frame_evidence
+    from sss.segment.choose import SpreadMasks, frame_evidence
     from sss.synth import variations as v
 
     rec = replace(v.default_recording("larva", 40), background="projected")
     frames = [v.recorded_frame(rec, v.clean_frame(rec, k), k) for k in (0, 20, 39)]
-    moving = frame_evidence(frames[0], 0, SkeletonParams(), others=frames[1:])
+    params = SkeletonParams()
+    moving = frame_evidence(frames[0], 0, params, spread=SpreadMasks(zip((0, 20, 39), frames), params))
     assert moving is not None and moving.misses_body and moving.strict_length == 0
     assert moving.reach_beyond == pytest.approx(v.truth(rec)["length"][0], rel=0.15)
-    assert frame_evidence(frames[0], 0, SkeletonParams(), others=[frames[0]] * 2) is None
+    assert frame_evidence(frames[0], 0, params, spread=SpreadMasks([(20, frames[0]), (39, frames[0])], params)) is None

@@ -15,7 +15,7 @@ import numpy as np
 from ..io.video import in_channel, open_frames
 from ..params import SkeletonParams
 from ..segment.channel import choose_channel, is_colour
-from ..segment.choose import DECISION_FRAMES, choose, chooses, decided, frame_evidence, matched
+from ..segment.choose import DECISION_FRAMES, SpreadMasks, choose, chooses, decided, frame_evidence, matched
 from .sequential import frame_channel
 from .temporal import spread_frames
 
@@ -86,16 +86,16 @@ def decision_evidence(source, params, frame_range, background=None, sample=None)
     frames = sample if sample is not None else spread_frames(source, params, DECISION_FRAMES, frame_range,
                                                              frame_channel(params))
     evidence = []
+    spread = SpreadMasks(spread_over(frames), params, background)
     for k, (index, frame) in enumerate(frames):
         if decided(evidence, len(frames) - k):
             break
-        if (found := frame_evidence(frame, index, params, background, far_from(frames, k))) is not None:
+        if (found := frame_evidence(frame, index, params, background, spread)) is not None:
             evidence.append(found)
     return evidence
 
 
-def far_from(frames, k: int, count: int = 3) -> list:
-    """``count`` of the sample's frames spread over it, none of them frame ``k`` (what a static shape
-    of the scene looks the same on and an animal does not)."""
-    picks = {int(round(x)) for x in np.linspace(0, len(frames) - 1, count + 1)} - {k}
-    return [frames[j][1] for j in sorted(picks)[:count]]
+def spread_over(frames, count: int = 4) -> list:
+    """``count`` of the sample's (index, frame) pairs spread over it (what a static shape of the scene
+    looks the same on and an animal does not: :class:`sss.segment.choose.SpreadMasks`)."""
+    return [frames[j] for j in sorted({int(round(x)) for x in np.linspace(0, len(frames) - 1, count)})]

@@ -87,10 +87,10 @@ class Evidence:
         return {k: (round(v, 2) if isinstance(v, float) else v) for k, v in asdict(self).items()}
 
 
-def frame_evidence(frame: np.ndarray, index: int, params, background=None, others=()) -> Evidence | None:
+def frame_evidence(frame: np.ndarray, index: int, params, background=None, spread=None) -> Evidence | None:
     """The evidence of one frame (grey or BGR), or None when the strict segmentation finds no body
     that stands out or none longer than epsilon (a blank frame, a speck, a body coming into view).
-    ``others``: frames of the same recording far from this one, to tell a body from the scene's static
+    ``spread``: the :class:`SpreadMasks` of the recording, to tell a body from the scene's static
     structure where the strict mask holds none (:func:`_missed_whole`)."""
     cands = candidates(params)
     strict_seg = Segmenter(cands["hysteresis"], matched(background, cands["hysteresis"]))
@@ -98,7 +98,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None, other
     strict = strict_seg.segment(gray, bgr)
     sensitive_seg = Segmenter(cands["adaptive"], matched(background, cands["adaptive"]))
     if strict is None or strict.low_contrast:
-        return _missed_whole(frame, index, params, sensitive_seg, others)
+        return _missed_whole(frame, index, params, sensitive_seg, spread)
     S = in_frame(strict, gray.shape)
     length, end_a, end_b = longest_path(S)
     if length < params.epsilon:
@@ -118,7 +118,7 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None, other
     return Evidence(index, length, reach, contained, sigmas, bool(misses))
 
 
-def _missed_whole(frame, index: int, params, sensitive_seg, others=()) -> Evidence | None:
+def _missed_whole(frame, index: int, params, sensitive_seg, spread=None) -> Evidence | None:
     """The evidence of a frame where the strict mask holds no body: that it misses the whole body
     when the sensitive mask finds one longer than epsilon that stands out from its local floor by 2
     ``noise_sigmas`` (what the strict core asks of the whole frame's spread, which a gradient of light
@@ -130,7 +130,7 @@ def _missed_whole(frame, index: int, params, sensitive_seg, others=()) -> Eviden
         return None
     A = in_frame(sensitive, smooth.shape)
     sigmas = _body_sigmas(smooth, A, sensitive_seg.polarity)
-    if not sigmas >= 2 * params.noise_sigmas or _static(A, others, sensitive_seg):
+    if not sigmas >= 2 * params.noise_sigmas or (spread is not None and _static(A, spread.masks(index))):
         return None
     length = longest_path(A)[0]
     if length < params.epsilon:
@@ -138,20 +138,38 @@ def _missed_whole(frame, index: int, params, sensitive_seg, others=()) -> Eviden
     return Evidence(index, 0.0, length, 1.0, sigmas, True)
 
 
-def _static(A, others, sensitive_seg) -> bool:
-    """Whether the body A is the scene's, not an animal's: the sensitive mask of every one of the
-    ``others`` frames holds it again, in the same place (overlapping it by half its pixels or more: a
-    dish's wall, a drawn line); an animal moves off its place, or changes its shape, somewhere in a
-    recording."""
-    for other in others:
-        smooth, bgr = sensitive_seg.grey(other)
-        seg = sensitive_seg.segment(smooth, bgr)
-        if seg is None:
+def _static(A, others: list) -> bool:
+    """Whether the body A is the scene's, not an animal's: every one of the ``others`` masks (of frames
+    spread over the recording) holds it again, in the same place (overlapping it by half its pixels or
+    more: a dish's wall, a drawn line); an animal moves off its place, or changes its shape, somewhere
+    in a recording."""
+    for B in others:
+        if B is None or np.count_nonzero(A & B) < 0.5 * np.count_nonzero(A | B):
             return False
-        B = in_frame(seg, smooth.shape)
-        if np.count_nonzero(A & B) < 0.5 * np.count_nonzero(A | B):
-            return False
-    return bool(len(others))
+    return bool(others)
+
+
+class SpreadMasks:
+    """The sensitive candidate's masks of a few frames spread over the recording ((index, frame)
+    pairs), each made once, when first asked for, and on its own (no search window or polarity carried
+    from another frame): what :func:`_static` looks for a body in again."""
+
+    def __init__(self, frames, params, background=None, count: int = 3):
+        self.frames, self.count, self.made = list(frames), count, {}
+        sensitive = candidates(params)["adaptive"]
+        self.params, self.background = sensitive, matched(background, sensitive)
+
+    def masks(self, index: int) -> list:
+        """The masks (None: no body) of the first ``count`` frames that are not frame ``index``."""
+        return [self._mask(j, frame) for j, frame in [(j, f) for j, f in self.frames if j != index][:self.count]]
+
+    def _mask(self, index: int, frame):
+        if index not in self.made:
+            segmenter = Segmenter(self.params, self.background)
+            smooth, bgr = segmenter.grey(frame)
+            seg = segmenter.segment(smooth, bgr)
+            self.made[index] = None if seg is None else in_frame(seg, smooth.shape)
+        return self.made[index]
 
 
 def matched(background, params):
