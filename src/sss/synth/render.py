@@ -18,6 +18,7 @@ from typing import Iterable, Sequence
 
 import cv2
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .files import VideoWriter, jsonable, save_truth, write_meta
 
@@ -103,10 +104,14 @@ def _overlaps_itself(points: np.ndarray, radii: np.ndarray) -> bool:
     """Two parts of the tube, farther apart along it than their summed half-widths plus a pixel,
     come closer than that sum in the image (a coil or a crossing): its outline is no simple polygon."""
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
-    reach = radii[:, None] + radii[None, :]
-    apart = np.abs(s[:, None] - s[None, :]) > 2.0 * reach + 1.0
-    close = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1)) < reach + 1.0
-    return bool(np.any(apart & close))
+    # only pairs closer than the largest summed half-widths plus a pixel can touch: a tree finds them
+    pairs = cKDTree(points).query_pairs(2 * float(radii.max()) + 1.0, output_type="ndarray")
+    if not len(pairs):
+        return False
+    i, j = pairs.T
+    reach = radii[i] + radii[j]
+    apart = np.abs(s[i] - s[j]) > 2.0 * reach + 1.0
+    return bool(np.any(apart & (np.hypot(*(points[i] - points[j]).T) < reach + 1.0)))
 
 
 def _fx(xy: np.ndarray) -> np.ndarray:
