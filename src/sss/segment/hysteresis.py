@@ -56,11 +56,47 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
     # core, so a blurred or noisy edge does not fatten the body
     band = 2 * CORE_BAND + 1
     near = cv2.dilate(core.view(np.uint8), np.ones((band, band), np.uint8)).view(bool)
+    core = core | cracks(core, residual > r_level + noise_sigmas * r_spread)
     beyond = connected & ~near
     if not beyond.any():
         return core.astype(np.uint8) * 255
     joins = connected & near & cv2.dilate(beyond.view(np.uint8), np.ones((band + 2, band + 2), np.uint8)).view(bool)
     return (core | beyond | joins).astype(np.uint8) * 255
+
+
+def within_one_part(core: np.ndarray) -> np.ndarray:
+    """bool [H, W]: the pixels off ``core`` (bool) between two opposite neighbours (left and right, or
+    above and below) of one of its connected parts: a one-pixel crack or a darker midline inside a
+    body, which is no halo round it and needs to stand out of the noise only, not by a share of the
+    core's contrast. A gap between two parts (a body and a speck beside it) and the steps of an
+    outline (whose neighbours in the core are beside each other or across a corner, not opposite)
+    are left as they are."""
+    count, labels = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
+    labels = np.pad(labels, 1)
+    centre = labels[1:-1, 1:-1]
+    inside = np.zeros(core.shape, bool)
+    for dy, dx in ((0, 1), (1, 0)):
+        one = labels[1 + dy:labels.shape[0] - 1 + dy, 1 + dx:labels.shape[1] - 1 + dx]
+        other = labels[1 - dy:labels.shape[0] - 1 - dy, 1 - dx:labels.shape[1] - 1 - dx]
+        inside |= (one > 0) & (one == other)
+    return inside & (centre == 0)
+
+
+def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
+    """bool [H, W]: the one-pixel cracks inside ``core`` (bool) that stand out of the noise
+    (``above_noise``): :func:`within_one_part`, again where a crack's diagonal steps fill once the
+    pixels beside them have, and only a crack of two pixels or more (a notch one pixel deep in an
+    outline is its edge's noise, not a crack)."""
+    found = np.zeros(core.shape, bool)
+    for _ in range(4):
+        more = within_one_part(core | found) & above_noise
+        if not more.any():
+            break
+        found |= more
+    if not found.any():
+        return found
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(found.view(np.uint8), connectivity=8)
+    return found & (stats[:, cv2.CC_STAT_AREA] >= 2)[labels] & (labels > 0)
 
 
 def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, direction: np.ndarray,

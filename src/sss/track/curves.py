@@ -176,6 +176,8 @@ def _two_eyes(D, body, centre, radius: float, half_width: float):
     h, w = D.shape
     x0, y0 = max(int(centre[0] - radius), 0), max(int(centre[1] - radius), 0)
     x1, y1 = min(int(centre[0] + radius) + 1, w), min(int(centre[1] + radius) + 1, h)
+    if x1 <= x0 or y1 <= y0:  # (a centre off the box: no head there)
+        return None
     yy, xx = np.mgrid[y0:y1, x0:x1]
     head = (D[y0:y1, x0:x1] > BOUNDARY_D) & (np.hypot(xx - centre[0], yy - centre[1]) <= radius)
     values = body[y0:y1, x0:x1][head]

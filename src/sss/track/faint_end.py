@@ -220,6 +220,8 @@ def complete_tip(gray: np.ndarray, curve: np.ndarray, length: float, D, offset, 
     h, w = gray.shape
     x0, y0 = (max(int(v) - size, 0) for v in curve[-1])
     x1, y1 = min(int(curve[-1, 0]) + size + 1, w), min(int(curve[-1, 1]) + size + 1, h)
+    if x1 - x0 < 2 or y1 - y0 < 2:  # (an end off the frame: nothing of the frame to complete it from)
+        return curve, length
     window = cv2.GaussianBlur(gray[y0:y1, x0:x1].astype(np.float32), (0, 0), BLUR)
     level, spread = robust_stats(window)
     contrast = level - window if polarity == "dark" else window - level
