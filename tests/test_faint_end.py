@@ -15,7 +15,7 @@ from sss import SkeletonParams, skeletonize_video
 from sss.curve import curve_length
 from sss.errors import InputError
 from sss.run.temporal import FLOOR_FILE, resolve_faint_ends
-from sss.track.faint_end import BLUR, FaintFloor, extend_tip
+from sss.track.faint_end import BLUR, FaintFloor, complete_tip, extend_tip
 
 SHAPE = (260, 240)
 GRAIN, NOISE, TIP_CONTRAST = 8.0, 2.0, 6.0  # grey levels: the floor's grain, the camera's noise, the faint tip
@@ -227,3 +227,11 @@ def test_the_floor_check_looks_for_a_faint_tail_only_on_a_body_that_tapers_to_it
     for _ in range(25):
         answer = floor.tapers_to_its_tip(2.2)  # a larva's head is twice as wide as its tail
     assert answer
+
+
+def test_a_tip_end_off_the_frame_is_left_as_it_is():
+    gray = np.full((40, 40), 170, np.uint8)
+    curve = np.column_stack([np.linspace(-80.0, -60.0, 50), np.full(50, 20.0)])  # wholly off the frame
+    D = np.zeros((5, 5), np.float32)
+    out, length = complete_tip(gray, curve, 20.0, D, (0.0, 0.0), "dark", 5.0)
+    assert out is curve and length == 20.0

@@ -78,3 +78,9 @@ def test_without_dark_eyes_the_head_end_is_left_alone():
     body = body + np.random.default_rng(1).normal(0, 3, body.shape)
     path = path_to_an_eye_rim()
     assert end_between_eyes(path, D, 255 - body, "dark") is path
+
+
+def test_no_eyes_are_looked_for_round_a_centre_off_the_box():
+    from sss.track.curves import _two_eyes
+    D = np.ones((20, 20), np.float32)
+    assert _two_eyes(D, np.zeros((20, 20), np.float32), np.array([-50.0, -50.0]), 5.0, 2.0) is None
