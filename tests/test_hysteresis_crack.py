@@ -28,12 +28,12 @@ def test_within_one_part_is_the_crack_not_a_gap_or_an_outline_step():
     assert not within_one_part(steps).any()
 
 
-def test_a_notch_one_pixel_deep_is_no_crack():
+def test_a_notch_a_few_pixels_deep_is_no_crack():
     block = np.zeros((7, 12), bool)
     block[1:6, 1:11] = True
-    block[3, 10] = False  # a notch in the outline, one pixel deep
+    block[3, 8:11] = False  # a notch in the outline, three pixels deep
     assert not cracks(block, np.ones_like(block)).any()
-    block[3, 7:10] = False  # now a crack four pixels long
+    block[3, 7] = False  # now a crack four pixels long
     assert cracks(block, np.ones_like(block))[3, 7:11].all()
     assert not cracks(block, np.zeros_like(block)).any()  # a crack as dark as the floor stays out
 

@@ -23,6 +23,11 @@ NEAR_END = 6.0
 
 #: hysteresis: px around the core within which the lenient level adds nothing (see hysteresis_foreground)
 CORE_BAND = 2
+#: hysteresis: the fewest pixels of a crack inside the core (:func:`cracks`). A noisy outline's notches
+#: reach 1-3 px in; Tierpsy's dark midline runs 8-15 px. Of 2, 3, 4 and 6 on the robustness and
+#: animal grids and Tierpsy: 3 or fewer turned a faint larva's head between its eyes, 6 lost 8 of
+#: Tierpsy's frames, 4 neither.
+CRACK_LEAST = 4
 
 
 def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float = 3.0,
@@ -85,8 +90,8 @@ def within_one_part(core: np.ndarray) -> np.ndarray:
 def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
     """bool [H, W]: the one-pixel cracks inside ``core`` (bool) that stand out of the noise
     (``above_noise``): :func:`within_one_part`, again where a crack's diagonal steps fill once the
-    pixels beside them have, and only a crack of two pixels or more (a notch one pixel deep in an
-    outline is its edge's noise, not a crack)."""
+    pixels beside them have, and only a crack of CRACK_LEAST pixels or more (a notch a few pixels
+    deep in an outline is its edge's noise, not a crack)."""
     found = np.zeros(core.shape, bool)
     for _ in range(4):
         more = within_one_part(core | found) & above_noise
@@ -96,7 +101,7 @@ def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
     if not found.any():
         return found
     count, labels, stats, _ = cv2.connectedComponentsWithStats(found.view(np.uint8), connectivity=8)
-    return found & (stats[:, cv2.CC_STAT_AREA] >= 2)[labels] & (labels > 0)
+    return found & (stats[:, cv2.CC_STAT_AREA] >= CRACK_LEAST)[labels] & (labels > 0)
 
 
 def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, direction: np.ndarray,
