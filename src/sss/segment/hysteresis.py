@@ -69,6 +69,20 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
     return (core | beyond | joins).astype(np.uint8) * 255
 
 
+def _opposite(core: np.ndarray, labels: np.ndarray | None = None) -> np.ndarray:
+    """bool [H, W]: the pixels off ``core`` whose left and right, or upper and lower, neighbours are
+    both in it (and, given the core's ``labels``, in one of its parts)."""
+    h, w = core.shape
+    out = np.zeros((h, w), bool)
+    if labels is None:
+        out[:, 1:-1] = core[:, :-2] & core[:, 2:]
+        out[1:-1, :] |= core[:-2, :] & core[2:, :]
+    else:
+        out[:, 1:-1] = (labels[:, :-2] > 0) & (labels[:, :-2] == labels[:, 2:])
+        out[1:-1, :] |= (labels[:-2, :] > 0) & (labels[:-2, :] == labels[2:, :])
+    return out & ~core
+
+
 def within_one_part(core: np.ndarray) -> np.ndarray:
     """bool [H, W]: the pixels off ``core`` (bool) between two opposite neighbours (left and right, or
     above and below) of one of its connected parts: a one-pixel crack or a darker midline inside a
@@ -76,32 +90,42 @@ def within_one_part(core: np.ndarray) -> np.ndarray:
     core's contrast. A gap between two parts (a body and a speck beside it) and the steps of an
     outline (whose neighbours in the core are beside each other or across a corner, not opposite)
     are left as they are."""
-    count, labels = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
-    labels = np.pad(labels, 1)
-    centre = labels[1:-1, 1:-1]
-    inside = np.zeros(core.shape, bool)
-    for dy, dx in ((0, 1), (1, 0)):
-        one = labels[1 + dy:labels.shape[0] - 1 + dy, 1 + dx:labels.shape[1] - 1 + dx]
-        other = labels[1 - dy:labels.shape[0] - 1 - dy, 1 - dx:labels.shape[1] - 1 - dx]
-        inside |= (one > 0) & (one == other)
-    return inside & (centre == 0)
+    between = _opposite(core)
+    if not between.any():
+        return between
+    _, labels = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
+    return _opposite(core, labels)
 
 
 def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
     """bool [H, W]: the one-pixel cracks inside ``core`` (bool) that stand out of the noise
     (``above_noise``): :func:`within_one_part`, again where a crack's diagonal steps fill once the
     pixels beside them have, and only a crack of CRACK_LEAST pixels or more (a notch a few pixels
-    deep in an outline is its edge's noise, not a crack)."""
+    deep in an outline is its edge's noise, not a crack). Computed in the core's box."""
+    out = np.zeros(core.shape, bool)
+    x, y, w, h = cv2.boundingRect(core.view(np.uint8))
+    out[y:y + h, x:x + w] = _cracks_in(core[y:y + h, x:x + w], above_noise[y:y + h, x:x + w])
+    return out
+
+
+def _cracks_in(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
+    """:func:`cracks` of a ``core`` that fills its box."""
     found = np.zeros(core.shape, bool)
-    for _ in range(4):
-        more = within_one_part(core | found) & above_noise
+    if np.count_nonzero(_opposite(core) & above_noise) < CRACK_LEAST:
+        return found
+    _, labels = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
+    for _ in range(4):  # each pass labels the pixels it fills with their part, for the next
+        more = _opposite(core | found, labels) & above_noise & ~found
         if not more.any():
             break
+        row, col = np.nonzero(more)
+        side = np.where(col > 0, labels[row, np.maximum(col - 1, 0)], 0)
+        labels[row, col] = np.where(side > 0, side, labels[np.maximum(row - 1, 0), col])
         found |= more
-    if not found.any():
-        return found
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(found.view(np.uint8), connectivity=8)
-    return found & (stats[:, cv2.CC_STAT_AREA] >= CRACK_LEAST)[labels] & (labels > 0)
+    if np.count_nonzero(found) < CRACK_LEAST:
+        return np.zeros(core.shape, bool)
+    _, parts, stats, _ = cv2.connectedComponentsWithStats(found.view(np.uint8), connectivity=8)
+    return (stats[:, cv2.CC_STAT_AREA] >= CRACK_LEAST)[parts] & (parts > 0)
 
 
 def faint_extension(gray: np.ndarray, seg: "Segmentation", end: np.ndarray, direction: np.ndarray,
