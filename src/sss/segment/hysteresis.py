@@ -61,7 +61,7 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
     # core, so a blurred or noisy edge does not fatten the body
     band = 2 * CORE_BAND + 1
     near = cv2.dilate(core.view(np.uint8), np.ones((band, band), np.uint8)).view(bool)
-    core = core | cracks(core, residual > r_level + noise_sigmas * r_spread)
+    core = core | cracks(core, residual > r_level + noise_sigmas * r_spread)  # no halo inside the core
     beyond = connected & ~near
     if not beyond.any():
         return core.astype(np.uint8) * 255
@@ -83,25 +83,15 @@ def _opposite(core: np.ndarray, labels: np.ndarray | None = None) -> np.ndarray:
     return out & ~core
 
 
-def within_one_part(core: np.ndarray) -> np.ndarray:
-    """bool [H, W]: the pixels off ``core`` (bool) between two opposite neighbours (left and right, or
-    above and below) of one of its connected parts: a one-pixel crack or a darker midline inside a
-    body, which is no halo round it and needs to stand out of the noise only, not by a share of the
-    core's contrast. A gap between two parts (a body and a speck beside it) and the steps of an
-    outline (whose neighbours in the core are beside each other or across a corner, not opposite)
-    are left as they are."""
-    between = _opposite(core)
-    if not between.any():
-        return between
-    _, labels = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
-    return _opposite(core, labels)
-
-
 def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
     """bool [H, W]: the one-pixel cracks inside ``core`` (bool) that stand out of the noise
-    (``above_noise``): :func:`within_one_part`, again where a crack's diagonal steps fill once the
-    pixels beside them have, and only a crack of CRACK_LEAST pixels or more (a notch a few pixels
-    deep in an outline is its edge's noise, not a crack). Computed in the core's box."""
+    (``above_noise``): the pixels off it between two opposite neighbours (left and right, or above
+    and below) of one of its connected parts, a darker midline or the rows an interlaced field
+    leaves. Inside the core they are no halo round it, so they need not stand out by a share of the
+    core's contrast. A crack's diagonal steps fill once the pixels beside them have; a crack counts
+    from CRACK_LEAST pixels (a notch a few pixels deep in an outline is its edge's noise). A gap
+    between two parts (a body and a speck beside it) and the steps of an outline (neighbours side by
+    side or across a corner, not opposite) are left out. Computed in the core's box."""
     out = np.zeros(core.shape, bool)
     x, y, w, h = cv2.boundingRect(core.view(np.uint8))
     out[y:y + h, x:x + w] = _cracks_in(core[y:y + h, x:x + w], above_noise[y:y + h, x:x + w])
