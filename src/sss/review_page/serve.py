@@ -93,7 +93,8 @@ def make_server(reviewdir, source, port: int = 0) -> ThreadingHTTPServer:
     try:
         return ThreadingHTTPServer((HOST, port), handler)
     except OSError as exc:
-        raise InputError(f"cannot serve on {HOST}:{port} ({exc.strerror or exc}); choose another --port") from None
+        raise InputError(f"cannot serve on {HOST}:{port} ({exc.strerror or exc}); "
+                         "give another port: --serve PORT") from None
 
 
 def review_command(args) -> None:

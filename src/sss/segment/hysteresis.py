@@ -69,18 +69,15 @@ def hysteresis_foreground(gray: np.ndarray, polarity: str, noise_sigmas: float =
     return (core | beyond | joins).astype(np.uint8) * 255
 
 
-def _opposite(core: np.ndarray, labels: np.ndarray | None = None) -> np.ndarray:
-    """bool [H, W]: the pixels off ``core`` whose left and right, or upper and lower, neighbours are
-    both in it (and, given the core's ``labels``, in one of its parts)."""
-    h, w = core.shape
-    out = np.zeros((h, w), bool)
-    if labels is None:
-        out[:, 1:-1] = core[:, :-2] & core[:, 2:]
-        out[1:-1, :] |= core[:-2, :] & core[2:, :]
-    else:
-        out[:, 1:-1] = (labels[:, :-2] > 0) & (labels[:, :-2] == labels[:, 2:])
-        out[1:-1, :] |= (labels[:-2, :] > 0) & (labels[:-2, :] == labels[2:, :])
-    return out & ~core
+def _between(labels: np.ndarray) -> np.ndarray:
+    """[H, W] of ``labels``' dtype: at each pixel, the label its left and right neighbours share, else
+    the one its upper and lower neighbours share (0: neither pair in one labelled part)."""
+    out = np.zeros_like(labels)
+    side = labels[:, :-2]
+    out[:, 1:-1] = np.where((side > 0) & (side == labels[:, 2:]), side, 0)
+    up, middle = labels[:-2, :], out[1:-1, :]
+    out[1:-1, :] = np.where((middle == 0) & (up > 0) & (up == labels[2:, :]), up, middle)
+    return out
 
 
 def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
@@ -100,17 +97,16 @@ def cracks(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
 
 def _cracks_in(core: np.ndarray, above_noise: np.ndarray) -> np.ndarray:
     """:func:`cracks` of a ``core`` that fills its box."""
-    found = np.zeros(core.shape, bool)
-    if np.count_nonzero(_opposite(core) & above_noise) < CRACK_LEAST:
-        return found
+    if np.count_nonzero((_between(core.view(np.uint8)) > 0) & ~core & above_noise) < CRACK_LEAST:
+        return np.zeros(core.shape, bool)
     _, labels = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
-    for _ in range(4):  # each pass labels the pixels it fills with their part, for the next
-        more = _opposite(core | found, labels) & above_noise & ~found
+    found = np.zeros(core.shape, bool)
+    for _ in range(4):  # each pass gives the pixels it fills their part's label, for the next
+        pair = _between(labels)
+        more = (pair > 0) & (labels == 0) & above_noise
         if not more.any():
             break
-        row, col = np.nonzero(more)
-        side = np.where(col > 0, labels[row, np.maximum(col - 1, 0)], 0)
-        labels[row, col] = np.where(side > 0, side, labels[np.maximum(row - 1, 0), col])
+        labels[more] = pair[more]
         found |= more
     if np.count_nonzero(found) < CRACK_LEAST:
         return np.zeros(core.shape, bool)
