@@ -150,6 +150,18 @@ def test_a_cell_that_stands_out_is_found_whole_on_its_frames(tmp_path, name):
     assert run["fraction_ok"] >= 0.95, run["flags"]
 
 
+@pytest.mark.parametrize("name, rec", [("blurred_2px", replace(LARVA, blur=2.0)),
+                                       ("interlaced", replace(LARVA, interlace=True))])
+def test_a_mask_with_a_neck_one_pixel_wide_is_descended_through(tmp_path, name, rec):
+    # blurred 2 px or interlaced, the larva's mask narrows to a 4-connected link of single pixels on some
+    # frames, where the bilinear gradient of T turns the descent back (backtrack_stalled on frames 4 and 7
+    # of these 24 before the descent stepped down the grid there): every frame is ok and right
+    run = run_auto(rec, tmp_path, name)["runs"]["auto"]
+    assert run["error"] == ""
+    assert run["fraction_ok"] == 1.0, run["flags"]
+    assert run["ok_but_wrong"] == 0, run["wrong_reasons"]
+
+
 def test_a_threshold_the_user_gives_flags_a_dropped_faint_tail(tmp_path):
     # adaptive without the trace loses the faint tail on a grainy floor: the floor's check flags those frames
     rec = replace(LARVA, background="grainy", faint=0.25)

@@ -47,15 +47,26 @@ def _unit_descent(T, x, y):
     return -gx / norm, -gy / norm
 
 
+#: where the descent stalls (at a neck of the body one pixel wide, where the bilinear gradient mixes
+#: the pixels on both sides of the link), it steps down the grid, up to this many pixels, ...
+GRID_PIXELS = 3
+#: ... at most this many times in one descent before it is called stalled
+GRID_ESCAPES = 4
+
+
 @numba.njit(cache=True, nogil=True)
 def descend(T, start_x, start_y, goal_x, goal_y, delta, stop_distance, max_steps, patience):
     """RK2 (midpoint) descent of T from ``start`` until within ``stop_distance`` of ``goal``.
 
     ``T`` is the travel time extended outside the body (:func:`sss.fields.extend_outside`).
-    Each step has length ``delta`` along -grad T (bilinear gradient). The walk stops with STALLED
-    when T has not reached a new minimum for ``patience`` steps (the path circles near the source,
-    where the gradient is ill-defined, or is stuck on a flat patch), and with STEP_CAP after
-    ``max_steps`` steps.
+    Each step has length ``delta`` along -grad T (bilinear gradient). Where T has not reached a new
+    minimum for ``patience`` steps (the path circles near the source, where the gradient is
+    ill-defined, is stuck on a flat patch, or runs into a neck of the body one pixel wide) or the
+    gradient vanishes, the walk goes back to its lowest point and steps down the grid from there
+    (:func:`_down_the_grid`, the fast march's own stencil, which passes any link of 4-connected
+    pixels), then descends on; it stops with STALLED within 3 ``stop_distance`` of the goal (where
+    the caller takes the path as it is), when that gains nothing or after GRID_ESCAPES times, and
+    with STEP_CAP after ``max_steps`` points.
 
     Returns
     -------
@@ -65,24 +76,60 @@ def descend(T, start_x, start_y, goal_x, goal_y, delta, stop_distance, max_steps
     path = np.empty((max_steps + 1, 2))
     x, y = start_x, start_y
     best = np.inf
-    since_best = 0
-    for i in range(max_steps + 1):
-        path[i, 0], path[i, 1] = x, y
+    since_best, lowest, escapes = 0, 0, 0
+    n = 0
+    while n <= max_steps:
+        path[n, 0], path[n, 1] = x, y
         if np.hypot(x - goal_x, y - goal_y) <= stop_distance:
-            return path[:i + 1], REACHED
+            return path[:n + 1], REACHED
         t = _bilinear(T, x, y)
         if t < best:
-            best, since_best = t, 0
+            best, since_best, lowest = t, 0, n
         else:
             since_best += 1
-            if since_best > patience:
-                return path[:i + 1], STALLED
-        k1x, k1y = _unit_descent(T, x, y)
-        k2x, k2y = _unit_descent(T, x + 0.5 * delta * k1x, y + 0.5 * delta * k1y)
-        if k2x == 0.0 and k2y == 0.0:
-            return path[:i + 1], STALLED
+        k2x, k2y = 0.0, 0.0
+        if since_best <= patience:
+            k1x, k1y = _unit_descent(T, x, y)
+            k2x, k2y = _unit_descent(T, x + 0.5 * delta * k1x, y + 0.5 * delta * k1y)
+        if k2x == 0.0 and k2y == 0.0:  # stalled: near the goal the path is used as it is
+            if escapes == GRID_ESCAPES or np.hypot(x - goal_x, y - goal_y) <= 3 * stop_distance:
+                return path[:n + 1], STALLED
+            escapes += 1
+            down = _down_the_grid(T, path, lowest, max_steps)
+            if down == lowest:  # no lower pixel: a true minimum
+                return path[:n + 1], STALLED
+            n, x, y, best, since_best = down, path[down, 0], path[down, 1], np.inf, 0
+            continue
         x, y = x + delta * k2x, y + delta * k2y
+        n += 1
     return path, STEP_CAP
+
+
+@numba.njit(cache=True, nogil=True)
+def _down_the_grid(T, path, n, max_steps):
+    """From ``path[n]``'s nearest pixel, up to GRID_PIXELS steps each to the lowest of its four
+    neighbours that is lower, written into ``path`` after ``n``; the index of the last point written
+    (``n`` when none is lower). Every body pixel but the source has such a neighbour in a travel time
+    (its front came from there); outside the body T rises away from it (:func:`sss.fields.extend_outside`),
+    and the box's edge, where that extension may hold OpenCV's border value, is never stepped on."""
+    h, w = T.shape
+    c = min(max(int(np.floor(path[n, 0] + 0.5)), 1), w - 2)
+    r = min(max(int(np.floor(path[n, 1] + 0.5)), 1), h - 2)
+    here = T[r, c]
+    for _ in range(GRID_PIXELS):
+        if n == max_steps:
+            break
+        br, bc = r, c
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            rr, cc = r + dr, c + dc
+            if 0 < rr < h - 1 and 0 < cc < w - 1 and T[rr, cc] < here:
+                here, br, bc = T[rr, cc], rr, cc
+        if br == r and bc == c:
+            break
+        r, c = br, bc
+        n += 1
+        path[n, 0], path[n, 1] = c, r
+    return n
 
 
 @numba.njit(cache=True, nogil=True)
