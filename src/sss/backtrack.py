@@ -214,10 +214,14 @@ def refine_end(path: np.ndarray, D: np.ndarray, delta: float, from_start: bool =
     if j < 0 or (j == 0 and not from_start):
         return path
     # heading: the chord of the ridge just beyond the join, about one body radius long
-    ahead = min(len(path) - 1, j + max(2, int(round(_bilinear(D, path[j, 0], path[j, 1]) / delta))))
+    radius = _bilinear(D, path[j, 0], path[j, 1])
+    ahead = min(len(path) - 1, j + max(2, int(round(radius / delta))))
     heading = path[j] - path[ahead]
-    if not np.any(heading):
-        return path
+    if not np.any(heading):  # the path circled there (a descent that stalled at its goal): the chord
+        away = np.flatnonzero(np.hypot(*(path[j:] - path[j]).T) >= max(radius, 1.0))  # to where it left
+        if not len(away):
+            return path
+        heading = path[j] - path[j + away[0]]
     walk = ridge_to_boundary(D, path[j, 0], path[j, 1], heading[0], heading[1], delta,
                              int(2 * (arc + 2 * D.max() + 4) / delta) + 10)
     if len(walk) == 0:
