@@ -88,7 +88,8 @@ class SkeletonParams:
     max_length_change : flag a curve whose length differs from the median of the last 9 good frames by
         more than this fraction (a sudden change: an end lost or a coil; slow growth passes).
     max_tip_jump : flag a tip that moved more than this many px since the previous frame (None: half
-        the body's recent length, at least epsilon).
+        the body's recent length, at least epsilon; the whole length where the body's basal third held
+        still, as a head-fixed larva's, whose tail tip may swing that far).
     max_area_change : flag the frame ("area_change") when the mask's area differs from the median of
         the last 9 good frames by more than this fraction (bodies merging, a body half lost).
     max_extension : flag the frame ("faint_extension") when the body's faint continuation beyond an end

@@ -35,7 +35,8 @@ REASONS = {
     "tip_at_search_edge": "the tip sits on the search disc's rim (the end moved farther than its disc: epsilon, "
                           "or twice the end's median step over its last 5 frames, up to half the body's length)",
     "tip_jump": "a tip moved farther than `max_tip_jump` (default: half the body's recent length, at least "
-                "epsilon) since the last good frame (also across a restart after lost ends)",
+                "epsilon; the whole length for the free end of a body whose basal third held still) since the "
+                "last good frame (also across a restart after lost ends)",
     "basal_jump": "the basal end moved farther than `max_tip_jump` (as for `tip_jump`); or, in mode `end`, it "
                   "hopped sideways by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
     "folded": "both ends found on the same end of the body: they lie within a tenth of the recent length, "
@@ -148,14 +149,28 @@ def at_search_edge(end, previous, epsilon: float) -> bool:
     return bool(np.hypot(*(end - previous)) > epsilon - 1.5)
 
 
+#: the body stayed put between two frames: its points moved less than this, px (median)
+STILL = 1.5
+
+
+def held_still(curve, last_curve) -> bool:
+    """The basal third of ``curve`` [N, 2] moved less than STILL px (median) since the last good
+    frame's curve ``last_curve``: the body is held at its basal end (a head-fixed larva), and what
+    moves is its free end."""
+    if last_curve is None:
+        return False
+    third = len(curve) // 3
+    return bool(quick_median(np.hypot(*(curve[:third] - last_curve[:third]).T)) < STILL)
+
+
 def basal_hops(curve, last_curve) -> bool:
     """basal_jump: the basal end hops sideways between candidate ends (e.g. between a larva's two
     eyes) while the body stays put: since the last good frame's curve ``last_curve``, relative to
     the body next to it (the point a tenth of the way along), it moved across the body's axis by
-    more than 6 % of the body's length (and 3 px), while the curve as a whole moved less than 1.5 px
-    (median). Where the body itself moves between frames, a head swinging sideways is ordinary
+    more than 6 % of the body's length (and 3 px), while the curve as a whole moved less than STILL
+    px (median). Where the body itself moves between frames, a head swinging sideways is ordinary
     motion and only the epsilon jump test applies."""
-    if last_curve is None or quick_median(np.hypot(*(curve - last_curve).T)) >= 1.5:
+    if last_curve is None or quick_median(np.hypot(*(curve - last_curve).T)) >= STILL:
         return False
     k = len(curve) // 10
     axis = curve[k] - curve[0]

@@ -6,8 +6,10 @@ frame (``tip_at_search_edge``), while a larger disc lets a slow end reach a side
 pectoral fin near its head). So each end's disc follows that end: epsilon, or MARGIN times the
 median step the end took over its last STEPS frames, whichever is longer, but never more than
 JUMP_SHARE of the body's recent length. An end that moved farther than that share of the length
-(or ``max_tip_jump`` when given) has jumped (``tip_jump`` / ``basal_jump``): no tail beat moves a tip
-that far; a swap of the ends, an end on another body, moves it about a whole length.
+(or ``max_tip_jump`` when given) has jumped (``tip_jump`` / ``basal_jump``): no tail beat of a
+moving body moves a tip that far; a swap of the ends, an end on another body, moves it about a whole
+length. The free end of a body held still at its other end (a head-fixed larva) may swing within
+the whole length: a swap of the ends moves the held end too.
 """
 from __future__ import annotations
 
@@ -46,12 +48,16 @@ class EndMotion:
     def radii(self) -> list[float]:
         return [self.radius(end) for end in range(len(self.steps))]
 
-    def jump(self, end: int) -> float:
-        """How far ``end`` may move in one frame before that is a jump, px."""
+    def jump(self, end: int, swinging: bool = False) -> float:
+        """How far ``end`` may move in one frame before that is a jump, px; ``swinging``: the end is
+        the free end of a body held still at its other (:func:`sss.track.flags.held_still`), which
+        may swing anywhere within the body's length (a head-fixed larva's tail tip moved 0.58 of it
+        in one frame on the shared recording), not JUMP_SHARE of it."""
         if self.max_tip_jump:
             return float(self.max_tip_jump)
         lengths = self.lengths[end]
-        return max(self.epsilon, JUMP_SHARE * statistics.median(lengths)) if lengths else self.epsilon
+        share = 1.0 if swinging else JUMP_SHARE
+        return max(self.epsilon, share * statistics.median(lengths)) if lengths else self.epsilon
 
     def carried(self, before, after) -> None:
         """The ends were carried from ``before`` to ``after`` (frame px [ends, 2], None unknown)."""

@@ -110,11 +110,13 @@ class Recovery:
         good = self.good_basal if arm == "basal" else None if self.good_tips is None else self.good_tips[arm]
         return flags.moved_farther(point, previous, limit) and (good is None or flags.moved_farther(point, good, limit))
 
-    def jumps(self, result, before, basal_limit: float, tip_limit: float) -> list[str]:
-        """Mode "end", after a restart: basal_jump / tip_jump against the ends ``before`` it and the last good ones."""
+    def jumps(self, result, before, motion, held_still: bool) -> list[str]:
+        """Mode "end", after a restart: basal_jump / tip_jump against the ends ``before`` it and the last
+        good ones, as far as ``motion`` (:class:`sss.track.motion.EndMotion`) lets each end move (the tip
+        of a body ``held_still`` at its basal end swings)."""
         (basal, tips), tip = before, result.followed[0]
-        return [name for name, hit in (("basal_jump", self.moved(result.basal, basal, "basal", basal_limit)),
-                                       ("tip_jump", self.moved(tip, tips[0], 0, tip_limit))) if hit]
+        return [name for name, hit in (("basal_jump", self.moved(result.basal, basal, "basal", motion.jump(0))),
+                                       ("tip_jump", self.moved(tip, tips[0], 0, motion.jump(1, held_still)))) if hit]
 
     def update(self, result, start_tips, start_basal) -> None:
         """Record the good arms of ``result`` and choose the arms to search for on the next frame

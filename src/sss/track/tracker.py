@@ -109,8 +109,8 @@ class Tracker:
                 if T_raw is not None:
                     result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset, gray), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
-                result.reasons[0] += [r for r in self.recovery.jumps(result, before, *map(self.motion.jump, (0, 1)))
-                                      if r not in result.reasons[0]]
+                held = flags.held_still(result.points[0], self.last_curve)  # (a head-fixed larva's tail swings)
+                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self.motion, held) if r not in result.reasons[0]]
             self.orientation.judge(result, D, offset)
             ends = [(0, -1)]  # both ends of the one curve
         else:
@@ -160,11 +160,11 @@ class Tracker:
             return basal_max_distance(D, mask, self.basal - offset, p.epsilon)
         return basal_on_line(D, mask, self.basal - offset, p.epsilon, "row" if mode == "fixed-row" else "column")
 
-    def _arm_flags(self, arm, length, tip) -> list[str]:
+    def _arm_flags(self, arm, length, tip, swinging=False) -> list[str]:
         why = ["length_change"] if flags.length_changed(length, self.recent_lengths[arm], self.p.max_length_change,
                                                         self.orientation.steady_length) else []
-        end = 1 if self.mode == "end" else arm
-        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, self.motion.jump(end)) else [])
+        limit = self.motion.jump(1 if self.mode == "end" else arm, swinging)
+        return why + (["tip_jump"] if self.recovery.moved(tip, self.tips[arm], arm, limit) else [])
 
     def _arm_curves(self, D, T, source, tips, seg, offset, frame_shape):
         """One curve per arm, from the basal point s(t) to each tip (the paper's scheme)."""
@@ -220,7 +220,7 @@ class Tracker:
         basal, tip = halves[0][0] + offset, halves[1][0] + offset  # followed: the mask's ends
         if flags.at_search_edge(basal, self.basal, radii[0]) or flags.at_search_edge(tip, self.tips[0], radii[1]):
             why.append("tip_at_search_edge")
-        why += self._arm_flags(0, length, tip)
+        why += self._arm_flags(0, length, tip, flags.held_still(curve, self.last_curve))
         if self.recovery.moved(basal, self.basal, "basal", self.motion.jump(0)) or flags.basal_hops(curve, self.last_curve):
             why.append("basal_jump")
         if flags.folded(basal, tip, length, self.recent_lengths[0], seg.area, D):
