@@ -3,6 +3,7 @@ from collections import deque
 
 import numpy as np
 
+from sss.track import flags
 from sss.track.motion import JUMP_SHARE, MARGIN, EndMotion
 
 
@@ -48,8 +49,6 @@ def bent_body(tip_angle: float, shift=(0.0, 0.0), length: float = 100.0, n: int 
 
 
 def test_a_tail_swinging_from_a_still_head_is_no_jump_but_a_moved_body_is():
-    from sss.track import flags
-
     before, after = bent_body(1.6), bent_body(-1.6)  # a C-bend to one side, then the other
     swing = float(np.hypot(*(after[-1] - before[-1])))
     assert swing > JUMP_SHARE * 100.0                # beyond half the body: tip_jump before

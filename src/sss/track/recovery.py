@@ -113,10 +113,11 @@ class Recovery:
     def jumps(self, result, before, motion, held_still: bool) -> list[str]:
         """Mode "end", after a restart: basal_jump / tip_jump against the ends ``before`` it and the last
         good ones, as far as ``motion`` (:class:`sss.track.motion.EndMotion`) lets each end move (the tip
-        of a body ``held_still`` at its basal end swings)."""
+        of a body ``held_still`` at its basal end swings); those ``result`` does not carry yet."""
         (basal, tips), tip = before, result.followed[0]
         return [name for name, hit in (("basal_jump", self.moved(result.basal, basal, "basal", motion.jump(0))),
-                                       ("tip_jump", self.moved(tip, tips[0], 0, motion.jump(1, held_still)))) if hit]
+                                       ("tip_jump", self.moved(tip, tips[0], 0, motion.jump(1, held_still))))
+                if hit and name not in result.reasons[0]]
 
     def update(self, result, start_tips, start_basal) -> None:
         """Record the good arms of ``result`` and choose the arms to search for on the next frame

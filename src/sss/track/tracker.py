@@ -110,7 +110,7 @@ class Tracker:
                     result, restarted = self._end_to_end(D, T_raw, mask, source, seg, offset, gray), True
             if restarted:  # judge the jump against the last good ends, not the restarted ones
                 held = flags.held_still(result.points[0], self.last_curve)  # (a head-fixed larva's tail swings)
-                result.reasons[0] += [r for r in self.recovery.jumps(result, before, self.motion, held) if r not in result.reasons[0]]
+                result.reasons[0] += self.recovery.jumps(result, before, self.motion, held)
             self.orientation.judge(result, D, offset)
             ends = [(0, -1)]  # both ends of the one curve
         else:
