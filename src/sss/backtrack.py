@@ -87,11 +87,12 @@ def descend(T, start_x, start_y, goal_x, goal_y, delta, stop_distance, max_steps
             best, since_best, lowest = t, 0, n
         else:
             since_best += 1
-        k2x, k2y = 0.0, 0.0
-        if since_best <= patience:
+        stalled = since_best > patience
+        if not stalled:
             k1x, k1y = _unit_descent(T, x, y)
             k2x, k2y = _unit_descent(T, x + 0.5 * delta * k1x, y + 0.5 * delta * k1y)
-        if k2x == 0.0 and k2y == 0.0:  # stalled: near the goal the path is used as it is
+            stalled = k2x == 0.0 and k2y == 0.0
+        if stalled:  # near the goal the path is used as it is
             if escapes == GRID_ESCAPES or np.hypot(x - goal_x, y - goal_y) <= 3 * stop_distance:
                 return path[:n + 1], STALLED
             escapes += 1
