@@ -40,11 +40,11 @@ def test_generator_suggests_three_animals_and_keeps_them_apart_but_the_crossing(
     assert 15 <= (edge_gaps(truth) < 0).sum() <= 40 and (apart > 40).all()
 
 
-def test_each_animal_is_accurate_with_its_identity_and_the_crossing_flagged(swimmers):
+def test_each_animal_is_accurate_with_its_identity_and_the_crossing_right_where_ok(swimmers):
     _, _, npz, truth = swimmers
     data = load_animals(npz)
     ok = data["ok"].all(axis=2)
-    assert not ok[edge_gaps(truth) < 0, :2].any()           # bodies overlapping: both flagged
+    overlap = edge_gaps(truth) < 0
     assert ok[:, 2].all() and ok[:, :2].mean() >= 0.6
     for animal in range(3):
         errors = []
@@ -52,7 +52,12 @@ def test_each_animal_is_accurate_with_its_identity_and_the_crossing_flagged(swim
             curve, centreline, radius = data["points"][k, animal, 0], truth["centerlines"][k, animal], \
                 truth["radius"][k, animal]
             assert np.hypot(*(curve[0] - centreline[0])) < np.hypot(*(curve[0] - centreline[-1]))  # head first
-            errors.append(shapes.curve_errors(curve, centreline, radius, exclude_start=radius[0] + 1))
+            error = shapes.curve_errors(curve, centreline, radius, exclude_start=radius[0] + 1)
+            if overlap[k]:  # tracked through the crossing (sss.track.contact): on its own body, within 3 px
+                other = truth["centerlines"][k, 1 - animal]
+                assert error.max() <= 3.0 and error.mean() < cKDTree(other).query(curve)[0].mean(), (k, animal)
+            else:
+                errors.append(error)
         assert np.concatenate(errors).mean() <= 0.15, animal
 
 

@@ -54,8 +54,10 @@ def crossing():
 
 
 def test_crossing_accuracy_identity_and_flags(crossing):
+    # two swimmers cross at an angle: tracked through the crossing on their merged mask, each on its
+    # own body (sss.track.contact); the frames where an end is at the contact are flagged animals_touch
     truth, _, results = crossing
-    errors, swaps, touching = [], [], []
+    errors, swaps, touching, through = [], [], [], []
     for i, (tubes, frame) in enumerate(zip(truth, results)):
         contact = silhouettes_touch(tubes, sv.CROSSING_SHAPE, 0, 1)
         touching.append(contact)
@@ -64,19 +66,20 @@ def test_crossing_accuracy_identity_and_flags(crossing):
                 k, _ = nearest_tube(r.points[0], tubes)
                 if k != animal:
                     swaps.append((i, animal, k))
-                errors.append(errors_to(r.points[0], tubes[animal]))
+                (through if contact and animal < 2 else errors).append(errors_to(r.points[0], tubes[animal]))
                 # the head end first (the thick end), as for one body
                 assert np.hypot(*(r.points[0, 0] - tubes[animal][0][0])) < 3 * tubes[animal][1][0], (i, animal)
-        if contact:
-            for animal in (0, 1):
-                assert not frame[animal].ok.any(), f"frame {i}: animal {animal + 1} ok while the bodies touch"
-                assert TOUCH in frame[animal].reasons[0], (i, frame[animal].reasons)
+            elif contact and animal < 2:
+                assert TOUCH in r.reasons[0], (i, r.reasons)
     assert not swaps, f"identity swaps (frame, animal, true body): {swaps}"
     errors = np.concatenate(errors)
     assert errors.mean() <= 0.15, errors.mean()
     assert np.percentile(errors, 99) <= 1.0
     assert sum(touching) >= 10  # the crossing is a real one
-    # both recovered when they part, the third never disturbed
+    # most of the crossing's animal-frames ok, every one of them right (the grid's 3 px)
+    assert len(through) >= 0.7 * 2 * sum(touching), (len(through), sum(touching))
+    assert max(e.max() for e in through) <= 3.0 and np.concatenate(through).mean() <= 0.3
+    # both tracked on when they part, the third never disturbed
     contact_end = max(i for i, c in enumerate(touching) if c)
     assert all(results[i][a].ok.all() for i in range(contact_end + 5, 80) for a in (0, 1))
     assert np.mean([results[i][2].ok.all() for i in range(80)]) == 1.0

@@ -25,11 +25,12 @@ from ..errors import InputError
 from ..segment.choose import candidates, chooses
 from ..segment.regions import region_mask
 from ..segment.windows import Body, WindowSegmenter, body_of, find_bodies, masks_touch
+from .contact import TOUCH, boxes_overlap, greatest_half_width, may_wait, moved, restore, snapshot, track_through
 from .faint_end import FaintFloor
 from .result import FrameResult, flagged_result
 from .tracker import Tracker
 
-TOUCH, MISSING = "animals_touch", "animal_missing"
+MISSING = "animal_missing"
 #: a body between these fractions of an animal's recent area can be that animal
 SIZE_RANGE = (0.4, 1.7)
 #: while an animal is missing, the arena is searched for it every this many frames
@@ -52,6 +53,8 @@ class Animal:
     length: float = 0.0
     areas: deque = field(default_factory=lambda: deque(maxlen=9))
     history: deque = field(default_factory=lambda: deque(maxlen=6))  # (frame index, centre) when ok
+    waited: int = 0  # frames of a contact it was held through without a curve (sss.track.contact)
+    partners: tuple = ()  # the animals it was tracked through a contact with on the last frame
 
     @property
     def area(self) -> float:
@@ -66,6 +69,27 @@ class Animal:
         (i0, c0), (i1, c1) = self.history[0], self.history[-1]
         velocity = (c1 - c0) / max(i1 - i0, 1)
         return c1 + velocity * min(index - i1, 30)
+
+    def velocity(self) -> np.ndarray | None:
+        """px per frame its centre moved over its last good frames (x, y); None when not known."""
+        if len(self.history) < 2:
+            return None
+        (i0, c0), (i1, c1) = self.history[0], self.history[-1]
+        return (c1 - c0) / max(i1 - i0, 1)
+
+    def speed(self) -> float | None:
+        velocity = self.velocity()
+        return None if velocity is None else float(np.hypot(*velocity))
+
+    def ahead(self) -> tuple:
+        """(mask, box): its last mask moved on by its velocity, over the frames since (its last
+        frame and those of a contact it was held through without a curve)."""
+        velocity = self.velocity()
+        if velocity is None:
+            return self.mask, self.box
+        dx, dy = (int(round(v)) for v in velocity * (self.waited + 1))
+        x0, y0, x1, y1 = self.box
+        return self.mask, (x0 + dx, y0 + dy, x1 + dx, y1 + dy)
 
 
 class AnimalTracker:
@@ -89,6 +113,7 @@ class AnimalTracker:
             count = len(arena.regions)
         self.animals = [Animal(k + 1, k if self.wells else 0) for k in range(count)]
         self.groups: list[list[int]] = []  # animals suspended together while they touch
+        self.before: dict[int, tuple] = {}  # this frame: (window, tracker state before it) of animals near another
         self.grow = int(2 * params.epsilon) + 20
         self.labels = None
         self.started = False
@@ -145,7 +170,7 @@ class AnimalTracker:
             self._recover(gray, index, results, first=True)
         else:
             self._track(gray, index, results)
-            self._touches(results)
+            self._touches(gray, index, results)
             if any(a.state != "tracking" for a in self.animals):
                 searching = bool(self.groups) or index % SEARCH_EVERY == 0
                 if searching:
@@ -161,14 +186,17 @@ class AnimalTracker:
         return flagged_result(self.p.arms, self.p.n_points, reasons)
 
     def _others(self, k):
+        """The last masks of the other animals tracked, but those it is in a contact with (its body
+        may lie on theirs: the contact is tracked on the merged mask, :meth:`_through`)."""
         return [(a.mask, a.box) for j, a in enumerate(self.animals)
-                if j != k and a.state == "tracking" and a.mask is not None]
+                if j != k and j not in self.animals[k].partners and a.state == "tracking" and a.mask is not None]
 
     def _track(self, gray, index, results):
-        for k, a in enumerate(self.animals):
-            if a.state != "tracking":
-                continue
-            window = self._window(a.box, gray.shape)
+        live = {k: self._window(a.box, gray.shape) for k, a in enumerate(self.animals) if a.state == "tracking"}
+        self.before = {k: (window, snapshot(self.animals[k].tracker)) for k, window in live.items()
+                       if any(boxes_overlap(window, other) for j, other in live.items() if j != k)}
+        for k, window in live.items():
+            a = self.animals[k]
             a.tracker.segmenter.restrict(self.allowed(a.region, window, gray.shape, self._others(k)))
             result = a.tracker(gray, index)
             if result.mask is None or (a.area and result.mask_area < SIZE_RANGE[0] * a.area):
@@ -178,10 +206,13 @@ class AnimalTracker:
                 continue
             results[k] = result
 
-    def _touches(self, results):
-        """Animals whose masks touch this frame are suspended together, flagged animals_touch."""
+    def _touches(self, gray, index, results):
+        """Animals whose masks touch this frame are tracked through the contact where they can be
+        (:meth:`_through`), else suspended together, flagged animals_touch."""
         live = [k for k, r in enumerate(results) if r is not None and r.mask is not None]
         parent = {k: k for k in live}
+        for a in self.animals:
+            a.partners = ()
 
         def root(k):
             while parent[k] != k:
@@ -204,7 +235,7 @@ class AnimalTracker:
             if self.animals[k].state == "tracking":
                 clusters.setdefault(root(k), []).append(k)
         for members in clusters.values():
-            if len(members) < 2:
+            if len(members) < 2 or self._through(members, gray, index, results) or self._wait(members, results):
                 continue
             union = _union([(results[k].mask, results[k].box) for k in members])
             for k in members:
@@ -212,13 +243,50 @@ class AnimalTracker:
                 self.animals[k].mask, self.animals[k].box = union
             self.groups.append(members)
 
+    def _through(self, members, gray, index, results) -> bool:
+        """Whether the touching ``members`` are tracked through this frame (:mod:`sss.track.contact`):
+        bodies that touch, each kept out of the others' last masks moved on by their motion; else
+        bodies that cross, each on its side of their merged mask. Their results then replace the
+        first ones in ``results``."""
+        if any(k not in self.before for k in members):
+            return False
+        others = [(a.mask, a.box) for j, a in enumerate(self.animals)
+                  if j not in members and a.state == "tracking" and a.mask is not None]
+        animals = [self.animals[k] for k in members]
+        for crossing in (True, False):
+            allowed = [self.allowed(a.region, self.before[k][0], gray.shape,
+                                    others + ([] if crossing else [b.ahead() for b in animals if b is not a]))
+                       for k, a in zip(members, animals)]
+            through = track_through([a.tracker for a in animals], [self.before[k][1] for k in members], allowed,
+                                    [moved(a.waited, a.speed(), a.tracker.motion.radius(0)) for a in animals],
+                                    [greatest_half_width(a.mask) for a in animals], gray, index, crossing)
+            if through is not None:
+                for k, result in zip(members, through):
+                    results[k], self.animals[k].partners = result, tuple(members)
+                return True
+        return False
+
+    def _wait(self, members, results) -> bool:
+        """Whether the touching ``members`` are held through this frame, flagged animals_touch, each
+        tracker put back to its state before it (:func:`sss.track.contact.may_wait`): the next frame
+        tries the contact again from there."""
+        animals = [self.animals[k] for k in members]
+        if any(k not in self.before for k in members) or \
+                not all(may_wait(a.waited, a.speed(), a.tracker.motion.radius(0)) for a in animals):
+            return False
+        for k, a in zip(members, animals):
+            restore(a.tracker, self.before[k][1])
+            a.waited, a.partners = a.waited + 1, tuple(members)
+            results[k] = self._flagged([TOUCH])
+        return True
+
     def _suspend(self, k, state, results):
         a = self.animals[k]
         a.state, a.tracker = state, None
         results[k] = self._flagged([TOUCH if state == "touch" else MISSING])
 
     def _remember(self, a: Animal, result: FrameResult, index: int):
-        body = body_of(result.mask, result.box)
+        body, a.waited = body_of(result.mask, result.box), 0
         a.mask, a.box, a.centre, a.axis = result.mask, result.box, body.centre, body.axis
         if not any(result.reasons):
             a.areas.append(body.area)

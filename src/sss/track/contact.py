@@ -1,0 +1,203 @@
+"""Animals that touch or cross, tracked through the contact on their merged mask.
+
+Where two animals' masks merge, :mod:`sss.track.animals` used to suspend both until they parted. But
+each animal's tracker knows where its ends were a frame before and how long it is: on the merged mask
+its ends are still the farthest points of the travel time from its own middle near where they were,
+and the shortest path between them runs along its own body, straight through a crossing (the
+merged mask of two crossing bodies is an X, and a geodesic goes from one arm to the opposite one).
+So each animal is tracked again on the merged mask, from the state it had before the frame
+(:func:`snapshot`, :func:`restore`), its area judged against the sum of the animals' areas (the merged
+mask holds them all). The contact is tracked through when every animal's frame then passes every
+check of its tracker (length, area, jumps, folds) and no two animals share an end; otherwise they
+are suspended as before. Each result's mask is then its own part of the merged mask: the pixels
+nearer its curve than the others' (:func:`parted_by_curves`), which the next frame keeps the other
+animals out of.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import replace
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..segment.segmenter import outside_neutral
+from .second_look import SecondLook
+
+TOUCH = "animals_touch"
+#: a pixel of the merged mask is explained by a curve within the body's greatest half-width and this
+#: (px: the pixel grid and the blurred edge)
+EXPLAINED = 1.5
+
+def track_through(trackers, states, allowed, reaches, thickness, gray, index, crossing: bool) -> list | None:
+    """The FrameResults of ``trackers`` (the touching animals' Trackers) on frame ``gray``, each
+    tracked again from its ``states`` (:func:`snapshot`) inside its ``allowed`` region (bool [H, W]),
+    there cut to its own side of the merged mask (:func:`own_view`; ``reaches``: px each animal's
+    ends may have moved since its last good curve, :func:`moved`), each mask then cut to its own part.
+
+    None (the trackers then unusable) where an animal has no last good curve, one is not ok on its
+    side, an end lies off where its own motion puts it, or part of the merged mask is left farther
+    than the bodies' greatest half-width (``thickness``, px each) from every curve. Where an end is
+    at the contact (:func:`clear_of`), every result is flagged ``animals_touch``: its curve is kept,
+    and the trackers go on from it, but which body that end lies in is not sure."""
+    lasts = [state[0]["last_curve"] for state in states]
+    if any(last is None for last in lasts) or any(not state[0]["recent_areas"] for state in states):
+        return None
+    widths = [float(np.median(state[0]["recent_areas"])) / max(float(np.median(state[0]["recent_lengths"][0])), 1.0)
+              for state in states]  # the body's mean width: its area over its length
+    ahead = [continued(last, reach) for last, reach in zip(lasts, reaches)]
+    results = []
+    for i, (tracker, state, where) in enumerate(zip(trackers, states, allowed)):
+        restore(tracker, state)
+        where = own_side(where, ahead, i, 0.5 * widths[i]) if crossing else where
+        tracker.segmenter.restrict(where)
+        result = tracker(painted_outside(gray, where), index)
+        if result.mask is None or any(result.reasons) or not near(ends_of(result), ahead[i], 0.5 * widths[i]).all():
+            return None
+        results.append(result)
+    curves = [r.points for r in results]
+    if not explained(results, curves, max(thickness) + EXPLAINED):
+        return None
+    clear = all(clear_of(ends_of(r), [line for j, line in enumerate(ahead) if j != i],
+                         [0.5 * (widths[i] + w) for j, w in enumerate(widths) if j != i])
+                for i, r in enumerate(results))
+    return [replace(r, mask=part, mask_area=int(part.sum()), reasons=[[] if clear else [TOUCH] for _ in r.reasons])
+            for i, r in enumerate(results) for part in [r.mask & (parted_by_curves(curves, r.box) == i)]]
+
+
+def ends_of(result) -> np.ndarray:
+    """[1 + arms, 2]: the basal end and the tips of a FrameResult."""
+    return np.vstack((result.basal[None], result.tips))
+
+
+def near(points, line, half_width: float) -> np.ndarray:
+    """bool [n]: each of ``points`` lies within ``half_width`` + 1 px of the polyline points ``line``."""
+    return cKDTree(line).query(points)[0] <= half_width + 1.0
+
+
+def clear_of(ends, others, half_widths) -> bool:
+    """No end lies within the two bodies' ``half_widths`` (summed, each other) + 1 px of one of the
+    ``others`` (the other animals' continued curves): clear of the contact. An end at the contact
+    (two heads that meet, a head against another's side) may lie in either body, and a farthest point
+    of the travel time slides into the other one."""
+    return not any(near(ends, line, reach).any() for line, reach in zip(others, half_widths))
+
+
+def explained(results, curves, reach: float) -> bool:
+    """Every pixel of the merged mask (the union of ``results``' masks) lies within ``reach`` px of one
+    of the ``curves``: no part of a body is left without its curve (a head that turned off the
+    straight way through the overlap, while the curve ran on)."""
+    x0, y0 = min(r.box[0] for r in results), min(r.box[1] for r in results)
+    x1, y1 = max(r.box[2] for r in results), max(r.box[3] for r in results)
+    union = np.zeros((y1 - y0, x1 - x0), bool)
+    for r in results:
+        union[r.box[1] - y0:r.box[3] - y0, r.box[0] - x0:r.box[2] - x0] |= r.mask
+    return bool(curve_distances(curves, (x0, y0, x1, y1)).min(axis=0)[union].max() <= reach)
+
+
+def greatest_half_width(mask) -> float:
+    """px from the deepest point of ``mask`` (bool) to its edge: the body's greatest half-width."""
+    padded = np.pad(np.asarray(mask, np.uint8), 1)
+    return float(cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max())
+
+
+def continued(curve, reach: float) -> np.ndarray:
+    """``curve`` [n, 2] with each end continued straight ahead (along its last few px) by ``reach``
+    px, at 1 px steps: where its ends may be after moving that far."""
+    curve = np.asarray(curve, float)
+    steps = np.arange(1, int(np.ceil(reach)) + 1)[:, None]
+    out = [curve]
+    for end, inner in ((curve[0], curve[min(5, len(curve) - 1)]), (curve[-1], curve[max(len(curve) - 6, 0)])):
+        heading = end - inner
+        norm = float(np.hypot(*heading))
+        if norm > 0:
+            out.append(end + steps * heading / norm)
+    return np.vstack(out)
+
+
+def own_side(allowed, curves, i, width: float) -> np.ndarray:
+    """``allowed`` (bool [H, W]) where it is no farther from ``curves[i]`` than from the nearest other
+    curve by more than ``width`` px: the ``i``-th body moved less than that since those curves, so its
+    pixels lie there (a crossing's overlap stays in, with stubs of the other body that long)."""
+    box = bounding_box(allowed)
+    if box is None:
+        return allowed
+    distances = curve_distances(curves, box)
+    out = allowed.copy()
+    out[box[1]:box[3], box[0]:box[2]] &= distances[i] <= np.delete(distances, i, axis=0).min(axis=0) + width
+    return out
+
+
+def painted_outside(gray, where) -> np.ndarray:
+    """``gray`` with the pixels of ``where``'s bounding box outside ``where`` painted the grey level of
+    those inside (:func:`sss.segment.segmenter.outside_neutral`): the other bodies there are neither
+    this body's mask nor a faint part of it."""
+    box = bounding_box(where)
+    if box is None:
+        return gray
+    cut = (slice(box[1], box[3]), slice(box[0], box[2]))
+    view = gray.copy()
+    view[cut] = outside_neutral(gray[cut], where[cut])
+    return view
+
+
+def bounding_box(mask):
+    """(x0, y0, x1, y1) of the True pixels of ``mask`` (exclusive ends), or None."""
+    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    return None if not len(rows) else (int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1)
+
+
+def parted_by_curves(curves, box) -> np.ndarray:
+    """int [h, w] over ``box`` (x0, y0, x1, y1, frame px, exclusive ends): for each pixel the index of
+    the nearest of ``curves`` (each [n, 2] or one per arm [arms, n, 2], frame px, x y; parts outside
+    the box count too)."""
+    return np.argmin(curve_distances(curves, box), axis=0)
+
+
+def curve_distances(curves, box) -> np.ndarray:
+    """float32 [len(curves), h, w] over ``box``: each pixel's distance to each curve (as
+    :func:`parted_by_curves`)."""
+    x0, y0, x1, y1 = box
+    distances = np.empty((len(curves), y1 - y0, x1 - x0), np.float32)
+    for i, curve in enumerate(curves):
+        canvas = np.full((y1 - y0, x1 - x0), 255, np.uint8)
+        lines = np.asarray(curve, float).reshape(-1, np.shape(curve)[-2], 2)
+        cv2.polylines(canvas, [np.round(line - (x0, y0)).astype(np.int32) for line in lines], False, 0, 1)
+        distances[i] = cv2.distanceTransform(canvas, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return distances
+
+
+def snapshot(tracker) -> tuple:
+    """What ``tracker`` (a :class:`sss.track.tracker.Tracker`) carries from frame to frame, and its
+    segmenter's decisions, copied: :func:`restore` tracks a frame again from there."""
+    seg = tracker.segmenter
+    return SecondLook.state(tracker), (seg.polarity, seg.raw_polarity, seg.last_box)
+
+
+def restore(tracker, state: tuple) -> None:
+    """``tracker`` put back to a :func:`snapshot` (a copy of it: the snapshot serves again)."""
+    carried, (polarity, raw_polarity, last_box) = state
+    SecondLook.restore(tracker, copy.deepcopy(carried))
+    tracker.segmenter.polarity, tracker.segmenter.raw_polarity, tracker.segmenter.last_box = \
+        polarity, raw_polarity, last_box
+
+
+def moved(waited: int, speed: float | None, radius: float) -> float:
+    """How far (px) an animal's ends may have moved since its last curve, ``waited`` frames of a
+    contact ago (held through them without a curve) and this one: ``speed`` px a frame (None: not
+    known, taken as a quarter of ``radius``, its tracker's search disc)."""
+    return (waited + 1) * (0.25 * radius if speed is None else speed)
+
+
+def may_wait(waited: int, speed: float | None, radius: float) -> bool:
+    """Whether an animal held through ``waited`` frames of a contact already (its tracker kept at the
+    state before it) may be held through one more: its ends stay within half the ``radius`` of its
+    tracker's search discs (:func:`moved`), so that they are found again when the contact is tracked
+    or the animals part."""
+    return moved(waited, speed, radius) <= 0.5 * radius
+
+
+def boxes_overlap(a, b) -> bool:
+    """Two boxes (x0, y0, x1, y1, exclusive ends) share a pixel."""
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
