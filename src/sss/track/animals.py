@@ -15,8 +15,7 @@ animal holds; a body is never taken from another animal.
 """
 from __future__ import annotations
 
-from collections import deque
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, replace
 
 import cv2
 import numpy as np
@@ -25,6 +24,7 @@ from ..errors import InputError
 from ..segment.choose import candidates, chooses
 from ..segment.regions import region_mask
 from ..segment.windows import Body, WindowSegmenter, body_of, find_bodies, masks_touch
+from .animal import Animal
 from .contact import TOUCH, boxes_overlap, greatest_half_width, may_wait, moved, restore, snapshot, track_through
 from .faint_end import FaintFloor
 from .result import FrameResult, flagged_result
@@ -35,61 +35,6 @@ MISSING = "animal_missing"
 SIZE_RANGE = (0.4, 1.7)
 #: while an animal is missing, the arena is searched for it every this many frames
 SEARCH_EVERY = 5
-
-
-@dataclass
-class Animal:
-    """One animal: its number (1-based), the arena region it lives in, its Tracker while it is
-    tracked, and what it last looked like (mask in box, centre, area, axis, length)."""
-
-    number: int
-    region: int
-    tracker: Tracker | None = None
-    state: str = "missing"          # "tracking", "touch" or "missing"
-    box: tuple | None = None
-    mask: np.ndarray | None = None
-    centre: np.ndarray | None = None
-    axis: np.ndarray | None = None
-    length: float = 0.0
-    areas: deque = field(default_factory=lambda: deque(maxlen=9))
-    history: deque = field(default_factory=lambda: deque(maxlen=6))  # (frame index, centre) when ok
-    waited: int = 0  # frames of a contact it was held through without a curve (sss.track.contact)
-    partners: tuple = ()  # the animals it was tracked through a contact with on the last frame
-
-    @property
-    def area(self) -> float:
-        return float(np.median(self.areas)) if self.areas else 0.0
-
-    def predicted(self, index: int) -> np.ndarray | None:
-        """Where the motion of the last good frames puts the centre on frame ``index``."""
-        if self.centre is None:
-            return None
-        if len(self.history) < 2:
-            return self.centre
-        (i0, c0), (i1, c1) = self.history[0], self.history[-1]
-        velocity = (c1 - c0) / max(i1 - i0, 1)
-        return c1 + velocity * min(index - i1, 30)
-
-    def velocity(self) -> np.ndarray | None:
-        """px per frame its centre moved over its last good frames (x, y); None when not known."""
-        if len(self.history) < 2:
-            return None
-        (i0, c0), (i1, c1) = self.history[0], self.history[-1]
-        return (c1 - c0) / max(i1 - i0, 1)
-
-    def speed(self) -> float | None:
-        velocity = self.velocity()
-        return None if velocity is None else float(np.hypot(*velocity))
-
-    def ahead(self) -> tuple:
-        """(mask, box): its last mask moved on by its velocity, over the frames since (its last
-        frame and those of a contact it was held through without a curve)."""
-        velocity = self.velocity()
-        if velocity is None:
-            return self.mask, self.box
-        dx, dy = (int(round(v)) for v in velocity * (self.waited + 1))
-        x0, y0, x1, y1 = self.box
-        return self.mask, (x0 + dx, y0 + dy, x1 + dx, y1 + dy)
 
 
 class AnimalTracker:
