@@ -127,7 +127,8 @@ def test_an_animals_review_offers_fixes_that_name_it(swimmers, tmp_path):
     index = review(tmp_path / "animal2", video=work / "data" / meta["video"])
     table = pd.read_csv(index.parent / "index.csv", keep_default_na=False)
     contact = table[table.kind == "contact"]
-    assert len(contact) == 1 and contact.fix.iloc[0].startswith("{drop: [") and contact.fix.iloc[0].endswith("animal: 2}")
+    # the stretches of the crossing that were not tracked through (sss.track.contact), each dropped for animal 2
+    assert len(contact) >= 1 and all(fix.startswith("{drop: [") and fix.endswith("animal: 2}") for fix in contact.fix)
     assert "restart" not in " ".join(table.fix) + " ".join(table.alternative)
 
 

@@ -204,8 +204,11 @@ class AnimalTracker:
                        for k, a in zip(members, animals)]
             through = track_through([a.tracker for a in animals], [self.before[k][1] for k in members], allowed,
                                     [moved(a.waited, a.speed(), a.tracker.motion.radius(0)) for a in animals],
-                                    [greatest_half_width(a.mask) for a in animals], gray, index, crossing)
+                                    [greatest_half_width(a.mask) for a in animals], gray, index, crossing,
+                                    [a.waited * (a.velocity() if a.velocity() is not None else 0.0) for a in animals])
             if through is not None:
+                if any(through[0].reasons) and self._wait(members, results):  # shown, not carried on
+                    through = [replace(r, mask=None, box=None) for r in through]
                 for k, result in zip(members, through):
                     results[k], self.animals[k].partners = result, tuple(members)
                 return True
@@ -217,7 +220,7 @@ class AnimalTracker:
         tries the contact again from there."""
         animals = [self.animals[k] for k in members]
         if any(k not in self.before for k in members) or \
-                not all(may_wait(a.waited, a.speed(), a.tracker.motion.radius(0)) for a in animals):
+                not all(may_wait(a.waited, a.speed(), a.tracker.motion.radius(0), a.length) for a in animals):
             return False
         for k, a in zip(members, animals):
             restore(a.tracker, self.before[k][1])

@@ -30,7 +30,7 @@ TOUCH = "animals_touch"
 #: (px: the pixel grid and the blurred edge)
 EXPLAINED = 1.5
 
-def track_through(trackers, states, allowed, reaches, thickness, gray, index, crossing: bool) -> list | None:
+def track_through(trackers, states, allowed, reaches, thickness, gray, index, crossing: bool, shifts) -> list | None:
     """The FrameResults of ``trackers`` (the touching animals' Trackers) on frame ``gray``, each
     tracked again from its ``states`` (:func:`snapshot`) inside its ``allowed`` region (bool [H, W]),
     there cut to its own side of the merged mask (:func:`own_view`; ``reaches``: px each animal's
@@ -40,28 +40,31 @@ def track_through(trackers, states, allowed, reaches, thickness, gray, index, cr
     side, an end lies off where its own motion puts it, or part of the merged mask is left farther
     than the bodies' greatest half-width (``thickness``, px each) from every curve. Where an end is
     at the contact (:func:`clear_of`), every result is flagged ``animals_touch``: its curve is kept,
-    and the trackers go on from it, but which body that end lies in is not sure."""
-    lasts = [state[0]["last_curve"] for state in states]
-    if any(last is None for last in lasts) or any(not state[0]["recent_areas"] for state in states):
+    and the trackers go on from it, but which body that end lies in is not sure. ``shifts``: px (x, y)
+    each tracker's state is moved on by first (:func:`dead_reckoned`)."""
+    if any(state[0]["last_curve"] is None for state in states) or any(not state[0]["recent_areas"] for state in states):
         return None
+    lasts = [state[0]["last_curve"] + shift for state, shift in zip(states, shifts)]
     widths = [float(np.median(state[0]["recent_areas"])) / max(float(np.median(state[0]["recent_lengths"][0])), 1.0)
               for state in states]  # the body's mean width: its area over its length
     ahead = [continued(last, reach) for last, reach in zip(lasts, reaches)]
     results = []
     for i, (tracker, state, where) in enumerate(zip(trackers, states, allowed)):
         restore(tracker, state)
+        dead_reckoned(tracker, shifts[i])
         where = own_side(where, ahead, i, 0.5 * widths[i]) if crossing else where
         tracker.segmenter.restrict(where)
         result = tracker(painted_outside(gray, where), index)
-        if result.mask is None or any(result.reasons) or not near(ends_of(result), ahead[i], 0.5 * widths[i]).all():
+        if result.mask is None or any(result.reasons):
             return None
         results.append(result)
+    at_contact = [at_the_contact(ends_of(r), ahead, i, widths) for i, r in enumerate(results)]
+    if any(not near(ends_of(r)[at], ahead[i], 0.5 * widths[i]).all() for i, (r, at) in enumerate(zip(results, at_contact))):
+        return None  # an end at the contact off its own way: drawn into the other body
     curves = [r.points for r in results]
     if not explained(results, curves, max(thickness) + EXPLAINED):
         return None
-    clear = all(clear_of(ends_of(r), [line for j, line in enumerate(ahead) if j != i],
-                         [0.5 * (widths[i] + w) for j, w in enumerate(widths) if j != i])
-                for i, r in enumerate(results))
+    clear = not any(at.any() for at in at_contact)
     return [replace(r, mask=part, mask_area=int(part.sum()), reasons=[[] if clear else [TOUCH] for _ in r.reasons])
             for i, r in enumerate(results) for part in [r.mask & (parted_by_curves(curves, r.box) == i)]]
 
@@ -76,12 +79,16 @@ def near(points, line, half_width: float) -> np.ndarray:
     return cKDTree(line).query(points)[0] <= half_width + 1.0
 
 
-def clear_of(ends, others, half_widths) -> bool:
-    """No end lies within the two bodies' ``half_widths`` (summed, each other) + 1 px of one of the
-    ``others`` (the other animals' continued curves): clear of the contact. An end at the contact
-    (two heads that meet, a head against another's side) may lie in either body, and a farthest point
-    of the travel time slides into the other one."""
-    return not any(near(ends, line, reach).any() for line, reach in zip(others, half_widths))
+def at_the_contact(ends, ahead, i, widths) -> np.ndarray:
+    """bool [n]: each of the ``i``-th animal's ``ends`` lies within the two bodies' half-widths + 1 px
+    of another animal's continued curve (``ahead``; ``widths`` the bodies' mean widths): at the
+    contact, where it may lie in either body and a farthest point of the travel time slides into the
+    other one (two heads that meet, a head against another's side). An end clear of it is its own."""
+    out = np.zeros(len(ends), bool)
+    for j, line in enumerate(ahead):
+        if j != i:
+            out |= near(ends, line, 0.5 * (widths[i] + widths[j]))
+    return out
 
 
 def explained(results, curves, reach: float) -> bool:
@@ -175,6 +182,25 @@ def snapshot(tracker) -> tuple:
     return SecondLook.state(tracker), (seg.polarity, seg.raw_polarity, seg.last_box)
 
 
+def dead_reckoned(tracker, shift) -> None:
+    """``tracker``'s ends, middle, last curve and search window moved on by ``shift`` px (x, y): where
+    the body's motion has carried them over the frames of a contact it was held through."""
+    shift = np.asarray(shift, float)
+    if not shift.any():
+        return
+    tracker.basal, tracker.tips = tracker.basal + shift, tracker.tips + shift
+    for name in ("anchor", "last_curve"):
+        if getattr(tracker, name) is not None:
+            setattr(tracker, name, getattr(tracker, name) + shift)
+    for name in ("good_tips", "good_basal"):
+        if getattr(tracker.recovery, name) is not None:
+            setattr(tracker.recovery, name, getattr(tracker.recovery, name) + shift)
+    box = tracker.segmenter.last_box
+    if box is not None:
+        dx, dy = (int(round(v)) for v in shift)
+        tracker.segmenter.last_box = (box[0] + dx, box[1] + dy, box[2] + dx, box[3] + dy)
+
+
 def restore(tracker, state: tuple) -> None:
     """``tracker`` put back to a :func:`snapshot` (a copy of it: the snapshot serves again)."""
     carried, (polarity, raw_polarity, last_box) = state
@@ -190,12 +216,12 @@ def moved(waited: int, speed: float | None, radius: float) -> float:
     return (waited + 1) * (0.25 * radius if speed is None else speed)
 
 
-def may_wait(waited: int, speed: float | None, radius: float) -> bool:
+def may_wait(waited: int, speed: float | None, radius: float, length: float) -> bool:
     """Whether an animal held through ``waited`` frames of a contact already (its tracker kept at the
-    state before it) may be held through one more: its ends stay within half the ``radius`` of its
-    tracker's search discs (:func:`moved`), so that they are found again when the contact is tracked
-    or the animals part."""
-    return moved(waited, speed, radius) <= 0.5 * radius
+    state before it, moved on by its motion: :func:`dead_reckoned`) may be held through one more: it
+    moves (:func:`moved`) less than half its ``length`` in all, as far as its own motion may be taken
+    to carry on unchanged."""
+    return moved(waited, speed, radius) <= 0.5 * length
 
 
 def boxes_overlap(a, b) -> bool:
