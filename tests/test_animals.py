@@ -287,3 +287,22 @@ def test_cli_animals_option():
     params = skeleton_params(args)
     assert params.animals == "auto" and params.arena == "find"
     assert skeleton_params(_parser().parse_args(["skeletonize", "v.mp4", "-o", "o", "--animals", "4"])).animals == 4
+
+
+@pytest.mark.parametrize("arena", ["open", "tank"])
+def test_two_larvae_that_cross_are_tracked_through_the_crossing_each_on_its_own_body(arena, tmp_path):
+    # the animal grid's touching pair (sss.synth.several.scene): heads meet at a right angle, then the
+    # bodies cross; frames with a head at the contact are flagged, the crossing itself tracked through
+    from sss.synth.animal_scoring import contacts, scene_truth, score_animals
+
+    images, _ = sv.scene(arena, 2, 60.0, 30, touching=True)
+    for k, image in enumerate(images):
+        cv2.imwrite(str(tmp_path / f"{k:03d}.png"), image)
+    run = load_animals(skeletonize_video(tmp_path, tmp_path / "run", SkeletonParams(), progress=False,
+                                         preview=False))
+    truth = scene_truth(arena, 2, 60.0, 30, True)
+    score = score_animals(run["points"][:, :, 0], run["ok"][:, :, 0], truth, run["frame"])
+    assert score["ok_but_wrong"] == 0 and score["head_to_tail"] == 0 and score["switches"] == 0, score
+    touching = contacts(truth)[0][:, :2]
+    assert touching.sum() >= 20  # the crossing is a real one
+    assert (run["ok"][:, :2, 0] & touching).sum() >= 0.5 * touching.sum()  # more than half of it tracked through

@@ -6,7 +6,8 @@ The arena (:mod:`sss.segment.arena`) bounds where bodies may be. On the first fr
 found all at once (:func:`sss.segment.windows.find_bodies`) and numbered (by x, or one per well). On
 every frame each tracked animal's Tracker segments only its window: the arena (its well), around its
 last body, without the other animals' last bodies. Two animals whose masks overlap or touch are
-flagged ``animals_touch`` and suspended together (a group) until the bodies part: the group's region
+tracked through the contact where their trackers can tell the bodies apart (:mod:`sss.track.contact`);
+else they are flagged ``animals_touch`` and suspended together (a group) until the bodies part: the group's region
 is searched on each frame, and once it holds as many separate bodies of the right size as it has
 members, they are assigned to them (scipy's linear_sum_assignment on the position predicted from
 the motion before the contact, the body axis and the size) and tracked afresh. An animal whose
@@ -190,9 +191,10 @@ class AnimalTracker:
 
     def _through(self, members, gray, index, results) -> bool:
         """Whether the touching ``members`` are tracked through this frame (:mod:`sss.track.contact`):
-        bodies that touch, each kept out of the others' last masks moved on by their motion; else
-        bodies that cross, each on its side of their merged mask. Their results then replace the
-        first ones in ``results``."""
+        as bodies that cross, each on its side of their merged mask; else as bodies that touch, each
+        kept out of the others' last masks moved on by their motion. Their results then replace the
+        first ones in ``results``; where an end is at the contact they are shown flagged, and the
+        trackers held (:meth:`_wait`) while they may be, else carried on from them."""
         if any(k not in self.before for k in members):
             return False
         others = [(a.mask, a.box) for j, a in enumerate(self.animals)
@@ -217,7 +219,7 @@ class AnimalTracker:
     def _wait(self, members, results) -> bool:
         """Whether the touching ``members`` are held through this frame, flagged animals_touch, each
         tracker put back to its state before it (:func:`sss.track.contact.may_wait`): the next frame
-        tries the contact again from there."""
+        tries the contact again from there, the state moved on by the animal's motion."""
         animals = [self.animals[k] for k in members]
         if any(k not in self.before for k in members) or \
                 not all(may_wait(a.waited, a.speed(), a.tracker.motion.radius(0), a.length) for a in animals):

@@ -1,17 +1,27 @@
-"""Animals that touch or cross, tracked through the contact on their merged mask.
+"""Animals that touch or cross, tracked through the contact (:mod:`sss.track.animals`).
 
-Where two animals' masks merge, :mod:`sss.track.animals` used to suspend both until they parted. But
-each animal's tracker knows where its ends were a frame before and how long it is: on the merged mask
-its ends are still the farthest points of the travel time from its own middle near where they were,
-and the shortest path between them runs along its own body, straight through a crossing (the
-merged mask of two crossing bodies is an X, and a geodesic goes from one arm to the opposite one).
-So each animal is tracked again on the merged mask, from the state it had before the frame
-(:func:`snapshot`, :func:`restore`), its area judged against the sum of the animals' areas (the merged
-mask holds them all). The contact is tracked through when every animal's frame then passes every
-check of its tracker (length, area, jumps, folds) and no two animals share an end; otherwise they
-are suspended as before. Each result's mask is then its own part of the merged mask: the pixels
-nearer its curve than the others' (:func:`parted_by_curves`), which the next frame keeps the other
-animals out of.
+Where two animals' masks merge, the shortest path in the merged mask may run from one body into the
+other, so they used to be suspended until they parted. But each animal's tracker knows where its
+body was a frame before and how it moves. So each one is tracked again, from the state it had before
+the frame (:func:`snapshot`, :func:`restore`), on its own part of the merged mask:
+
+- *crossing*: its side of the merged mask, the pixels no farther from its last curve (continued
+  ahead by its motion, :func:`continued`) than from the others' by more than half its width
+  (:func:`own_side`). The overlap of two crossing bodies stays on both sides, and a geodesic goes
+  through it from one arm of the X to the opposite one;
+- *touching* (tried when the crossing fails): the frame without the others' last masks moved on by
+  their motion.
+
+The other bodies are painted out of the frame it sees (:func:`painted_outside`), so they are neither
+its mask nor a faint part of it. The frame is tracked through when every animal passes every check of
+its own tracker (length, area, jumps, folds), every pixel of the merged mask lies within the bodies'
+greatest half-width of a curve (:func:`explained`), and every end at the contact (within the two
+half-widths of another animal's way, :func:`at_the_contact`) lies where its own motion puts it.
+With an end at the contact, which body it lies in is not sure: the frame is shown flagged
+``animals_touch`` and the trackers are held at their state before it, moved on by their motion
+(:func:`dead_reckoned`), for as long as they move less than half their length (:func:`may_wait`).
+Each result's mask is then its own part of the merged mask, the pixels nearer its curve than the
+others' (:func:`parted_by_curves`), which the next frame keeps the other animals out of.
 """
 from __future__ import annotations
 
@@ -30,18 +40,19 @@ TOUCH = "animals_touch"
 #: (px: the pixel grid and the blurred edge)
 EXPLAINED = 1.5
 
+
+
 def track_through(trackers, states, allowed, reaches, thickness, gray, index, crossing: bool, shifts) -> list | None:
     """The FrameResults of ``trackers`` (the touching animals' Trackers) on frame ``gray``, each
-    tracked again from its ``states`` (:func:`snapshot`) inside its ``allowed`` region (bool [H, W]),
-    there cut to its own side of the merged mask (:func:`own_view`; ``reaches``: px each animal's
-    ends may have moved since its last good curve, :func:`moved`), each mask then cut to its own part.
+    tracked again from its ``states`` (:func:`snapshot`) moved on by its ``shifts`` (px x, y:
+    :func:`dead_reckoned`), inside its ``allowed`` region (bool [H, W]; ``crossing``: cut to its own
+    side, :func:`own_side`), each mask then cut to its own part (the module's doc). ``reaches``: px
+    each animal's ends may have moved since its last curve (:func:`moved`); ``thickness``: px, each
+    body's greatest half-width.
 
-    None (the trackers then unusable) where an animal has no last good curve, one is not ok on its
-    side, an end lies off where its own motion puts it, or part of the merged mask is left farther
-    than the bodies' greatest half-width (``thickness``, px each) from every curve. Where an end is
-    at the contact (:func:`clear_of`), every result is flagged ``animals_touch``: its curve is kept,
-    and the trackers go on from it, but which body that end lies in is not sure. ``shifts``: px (x, y)
-    each tracker's state is moved on by first (:func:`dead_reckoned`)."""
+    None (the trackers then unusable) where an animal has no last good curve, one is not ok, an end
+    at the contact lies off its own way, or part of the merged mask is left unexplained; every result
+    flagged ``animals_touch`` where an end is at the contact."""
     if any(state[0]["last_curve"] is None for state in states) or any(not state[0]["recent_areas"] for state in states):
         return None
     lasts = [state[0]["last_curve"] + shift for state, shift in zip(states, shifts)]
@@ -59,7 +70,8 @@ def track_through(trackers, states, allowed, reaches, thickness, gray, index, cr
             return None
         results.append(result)
     at_contact = [at_the_contact(ends_of(r), ahead, i, widths) for i, r in enumerate(results)]
-    if any(not near(ends_of(r)[at], ahead[i], 0.5 * widths[i]).all() for i, (r, at) in enumerate(zip(results, at_contact))):
+    if any(not near(ends_of(r)[at], ahead[i], 0.5 * widths[i]).all()
+           for i, (r, at) in enumerate(zip(results, at_contact))):
         return None  # an end at the contact off its own way: drawn into the other body
     curves = [r.points for r in results]
     if not explained(results, curves, max(thickness) + EXPLAINED):
