@@ -72,9 +72,11 @@ REASONS = {
                        "the other's tentacle where two touch; the worse match is searched for afresh",
     "travel_time_failed": "no fast-marching front could start at the source (it fell off the body)",
     "start_failed": "`sss inspect` only: the tracker refused to start on this frame (no body, a point off it)",
-    "animals_touch": "several animals: this animal's body touches or crosses another's (their masks merge), "
-                     "so neither curve is trusted; both are tracked afresh, identities assigned from the motion "
-                     "before the contact, once the bodies part",
+    "animals_touch": "several animals: this animal's body touches or crosses another's (their masks merge) "
+                     "and the trackers could not tell the bodies apart: an end at the contact (the curve is "
+                     "shown, not trusted), or no curve of each animal on its own side of the merged mask that "
+                     "passes its checks; where that lasts, both are tracked afresh once the bodies part, "
+                     "identities assigned from the motion before the contact",
     "animal_missing": "several animals: no body of this animal's size in its window or well (it left the "
                       "arena or the frame, or vanished); a gap in its track until a body no other animal holds "
                       "turns up",
