@@ -34,6 +34,7 @@ from ..errors import InputError
 from ..io.animal_output import AnimalWriter, open_animal_raw
 from ..io.video import open_frames
 from ..track.animals import TOUCH, AnimalTracker
+from ..track.contact import boxes_overlap
 from ..track.result import flagged_result
 from . import parallel
 from .parallel import all_ok, arm_match, relabel
@@ -195,7 +196,7 @@ def match_animals(written, records, mode: str, tolerance: float = 3.0, cold_star
     if not count or not len(written[0]) or not min((len(r) for r in records), default=0):
         return None
     since = bisect.bisect_left(written[0].index, records[0].index[0])  # the first frame both hold
-    if cold_start and since < len(written[0]) and _touching(written, since):
+    if cold_start and since < len(written[0]) and _in_contact(written, since):
         return None
     before = [{r[0]: r for r in w[since:since + 3 * overlap] if all_ok(r)} for w in written]
     after = [[r for r in rec[:overlap] if all_ok(r)] for rec in records]
@@ -223,16 +224,27 @@ def match_animals(written, records, mode: str, tolerance: float = 3.0, cold_star
 
 def _clean_before(written, position):
     """The frame index of the last written frame at or before ``position`` (at least the first) on
-    which no animal is flagged touching; None when there is none."""
+    which no animals are in contact; None when there is none."""
     for k in range(min(max(position, 0), len(written[0]) - 1), -1, -1):
-        if not _touching(written, k):
+        if not _in_contact(written, k):
             return written[0].index[k]
     return None
 
 
-def _touching(written, k) -> bool:
-    """Some animal is flagged touching another on the ``k``-th written frame."""
-    return any(TOUCH in reasons for w in written for reasons in w.reasons[k])
+def _in_contact(written, k) -> bool:
+    """On the ``k``-th written frame some animal is flagged touching another, or two animals' ends lie
+    within a body width of each other's (their boxes grown by it overlap): a contact tracked through
+    (:mod:`sss.track.contact`) is ok, and a fresh tracker there would take the two for one body."""
+    if any(TOUCH in reasons for w in written for reasons in w.reasons[k]):
+        return True
+    boxes = []
+    for w in written:
+        _, basal, tips, _, lengths, area, _ = w[k]
+        ends = np.vstack((basal[None], tips))
+        if np.isfinite(ends).all() and np.nanmax(lengths) > 0:
+            width = area / np.nanmax(lengths)
+            boxes.append((*(ends.min(axis=0) - width), *(ends.max(axis=0) + width)))
+    return any(boxes_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
 
 
 def _by_position(written, records, left, free):
