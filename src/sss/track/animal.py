@@ -36,11 +36,11 @@ class Animal:
         """Where the motion of the last good frames puts the centre on frame ``index``."""
         if self.centre is None:
             return None
-        if len(self.history) < 2:
+        velocity = self.velocity()
+        if velocity is None:
             return self.centre
-        (i0, c0), (i1, c1) = self.history[0], self.history[-1]
-        velocity = (c1 - c0) / max(i1 - i0, 1)
-        return c1 + velocity * min(index - i1, 30)
+        last, centre = self.history[-1]
+        return centre + velocity * min(index - last, 30)
 
     def velocity(self) -> np.ndarray | None:
         """px per frame its centre moved over its last good frames (x, y); None when not known."""
@@ -50,6 +50,7 @@ class Animal:
         return (c1 - c0) / max(i1 - i0, 1)
 
     def speed(self) -> float | None:
+        """px per frame, the length of :meth:`velocity`; None when not known."""
         velocity = self.velocity()
         return None if velocity is None else float(np.hypot(*velocity))
 
