@@ -26,7 +26,8 @@ from ..segment.choose import candidates, chooses
 from ..segment.regions import region_mask
 from ..segment.windows import Body, WindowSegmenter, body_of, find_bodies, masks_touch
 from .animal import Animal
-from .contact import TOUCH, boxes_overlap, greatest_half_width, may_wait, moved, restore, snapshot, track_through
+from .contact import (TOUCH, boxes_overlap, greatest_half_width, may_wait, moved, restore, snapshot, track_through,
+                      union_of)
 from .faint_end import FaintFloor
 from .result import FrameResult, flagged_result
 from .tracker import Tracker
@@ -183,7 +184,7 @@ class AnimalTracker:
         for members in clusters.values():
             if len(members) < 2 or self._through(members, gray, index, results) or self._wait(members, results):
                 continue
-            union = _union([(results[k].mask, results[k].box) for k in members])
+            union = union_of([(results[k].mask, results[k].box) for k in members])
             for k in members:
                 self._suspend(k, "touch", results)
                 self.animals[k].mask, self.animals[k].box = union
@@ -362,19 +363,7 @@ class AnimalTracker:
                     self.animals[k].state = "missing"
                 group.clear()
                 continue
-            union = _union([(b.mask, b.box) for b in near])
+            union = union_of([(b.mask, b.box) for b in near])
             for k in group:
                 self.animals[k].mask, self.animals[k].box = union
         self.groups = [g for g in self.groups if g]
-
-
-def _union(parts):
-    """(mask, box) of the union of (mask, box) pairs."""
-    x0 = min(b[0] for _, b in parts)
-    y0 = min(b[1] for _, b in parts)
-    x1 = max(b[2] for _, b in parts)
-    y1 = max(b[3] for _, b in parts)
-    out = np.zeros((y1 - y0, x1 - x0), bool)
-    for m, b in parts:
-        out[b[1] - y0:b[3] - y0, b[0] - x0:b[2] - x0] |= m
-    return out, (x0, y0, x1, y1)

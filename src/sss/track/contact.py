@@ -107,12 +107,18 @@ def explained(results, curves, reach: float) -> bool:
     """Every pixel of the merged mask (the union of ``results``' masks) lies within ``reach`` px of one
     of the ``curves``: no part of a body is left without its curve (a head that turned off the
     straight way through the overlap, while the curve ran on)."""
-    x0, y0 = min(r.box[0] for r in results), min(r.box[1] for r in results)
-    x1, y1 = max(r.box[2] for r in results), max(r.box[3] for r in results)
-    union = np.zeros((y1 - y0, x1 - x0), bool)
-    for r in results:
-        union[r.box[1] - y0:r.box[3] - y0, r.box[0] - x0:r.box[2] - x0] |= r.mask
-    return bool(curve_distances(curves, (x0, y0, x1, y1)).min(axis=0)[union].max() <= reach)
+    union, box = union_of([(r.mask, r.box) for r in results])
+    return bool(curve_distances(curves, box).min(axis=0)[union].max() <= reach)
+
+
+def union_of(parts):
+    """(mask, box) of the union of (mask, box) pairs (bool masks, boxes x0, y0, x1, y1)."""
+    x0, y0 = min(b[0] for _, b in parts), min(b[1] for _, b in parts)
+    x1, y1 = max(b[2] for _, b in parts), max(b[3] for _, b in parts)
+    out = np.zeros((y1 - y0, x1 - x0), bool)
+    for m, b in parts:
+        out[b[1] - y0:b[3] - y0, b[0] - x0:b[2] - x0] |= m
+    return out, (x0, y0, x1, y1)
 
 
 def greatest_half_width(mask) -> float:
