@@ -28,6 +28,8 @@ class Segmentation:
         it (NaN where it is not judged: external masks, colour ranges, background models).
     partial : the frame itself shows a body much larger than the mask (set by the tracker for
         background models, whose image may hold part of the body: :func:`part_of_a_larger_body`).
+    holes : bool [h, w], the pixels hole filling added (None where it added none): the floor seen
+        through a loop of a body touching itself (:mod:`sss.track.self_contact`).
     """
 
     mask: np.ndarray
@@ -39,6 +41,7 @@ class Segmentation:
     low_contrast: bool = False
     partial: bool = False
     contrast: float = float("nan")
+    holes: np.ndarray | None = None
 
 
 def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
@@ -72,7 +75,8 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     if hole > hole_fraction * area:
         half_width = cv2.distanceTransform(component.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max()
         contact = hole > 4 * float(half_width) ** 2
-    return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact)
+    return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact,
+                        holes=filled & ~component if hole else None)
 
 
 def _seed_component(fg, seed_xy, origin, min_area):

@@ -57,8 +57,9 @@ REASONS = {
                        "traced also a faint tail found beyond the tip of a body that tapers to it, against the "
                        "video's floor (`faint_ends: auto`, mode end), or on most of the recent frames of such a "
                        "body where this one is no longer than they are",
-    "self_contact": "hole filling closed a hole much larger than the body is wide: the body touches "
-                    "itself (a coiled worm)",
+    "self_contact": "the body touches itself (a coiled worm: hole filling closed a hole much larger than the "
+                    "body is wide) and could not be tracked through the contact from its last good curve; or "
+                    "it was, but both ends lie at the contact or one far off the body's length",
     "touches_border": "the body reaches the frame's edge, so an end may be cut off (several arms: only the arms "
                       "whose own curve reaches it)",
     "partial_body": "with a background model: the frame itself shows a body over 1.5 times the mask "

@@ -45,6 +45,10 @@ class EndMotion:
             wanted = min(wanted, JUMP_SHARE * statistics.median(self.lengths[end]))
         return max(self.epsilon, float(wanted))
 
+    def step(self, end: int) -> float:
+        """The median step of ``end`` over its last STEPS frames, px (0 before any)."""
+        return float(statistics.median(self.steps[end])) if self.steps[end] else 0.0
+
     def radii(self) -> list[float]:
         return [self.radius(end) for end in range(len(self.steps))]
 

@@ -14,7 +14,9 @@ class FrameResult:
     ``lengths`` [arms] px; ``mask_area`` px; ``ms`` the frame's time; ``mask`` and ``box`` the
     body mask and its box (x0, y0, x1, y1) when there was one; ``tracked`` [arms, 2] the tips the
     tracker follows where they differ from the curves' ends (the mask's end before a traced faint
-    tip, :mod:`sss.track.faint_end`).
+    tip, :mod:`sss.track.faint_end`); ``contact_ends`` the indices (0, -1) of the one curve's ends
+    that lie against another part of the body (:mod:`sss.track.self_contact`), where the frame shows
+    no faint part beyond them.
     """
 
     points: np.ndarray
@@ -27,6 +29,7 @@ class FrameResult:
     mask: np.ndarray | None = None
     box: tuple[int, int, int, int] | None = None
     tracked: np.ndarray | None = None
+    contact_ends: tuple = ()
 
     @property
     def followed(self) -> np.ndarray:

@@ -20,6 +20,7 @@ from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
 from .second_look import SecondLook
+from .self_contact import through_contact
 from .start import StartGate, first_points, restart_ends
 
 #: good frames whose lengths and areas are kept as the reference of length_change / area_change
@@ -30,10 +31,9 @@ class Tracker:
     """Skeletonizes frames one after another, carrying s(t-1) and d^n(t-1) between them.
 
     ``track``: the annotated basal point per frame (mode "track"); ``background``: a background
-    model for the segmentation (:mod:`sss.segment.background`). Mode "end" with a resolved
-    ``faint_ends`` (a floor image) continues the tip along its faint end (:mod:`sss.track.faint_end`);
-    with ``faint_check`` instead, a frame whose mask misses a faint tail is flagged.
-    """
+    model for the segmentation (:mod:`sss.segment.background`). Mode "end": a resolved ``faint_ends``
+    continues the tip along its faint end (:mod:`sss.track.faint_end`), ``faint_check`` flags a frame
+    whose mask misses one; a body touching itself is tracked through (:mod:`sss.track.self_contact`)."""
 
     def __init__(self, params, track: dict | None = None, background=None):
         self.p = params
@@ -102,6 +102,7 @@ class Tracker:
             return self.flagged(["travel_time_failed"], seg)
         if self.mode == "end":
             result = self._end_to_end(D, T_raw, mask, source, seg, offset, gray)
+            result = through_contact(self, result, seg, offset)  # a body touching itself, from its last curve
             if not restarted and flags.LOST & set(result.reasons[0]):
                 # tracking slipped (after a coil, a fast turn): find both ends afresh, once
                 source = self._restart(mask, D, offset)
@@ -112,7 +113,7 @@ class Tracker:
                 held = flags.held_still(result.points[0], self.last_curve)  # (a head-fixed larva's tail swings)
                 result.reasons[0] += self.recovery.jumps(result, before, self.motion, held)
             self.orientation.judge(result, D, offset)
-            ends = [(0, -1)]  # both ends of the one curve
+            ends = [tuple(i for i in (0, -1) if i not in result.contact_ends)]  # those clear of a contact
         else:
             found = track_tips(T_raw, mask, self.tips - offset, self.motion.radii())
             tips = self.recovery.tips(T_raw, mask, found, offset, source + offset, self.tips)  # a recovered arm's tip is its reference
