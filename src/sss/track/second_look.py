@@ -23,7 +23,7 @@ from .result import FrameResult
 
 #: the Tracker's attributes carried from frame to frame: what a second look restores
 CARRIED = ("basal", "tips", "anchor", "recent_lengths", "recent_areas", "recovery", "orientation", "motion",
-           "start_points", "gate", "pending", "last_curve", "last_folded")
+           "start_points", "gate", "pending", "last_curve", "last_folded", "prior")
 
 
 def misses_faint_part(result: FrameResult) -> bool:

@@ -28,7 +28,7 @@ import numpy as np
 from ..curve import arc_length, curve_length
 from ..endpoints import argmax_in_disc, track_tips
 from ..fields import distance_field, extend_outside
-from .contact import curve_distances, near, own_side
+from .contact import curve_distances, may_wait, near, own_side
 from . import flags
 from .curves import backtracked_path, smooth_curve, travel_time_from
 from .result import FrameResult
@@ -93,6 +93,14 @@ def pieces_of(curve, cuts, overlap: int) -> list[np.ndarray]:
     return [curve[max(a - overlap, 0):min(b + overlap, len(curve) - 1) + 1] for a, b in zip(bounds, bounds[1:])]
 
 
+def carried_prior(prior, good_curve):
+    """The (last good curve, frames since) a tracker carries on from ``prior`` after a frame whose curve
+    was ``good_curve`` (None: flagged)."""
+    if good_curve is not None:
+        return good_curve, 0
+    return None if prior is None else (prior[0], prior[1] + 1)
+
+
 def through_contact(tracker, result, seg, offset):
     """``result`` (the frame's FrameResult, mode "end"), or where it is flagged the body tracked through
     a contact with itself (:func:`tracked_through`) when that is ok or only has an end at the contact."""
@@ -106,11 +114,15 @@ def tracked_through(tracker, seg, offset):
     """The FrameResult of the body of ``seg`` (the frame's mask, its box at ``offset``) tracked through
     its contact with itself from ``tracker``'s last good curve (mode "end"), or None where the last
     curve touches itself nowhere, a part has no path or the curve fails a check (the module's doc)."""
-    p, last = tracker.p, tracker.last_curve
-    if last is None or not np.isfinite(last).all() or not tracker.recent_areas or not tracker.recent_lengths[0]:
+    p = tracker.p
+    if tracker.prior is None or not tracker.recent_areas or not tracker.recent_lengths[0]:
         return None
-    half_width = 0.5 * float(statistics.median(tracker.recent_areas)) / max(
-        float(statistics.median(tracker.recent_lengths[0])), 1.0)
+    last, waited = tracker.prior
+    length = float(statistics.median(tracker.recent_lengths[0]))
+    if not np.isfinite(last).all() or not may_wait(waited, tracker.motion.step(0) or None,
+                                                   tracker.motion.radius(0), length):
+        return None  # the body has moved on too far since its last good curve to start from it
+    half_width = 0.5 * float(statistics.median(tracker.recent_areas)) / max(length, 1.0)
     local = last - offset
     cuts = cut_points(local, half_width)
     body = without_loops(seg, half_width)
@@ -128,11 +140,15 @@ def tracked_through(tracker, seg, offset):
     touching = ends_at_contact(curve, half_width)
     if touching.any():  # where an end lies against the body its cap is hidden: the body keeps its length
         usual = float(statistics.median(list(tracker.recent_lengths[0])[-flags.RECENT:]))
-        if touching.all() or abs(length - usual) > 2 * half_width:
-            why.append("self_contact")  # both ends hidden, or one far off its length: which part is which?
+        if touching.all() or abs(length - usual) > 2 * half_width or waited:
+            # both ends hidden, one far off its length, or the last good curve that says where the
+            # hidden part runs a frame or more old: which part is which?
+            why.append("self_contact")
         else:
             curve, length = of_length(curve, usual, from_start=bool(touching[1])), usual
             basal, tip = curve[0], curve[-1]
+            if not on_the_body(curve, body, offset):
+                why.append("self_contact")  # continued to its length, it left the body: not a hidden cap
     return FrameResult(curve[None], basal, tip[None], [why], np.array([length]), seg.area, mask=seg.mask,
                        box=seg.box, contact_ends=tuple(i for i, t in zip((0, -1), touching) if t))
 
@@ -199,6 +215,16 @@ def _joined(tracker, body, box, local, cuts, half_width):
     joined = np.vstack([paths[0]] + [path[1:] for path in paths[1:]])
     curve, length = smooth_curve(joined, offset, p)
     return curve, length, np.array([paths[0][0], paths[-1][-1]]) + offset
+
+
+def on_the_body(curve, body, offset) -> bool:
+    """Every point of ``curve`` (frame px) lies on or next to a pixel of ``body`` (bool, its box at
+    ``offset``): an end refined onto the body's edge may round to the pixel beyond it."""
+    x, y = np.round(np.asarray(curve, float) - offset).astype(int).T
+    h, w = body.shape
+    inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+    near_body = cv2.dilate(body.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    return bool(inside.all() and near_body[y, x].all())
 
 
 def _inside(path, shape) -> bool:

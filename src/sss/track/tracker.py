@@ -20,7 +20,7 @@ from .orientation import Orientation
 from .recovery import Recovery
 from .result import FrameResult, flagged_result
 from .second_look import SecondLook
-from .self_contact import through_contact
+from .self_contact import carried_prior, through_contact
 from .start import StartGate, first_points, restart_ends
 
 #: good frames whose lengths and areas are kept as the reference of length_change / area_change
@@ -53,6 +53,7 @@ class Tracker:
         self.start_points, self.gate = None, StartGate(params)  # the automatic start waits for the body
         self.pending = {}       # end -> where it jumped to on the last frame (see _update)
         self.last_curve, self.last_folded = None, False  # mode "end": the previous good frame's curve; a fold
+        self.prior = None  # mode "end": the last good curve and the frames since (sss.track.self_contact)
 
     @property
     def polarity(self) -> str:
@@ -250,12 +251,12 @@ class Tracker:
         swapped = self.mode == "end" and "basal_jump" in why and \
             np.hypot(*(result.basal - self.tips[0])) < np.hypot(*(result.basal - self.basal))
         if np.isfinite(result.basal).all() and not lost and not swapped and \
-                ("basal_jump" not in why or self._confirmed("basal", result.basal)):
+                ("basal_jump" not in why or confirmed(self.pending, "basal", result.basal, self.p.epsilon)):
             self.basal = result.basal.copy()
         for arm, why in enumerate(result.reasons):
             suspect = (flags.LOST - {"tip_at_search_edge"}) & set(why)
             jumped_only = suspect and suspect <= {"tip_jump", "basal_jump"} and np.isfinite(result.followed[arm]).all()
-            if not suspect or (jumped_only and self._confirmed(("tip", arm), result.followed[arm])):
+            if not suspect or (jumped_only and confirmed(self.pending, ("tip", arm), result.followed[arm], self.p.epsilon)):
                 self.tips[arm] = result.followed[arm]
             if not suspect:
                 self.pending.pop(("tip", arm), None)
@@ -269,10 +270,13 @@ class Tracker:
             self.recent_areas.append(result.mask_area)
         if self.mode == "end":
             self.last_curve = result.points[0].copy() if good else None
+            self.prior = carried_prior(self.prior, self.last_curve)
             self.last_folded = "folded" in result.reasons[0]
 
-    def _confirmed(self, key, point) -> bool:
-        """``point`` lies within epsilon / 2 of where the same end jumped to on the frame before."""
-        previous = self.pending.get(key)
-        self.pending[key] = np.array(point, float)
-        return previous is not None and bool(np.hypot(*(point - previous)) < self.p.epsilon / 2)
+
+def confirmed(pending: dict, key, point, epsilon: float) -> bool:
+    """``point`` lies within ``epsilon`` / 2 of where the same end jumped to on the frame before
+    (``pending``: key -> that point, updated)."""
+    previous = pending.get(key)
+    pending[key] = np.array(point, float)
+    return previous is not None and bool(np.hypot(*(point - previous)) < epsilon / 2)
