@@ -69,7 +69,7 @@ def run_turn(turns):
     true = truth(worm)
     tracker = Tracker(SkeletonParams())
     rows = []
-    for k in range(len(true["contact"])):
+    for k in range(np.flatnonzero(true["contact"])[-1] + 10):  # through the turn and a little after
         result = tracker(frame(worm, k), k)
         ok = not result.reasons[0]
         score = frame_score(result.points[0], true["centrelines"][k], true["radius"][k]) if ok else None
