@@ -292,7 +292,8 @@ def test_cli_animals_option():
 @pytest.mark.parametrize("arena", ["open", "tank"])
 def test_two_larvae_that_cross_are_tracked_through_the_crossing_each_on_its_own_body(arena, tmp_path):
     # the animal grid's touching pair (sss.synth.several.scene): heads meet at a right angle, then the
-    # bodies cross; frames with a head at the contact are flagged, the crossing itself tracked through
+    # bodies cross; the crossing tracked through, a head at the contact held to the body's length (25
+    # of the 36 animal-frames in contact ok before that, 31-33 with it)
     from sss.synth.animal_scoring import contacts, scene_truth, score_animals
 
     images, _ = sv.scene(arena, 2, 60.0, 30, touching=True)
@@ -305,4 +306,4 @@ def test_two_larvae_that_cross_are_tracked_through_the_crossing_each_on_its_own_
     assert score["ok_but_wrong"] == 0 and score["head_to_tail"] == 0 and score["switches"] == 0, score
     touching = contacts(truth)[0][:, :2]
     assert touching.sum() >= 20  # the crossing is a real one
-    assert (run["ok"][:, :2, 0] & touching).sum() >= 0.5 * touching.sum()  # more than half of it tracked through
+    assert (run["ok"][:, :2, 0] & touching).sum() >= 0.8 * touching.sum()  # most of it tracked through

@@ -2,7 +2,7 @@
 known: straight lines, their Voronoi split, their continuation ahead, masks they do or do not explain."""
 import numpy as np
 
-from sss.track.contact import at_the_contact, continued, explained, own_side, parted_by_curves
+from sss.track.contact import at_the_contact, continued, explained, held_to_length, own_side, parted_by_curves
 from sss.track.result import FrameResult
 
 
@@ -51,3 +51,29 @@ def test_a_merged_mask_is_explained_only_where_every_pixel_lies_near_a_curve():
     assert explained([result_with(mask, (0, 0, 40, 20))], curves, reach=3.0)
     mask[13:19, 30:35] = True  # a lobe no curve runs into
     assert not explained([result_with(mask, (0, 0, 40, 20))], curves, reach=3.0)
+
+
+def test_an_end_hidden_at_the_contact_is_held_to_the_body_length_from_the_free_end():
+    from collections import deque
+    from types import SimpleNamespace
+
+    # a 100 px body whose tip ran 6 px on into the other body (the travel time's farthest point)
+    line = np.column_stack([np.linspace(10, 116, 1000), np.full(1000, 20.0)])
+    mask = np.zeros((40, 140), bool)
+    mask[15:26, 5:125] = True
+    result = FrameResult(line[None], line[0], line[-1:], [[]], np.array([106.0]), int(mask.sum()), mask=mask,
+                         box=(0, 0, 140, 40))
+    tracker = SimpleNamespace(recent_lengths=[deque([100.0] * 5 + [106.0])], tips=np.zeros((1, 2)),
+                              basal=np.zeros(2), anchor=None, last_curve=None, prior=None)
+    way = np.column_stack([np.linspace(10, 112, 200), np.full(200, 20.0)])
+    held = held_to_length(tracker, result, np.array([False, True]), 8.0, way)
+    assert held is not None and held.lengths[0] == 100.0
+    assert np.allclose(held.points[0, 0], (10, 20)) and np.allclose(held.points[0, -1], (110, 20), atol=1e-6)
+    assert np.allclose(tracker.tips[0], (110, 20), atol=1e-6) and tracker.recent_lengths[0][-1] == 100.0
+    # both ends at the contact, or a curve a width off the body's length: which body is which is not sure
+    tracker.recent_lengths = [deque([100.0] * 5 + [106.0])]
+    assert held_to_length(tracker, result, np.array([True, True]), 8.0, way) is None
+    assert held_to_length(tracker, result, np.array([False, True]), 5.0, way) is None
+    # an end off its own way (drawn sideways into the other body) is not held
+    aside = way + (0.0, 6.0)
+    assert held_to_length(tracker, result, np.array([False, True]), 8.0, aside) is None

@@ -243,3 +243,17 @@ def count_near(probe, curve, tol):
                 break
             j += max(1, int((d - tol) / step))
     return hits
+
+
+def of_length(curve, length: float, from_start: bool) -> np.ndarray:
+    """``curve`` [N, 2] cut (or continued straight on) to ``length`` px along it, kept ``from_start``
+    (its first point stays) or from its end, resampled to N equally spaced points."""
+    curve = np.asarray(curve, float) if from_start else np.asarray(curve, float)[::-1]
+    s = arc_length(curve)
+    t = np.linspace(0.0, length, len(curve))
+    out = np.column_stack([np.interp(t, s, curve[:, 0]), np.interp(t, s, curve[:, 1])])
+    beyond = t > s[-1]
+    if beyond.any():  # straight on along the last few px
+        heading = curve[-1] - curve[max(len(curve) - 6, 0)]
+        out[beyond] = curve[-1] + (t[beyond] - s[-1])[:, None] * heading / max(float(np.hypot(*heading)), 1e-9)
+    return out if from_start else out[::-1]

@@ -210,7 +210,8 @@ class AnimalTracker:
                                     [greatest_half_width(a.mask) for a in animals], gray, index, crossing,
                                     [a.waited * (a.velocity() if a.velocity() is not None else 0.0) for a in animals])
             if through is not None:
-                if any(through[0].reasons) and self._wait(members, results):  # shown, not carried on
+                through, held = through
+                if (held or any(through[0].reasons)) and self._wait(members, results):  # shown, not carried on
                     through = [replace(r, mask=None, box=None) for r in through]
                 for k, result in zip(members, through):
                     results[k], self.animals[k].partners = result, tuple(members)

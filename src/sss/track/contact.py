@@ -17,9 +17,13 @@ its mask nor a faint part of it. The frame is tracked through when every animal 
 its own tracker (length, area, jumps, folds), every pixel of the merged mask lies within the bodies'
 greatest half-width of a curve (:func:`explained`), and every end at the contact (within the two
 half-widths of another animal's way, :func:`at_the_contact`) lies where its own motion puts it.
-With an end at the contact, which body it lies in is not sure: the frame is shown flagged
-``animals_touch`` and the trackers are held at their state before it, moved on by their motion
-(:func:`dead_reckoned`), for as long as they move less than half their length (:func:`may_wait`).
+An end at the contact (a head against the other's side, two heads that meet) has its cap hidden in
+the other body, where the travel time's farthest point slides on into it: the curve is held to the
+animal's recent length from its free end (:func:`held_to_length`). Where that cannot be (both ends at
+the contact, a curve more than a width off its length), which body the end lies in is not sure: the
+frame is shown flagged ``animals_touch`` and the trackers are held at their state before it, moved on
+by their motion (:func:`dead_reckoned`), for as long as they move less than half their length
+(:func:`may_wait`).
 Each result's mask is then its own part of the merged mask, the pixels nearer its curve than the
 others' (:func:`parted_by_curves`), which the next frame keeps the other animals out of.
 """
@@ -32,13 +36,18 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..curve import of_length
 from ..segment.segmenter import outside_neutral
+from .flags import RECENT
 from .second_look import SecondLook
 
 TOUCH = "animals_touch"
 #: a pixel of the merged mask is explained by a curve within the body's greatest half-width and this
 #: (px: the pixel grid and the blurred edge)
 EXPLAINED = 1.5
+#: ... and, where a curve's end hidden at the contact was placed by the body's length, within this:
+#: half a pixel, the grid (its end is then not seen, so the mask has to say where the bodies are)
+GRID = 0.5
 
 
 
@@ -50,9 +59,11 @@ def track_through(trackers, states, allowed, reaches, thickness, gray, index, cr
     each animal's ends may have moved since its last curve (:func:`moved`); ``thickness``: px, each
     body's greatest half-width.
 
-    None (the trackers then unusable) where an animal has no last good curve, one is not ok, an end
-    at the contact lies off its own way, or part of the merged mask is left unexplained; every result
-    flagged ``animals_touch`` where an end is at the contact."""
+    (results, held), or None (the trackers then unusable) where an animal has no last good curve, one
+    is not ok, an end at the contact lies off its own way, or part of the merged mask is left
+    unexplained. Where an end is at the contact every result is flagged ``animals_touch``, or ok and
+    ``held`` where each such curve could be held to its length (:func:`held_to_length`): shown, its
+    tracker not to be carried on from it (the caller holds it, moved on by its motion)."""
     if any(state[0]["last_curve"] is None for state in states) or any(not state[0]["recent_areas"] for state in states):
         return None
     lasts = [state[0]["last_curve"] + shift for state, shift in zip(states, shifts)]
@@ -77,8 +88,51 @@ def track_through(trackers, states, allowed, reaches, thickness, gray, index, cr
     if not explained(results, curves, max(thickness) + EXPLAINED):
         return None
     clear = not any(at.any() for at in at_contact)
+    held = False
+    if not clear:  # an end against the other body: its cap hidden, the body held to its length
+        lengthwise = [r if not at.any() else held_to_length(tracker, r, at, width, way)
+                      for tracker, r, at, width, way in zip(trackers, results, at_contact, widths, ahead)]
+        # held so, the merged mask explained to the pixel: an X of two ends that the curves both ran
+        # into the middle of leaves its arms over
+        if all(r is not None for r in lengthwise) and \
+                explained(lengthwise, [r.points for r in lengthwise], max(thickness) + GRID):
+            results, curves, clear, held = lengthwise, [r.points for r in lengthwise], True, True
     return [replace(r, mask=part, mask_area=int(part.sum()), reasons=[[] if clear else [TOUCH] for _ in r.reasons])
-            for i, r in enumerate(results) for part in [r.mask & (parted_by_curves(curves, r.box) == i)]]
+            for i, r in enumerate(results) for part in [r.mask & (parted_by_curves(curves, r.box) == i)]], held
+
+
+def held_to_length(tracker, result, at, width: float, way):
+    """``result`` (one curve, mode "end") of ``tracker`` whose one end ``at`` (bool [2]: basal, tip)
+    lies at the contact, where its cap is hidden and a farthest point of the travel time slides into
+    the other body: its curve held to the body's recent length from its free end, and the tracker's
+    last curve, ends and lengths with it; None where both ends are at the contact, the curve is more
+    than a body ``width`` off that length, or so held it leaves the mask."""
+    recent = list(tracker.recent_lengths[0])[:-1][-RECENT:]  # the good lengths before this frame
+    if at.all() or len(result.points) != 1 or not recent:
+        return None
+    usual = float(np.median(recent))
+    if abs(float(result.lengths[0]) - usual) > width:
+        return None
+    curve = of_length(result.points[0], usual, from_start=bool(at[1]))
+    if not on_the_body(curve, result.mask, np.asarray(result.box[:2], float)):
+        return None
+    if not near(curve[[0 if at[0] else -1]], way, 0.25 * width)[0]:
+        return None
+    tracker.last_curve, tracker.prior, tracker.recent_lengths[0][-1] = curve, (curve, 0), usual
+    tracker.basal, tracker.tips[0], tracker.anchor = curve[0].copy(), curve[-1].copy(), curve[len(curve) // 2].copy()
+    return replace(result, points=curve[None], basal=curve[0], tips=curve[-1:], lengths=np.array([usual]), tracked=None)
+
+
+def on_the_body(curve, body, offset) -> bool:
+    """Every point of ``curve`` (frame px) lies on or next to a pixel of ``body`` (bool, its box at
+    ``offset``): an end refined onto the body's edge may round to the pixel beyond it."""
+    x, y = np.round(np.asarray(curve, float) - offset).astype(int).T
+    h, w = body.shape
+    inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+    near_body = cv2.dilate(body.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    return bool(inside.all() and near_body[y, x].all())
+
+
 
 
 def ends_of(result) -> np.ndarray:

@@ -14,7 +14,7 @@ joined make the body's curve (:func:`tracked_through`).
 
 The frame is ok only where that curve passes the tracker's checks and explains the mask: its length
 within the recent good lengths, its ends not jumped, every mask pixel within the body's greatest
-half-width and EXPLAINED px of it. An end that lies at the contact (a head pressed against the body's
+half-width and GRID px of it. An end that lies at the contact (a head pressed against the body's
 side) may lie in either part; the frame is then flagged ``self_contact``.
 """
 from __future__ import annotations
@@ -25,10 +25,10 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
-from ..curve import arc_length, curve_length
+from ..curve import arc_length, curve_length, of_length
 from ..endpoints import argmax_in_disc, track_tips
 from ..fields import distance_field, extend_outside
-from .contact import curve_distances, may_wait, near, own_side
+from .contact import GRID, curve_distances, may_wait, near, on_the_body, own_side
 from . import flags
 from .curves import backtracked_path, smooth_curve, travel_time_from
 from .result import FrameResult
@@ -41,10 +41,6 @@ REACH = 1.0
 #: px by which a pixel may lie farther from its own part than from another and still be its own: the
 #: pixel grid (a 4-connected path through the middle of a crossing)
 SLACK = 1.0
-#: px beyond the body's greatest half-width within which every pixel of a part's side lies from its
-#: path: half a pixel, the grid (the merged mask of two bodies allows a blurred edge more,
-#: :data:`sss.track.contact.EXPLAINED`; a part's own side is one body's)
-GRID = 0.5
 
 
 def contact_pairs(curve, half_width: float, reach: float = REACH) -> np.ndarray:
@@ -217,35 +213,11 @@ def _joined(tracker, body, box, local, cuts, half_width):
     return curve, length, np.array([paths[0][0], paths[-1][-1]]) + offset
 
 
-def on_the_body(curve, body, offset) -> bool:
-    """Every point of ``curve`` (frame px) lies on or next to a pixel of ``body`` (bool, its box at
-    ``offset``): an end refined onto the body's edge may round to the pixel beyond it."""
-    x, y = np.round(np.asarray(curve, float) - offset).astype(int).T
-    h, w = body.shape
-    inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
-    near_body = cv2.dilate(body.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
-    return bool(inside.all() and near_body[y, x].all())
-
-
 def _inside(path, shape) -> bool:
     """Every point of ``path`` (x, y) lies in an array of ``shape`` (h, w): a descent that stayed on it."""
     h, w = shape
     return bool(np.isfinite(path).all() and (path >= 0).all() and (path[:, 0] <= w - 1).all()
                 and (path[:, 1] <= h - 1).all())
-
-
-def of_length(curve, length: float, from_start: bool) -> np.ndarray:
-    """``curve`` [N, 2] cut (or continued straight on) to ``length`` px along it, kept ``from_start``
-    (its first point stays) or from its end, resampled to N equally spaced points."""
-    curve = np.asarray(curve, float) if from_start else np.asarray(curve, float)[::-1]
-    s = arc_length(curve)
-    t = np.linspace(0.0, length, len(curve))
-    out = np.column_stack([np.interp(t, s, curve[:, 0]), np.interp(t, s, curve[:, 1])])
-    beyond = t > s[-1]
-    if beyond.any():  # straight on along the last few px
-        heading = curve[-1] - curve[max(len(curve) - 6, 0)]
-        out[beyond] = curve[-1] + (t[beyond] - s[-1])[:, None] * heading / max(float(np.hypot(*heading)), 1e-9)
-    return out if from_start else out[::-1]
 
 
 def ends_at_contact(curve, half_width: float) -> np.ndarray:
