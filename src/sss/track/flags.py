@@ -74,8 +74,8 @@ REASONS = {
     "travel_time_failed": "no fast-marching front could start at the source (it fell off the body)",
     "start_failed": "`sss inspect` only: the tracker refused to start on this frame (no body, a point off it)",
     "animals_touch": "several animals: this animal's body touches or crosses another's (their masks merge) "
-                     "and the trackers could not tell the bodies apart: an end at the contact (the curve is "
-                     "shown, not trusted), or no curve of each animal on its own side of the merged mask that "
+                     "and the trackers could not tell the bodies apart: an end at the contact that its body's "
+                     "length does not place (the curve is shown, not trusted), or no curve of each animal on its own side of the merged mask that "
                      "passes its checks; where that lasts, both are tracked afresh once the bodies part, "
                      "identities assigned from the motion before the contact",
     "animal_missing": "several animals: no body of this animal's size in its window or well (it left the "
