@@ -4,7 +4,7 @@ tracked through the contact from its last good curve.
 Where a body touches itself, the shortest path in its mask cuts across the contact and the curve
 comes out short (``length_change``). But the last good curve says which parts of the body meet: two
 points far apart along it (more than SEPARATION widths) that lie within their two half-widths plus
-REACH px of each other in the image. So the last curve is cut, at points clear of every contact, into
+REACH widths of each other in the image. So the last curve is cut, at points clear of every contact, into
 parts none of which touches itself (:func:`cut_points`), and each part is given its own side of the
 mask (:func:`sss.track.contact.own_side`: no farther from it than from the other parts, by SLACK px;
 a crossing's overlap stays on both sides). On its own side each part is one tube. Its geodesic runs
@@ -14,8 +14,12 @@ joined make the body's curve (:func:`tracked_through`).
 
 The frame is ok only where that curve passes the tracker's checks and explains the mask: its length
 within the recent good lengths, its ends not jumped, every mask pixel within the body's greatest
-half-width and GRID px of it. An end that lies at the contact (a head pressed against the body's
-side) may lie in either part; the frame is then flagged ``self_contact``.
+half-width and GRID px of a part's path, and each part's own pixels (those no other side holds) of
+its own path. The last good curve is held through flagged frames while the body moves less than half
+its length (:func:`sss.track.contact.may_wait`). An end that lies at the contact (a head pressed
+against the body's side) has its cap hidden: from a curve of the frame just before, the curve is held
+to the body's recent length from its free end; else (both ends hidden, a path a width off that
+length, a held curve off the mask) the frame is flagged ``self_contact``.
 """
 from __future__ import annotations
 
@@ -28,8 +32,8 @@ import numpy as np
 from ..curve import arc_length, curve_length, of_length
 from ..endpoints import argmax_in_disc, track_tips
 from ..fields import distance_field, extend_outside
-from .contact import GRID, curve_distances, may_wait, near, on_the_body, own_side
 from . import flags
+from .contact import GRID, curve_distances, may_wait, near, on_the_body, own_side
 from .curves import backtracked_path, smooth_curve, travel_time_from
 from .result import FrameResult
 
