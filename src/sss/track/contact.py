@@ -19,11 +19,12 @@ greatest half-width of a curve (:func:`explained`), and every end at the contact
 half-widths of another animal's way, :func:`at_the_contact`) lies where its own motion puts it.
 An end at the contact (a head against the other's side, two heads that meet) has its cap hidden in
 the other body, where the travel time's farthest point slides on into it: the curve is held to the
-animal's recent length from its free end (:func:`held_to_length`). Where that cannot be (both ends at
-the contact, a curve more than a width off its length), which body the end lies in is not sure: the
-frame is shown flagged ``animals_touch`` and the trackers are held at their state before it, moved on
-by their motion (:func:`dead_reckoned`), for as long as they move less than half their length
-(:func:`may_wait`).
+animal's recent length from its free end (:func:`held_to_length`) and the frame shown ok. Where that
+cannot be (both ends at the contact, a curve more than a width off its length, an end so placed off
+its own way or off the mask, part of the merged mask left over), which body the end lies in is not
+sure, and the frame is shown flagged ``animals_touch``. Either way the trackers are held at their
+state before it, moved on by their motion (:func:`dead_reckoned`), for as long as they move less than
+half their length (:func:`may_wait`): carried on from an end placed so, they drift.
 Each result's mask is then its own part of the merged mask, the pixels nearer its curve than the
 others' (:func:`parted_by_curves`), which the next frame keeps the other animals out of.
 """
@@ -106,7 +107,9 @@ def held_to_length(tracker, result, at, width: float, way):
     lies at the contact, where its cap is hidden and a farthest point of the travel time slides into
     the other body: its curve held to the body's recent length from its free end, and the tracker's
     last curve, ends and lengths with it; None where both ends are at the contact, the curve is more
-    than a body ``width`` off that length, or so held it leaves the mask."""
+    than a body ``width`` off that length, or so held it leaves the mask or its end lies off the inner
+    half of its own ``way`` (the last curve continued ahead: within half its half-width, plus the
+    pixel), where it has turned into the other body."""
     recent = list(tracker.recent_lengths[0])[:-1][-RECENT:]  # the good lengths before this frame
     if at.all() or len(result.points) != 1 or not recent:
         return None
@@ -131,8 +134,6 @@ def on_the_body(curve, body, offset) -> bool:
     inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
     near_body = cv2.dilate(body.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
     return bool(inside.all() and near_body[y, x].all())
-
-
 
 
 def ends_of(result) -> np.ndarray:
