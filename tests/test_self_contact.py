@@ -4,11 +4,11 @@ against the generator's true centrelines."""
 import numpy as np
 import pytest
 
-from sss.curve import arc_length
+from sss.curve import arc_length, of_length
 from sss.params import SkeletonParams
 from sss.synth.coiling import through_turns, truth, frame
 from sss.synth.variations.scoring import frame_score
-from sss.track.self_contact import contact_pairs, cut_points, ends_at_contact, of_length
+from sss.track.self_contact import contact_pairs, cut_points, ends_at_contact
 from sss.track.tracker import Tracker
 
 

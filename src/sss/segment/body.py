@@ -70,13 +70,14 @@ def body_mask(fg: np.ndarray, seed_xy=None, margin: int = 3, min_area: int = 20,
     component = _four_connected(component, seed_in_box)
     filled = fill_holes(component)
     area = int(np.count_nonzero(filled))
-    hole = _largest_hole(filled & ~component)
+    holes = filled & ~component
+    hole = _largest_hole(holes)
     contact = False
     if hole > hole_fraction * area:
         half_width = cv2.distanceTransform(component.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE).max()
         contact = hole > 4 * float(half_width) ** 2
     return Segmentation(filled, (x0, y0, x1, y1), area, hole, bool(touches), contact,
-                        holes=filled & ~component if hole else None)
+                        holes=holes if hole else None)
 
 
 def _seed_component(fg, seed_xy, origin, min_area):

@@ -68,8 +68,7 @@ def track_through(trackers, states, allowed, reaches, thickness, gray, index, cr
     if any(state[0]["last_curve"] is None for state in states) or any(not state[0]["recent_areas"] for state in states):
         return None
     lasts = [state[0]["last_curve"] + shift for state, shift in zip(states, shifts)]
-    widths = [float(np.median(state[0]["recent_areas"])) / max(float(np.median(state[0]["recent_lengths"][0])), 1.0)
-              for state in states]  # the body's mean width: its area over its length
+    widths = [mean_width(state[0]["recent_areas"], state[0]["recent_lengths"][0]) for state in states]
     ahead = [continued(last, reach) for last, reach in zip(lasts, reaches)]
     results = []
     for i, (tracker, state, where) in enumerate(zip(trackers, states, allowed)):
@@ -95,9 +94,10 @@ def track_through(trackers, states, allowed, reaches, thickness, gray, index, cr
                       for tracker, r, at, width, way in zip(trackers, results, at_contact, widths, ahead)]
         # held so, the merged mask explained to the pixel: an X of two ends that the curves both ran
         # into the middle of leaves its arms over
-        if all(r is not None for r in lengthwise) and \
-                explained(lengthwise, [r.points for r in lengthwise], max(thickness) + GRID):
-            results, curves, clear, held = lengthwise, [r.points for r in lengthwise], True, True
+        if all(r is not None for r in lengthwise):
+            curves_held = [r.points for r in lengthwise]
+            if explained(lengthwise, curves_held, max(thickness) + GRID):
+                results, curves, clear, held = lengthwise, curves_held, True, True
     return [replace(r, mask=part, mask_area=int(part.sum()), reasons=[[] if clear else [TOUCH] for _ in r.reasons])
             for i, r in enumerate(results) for part in [r.mask & (parted_by_curves(curves, r.box) == i)]], held
 
@@ -111,12 +111,11 @@ def held_to_length(tracker, result, at, width: float, way):
     half of its own ``way`` (the last curve continued ahead: within half its half-width, plus the
     pixel), where it has turned into the other body."""
     recent = list(tracker.recent_lengths[0])[:-1][-RECENT:]  # the good lengths before this frame
-    if at.all() or len(result.points) != 1 or not recent:
+    held = None if len(result.points) != 1 else length_held(result.points[0], float(result.lengths[0]), recent,
+                                                             at, width)
+    if held is None:
         return None
-    usual = float(np.median(recent))
-    if abs(float(result.lengths[0]) - usual) > width:
-        return None
-    curve = of_length(result.points[0], usual, from_start=bool(at[1]))
+    curve, usual = held
     if not on_the_body(curve, result.mask, np.asarray(result.box[:2], float)):
         return None
     if not near(curve[[0 if at[0] else -1]], way, 0.25 * width)[0]:
@@ -124,6 +123,25 @@ def held_to_length(tracker, result, at, width: float, way):
     tracker.last_curve, tracker.prior, tracker.recent_lengths[0][-1] = curve, (curve, 0), usual
     tracker.basal, tracker.tips[0], tracker.anchor = curve[0].copy(), curve[-1].copy(), curve[len(curve) // 2].copy()
     return replace(result, points=curve[None], basal=curve[0], tips=curve[-1:], lengths=np.array([usual]), tracked=None)
+
+
+def length_held(curve, length: float, recent, at, width: float):
+    """(``curve`` held to the median of the ``recent`` good lengths from its free end, that length)
+    where one of its ends is hidden at a contact (``at``: bool [2], its first and last end), or None
+    where both are, there are no recent lengths, or ``length`` is more than ``width`` off them: a
+    body keeps its length, so a hidden cap lies that far along its path from the end that is seen."""
+    if at.all() or not recent:
+        return None
+    usual = float(np.median(recent))
+    if abs(length - usual) > width:
+        return None
+    return of_length(curve, usual, from_start=bool(at[1])), usual
+
+
+def mean_width(areas, lengths) -> float:
+    """A body's mean width, px: the median of its good ``areas`` over the median of its good
+    ``lengths``."""
+    return float(np.median(areas)) / max(float(np.median(lengths)), 1.0)
 
 
 def on_the_body(curve, body, offset) -> bool:
@@ -200,13 +218,21 @@ def own_side(allowed, curves, i, width: float) -> np.ndarray:
     """``allowed`` (bool [H, W]) where it is no farther from ``curves[i]`` than from the nearest other
     curve by more than ``width`` px: the ``i``-th body moved less than that since those curves, so its
     pixels lie there (a crossing's overlap stays in, with stubs of the other body that long)."""
+    return own_sides(allowed, curves, width)[i]
+
+
+def own_sides(allowed, curves, width: float) -> list[np.ndarray]:
+    """:func:`own_side` of every one of ``curves``, from one distance transform of each."""
     box = bounding_box(allowed)
     if box is None:
-        return allowed
+        return [allowed] * len(curves)
     distances = curve_distances(curves, box)
-    out = allowed.copy()
-    out[box[1]:box[3], box[0]:box[2]] &= distances[i] <= np.delete(distances, i, axis=0).min(axis=0) + width
-    return out
+    sides = []
+    for i in range(len(curves)):
+        side = allowed.copy()
+        side[box[1]:box[3], box[0]:box[2]] &= distances[i] <= np.delete(distances, i, axis=0).min(axis=0) + width
+        sides.append(side)
+    return sides
 
 
 def painted_outside(gray, where) -> np.ndarray:

@@ -29,11 +29,11 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
-from ..curve import arc_length, curve_length, of_length
+from ..curve import arc_length, curve_length
 from ..endpoints import argmax_in_disc, track_tips
 from ..fields import distance_field, extend_outside
 from . import flags
-from .contact import GRID, curve_distances, may_wait, near, on_the_body, own_side
+from .contact import GRID, curve_distances, length_held, may_wait, mean_width, near, on_the_body, own_sides
 from .curves import backtracked_path, smooth_curve, travel_time_from
 from .result import FrameResult
 
@@ -122,7 +122,7 @@ def tracked_through(tracker, seg, offset):
     if not np.isfinite(last).all() or not may_wait(waited, tracker.motion.step(0) or None,
                                                    tracker.motion.radius(0), length):
         return None  # the body has moved on too far since its last good curve to start from it
-    half_width = 0.5 * float(statistics.median(tracker.recent_areas)) / max(length, 1.0)
+    half_width = 0.5 * mean_width(tracker.recent_areas, tracker.recent_lengths[0])
     local = last - offset
     cuts = cut_points(local, half_width)
     body = without_loops(seg, half_width)
@@ -139,13 +139,14 @@ def tracked_through(tracker, seg, offset):
         why.append("basal_jump")
     touching = ends_at_contact(curve, half_width)
     if touching.any():  # where an end lies against the body its cap is hidden: the body keeps its length
-        usual = float(statistics.median(list(tracker.recent_lengths[0])[-flags.RECENT:]))
-        if touching.all() or abs(length - usual) > 2 * half_width or waited:
+        held = None if waited else length_held(curve, length, list(tracker.recent_lengths[0])[-flags.RECENT:],
+                                                touching, 2 * half_width)
+        if held is None:
             # both ends hidden, one far off its length, or the last good curve that says where the
             # hidden part runs a frame or more old: which part is which?
             why.append("self_contact")
         else:
-            curve, length = of_length(curve, usual, from_start=bool(touching[1])), usual
+            curve, length = held
             basal, tip = curve[0], curve[-1]
             if not on_the_body(curve, body, offset):
                 why.append("self_contact")  # continued to its length, it left the body: not a hidden cap
@@ -171,7 +172,7 @@ def _joined(tracker, body, box, local, cuts, half_width):
     p, offset = tracker.p, np.asarray(box[:2], float)
     spacing = curve_length(local) / (len(local) - 1)
     pieces = pieces_of(local, cuts, max(1, int(round(2 * half_width / spacing))))
-    sides = [own_side(body, pieces, k, SLACK) for k in range(len(pieces))]
+    sides = own_sides(body, pieces, SLACK)
     fields = [distance_field(side) for side in sides]
     joints = []
     for k, c in enumerate(cuts):  # where each cut lies now: the deepest pixel both parts share near it
