@@ -259,6 +259,16 @@ def test_worm_touching_the_border_of_a_plain_frame_is_still_the_frame(rng):
     assert arena.kind == "frame" and arena.mask().all()
 
 
+def test_a_floor_cut_straight_across_by_a_dark_line_is_found_without_a_circle_through_its_edge(rng):
+    # each part's edge inside the frame is one straight line: no circle fits it (its least-squares
+    # system is singular), and the arena is what the rectangles say (the run used to stop here)
+    img = np.full((200, 300), 200, np.float32)
+    cv2.line(img, (0, 60), (299, 60), 40, 3)
+    arena = find_arena(finish(img, rng, noise=3.0))
+    assert arena.mask()[[30, 150], [150, 150]].all()  # both sides of the line are floor
+    assert not arena.mask()[60, 150]  # the line is not
+
+
 def test_disc_cut_by_the_image_border(rng):
     img = np.full((800, 800), OUTSIDE, np.float32)
     cv2.circle(img, (400, 450), 426, WALL, -1)

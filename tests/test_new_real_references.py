@@ -164,17 +164,10 @@ def matched(recording: str, row, run: dict):
     return run["ok"][best], run["reasons"][best], run["curves"][best]
 
 
-#: (reference recording, frame) -> what sss does wrong there although the frame is reported ok (measured)
-LINE = ("issue 27/28: the excerpt's start takes the thin dark line that crosses the frame at head level for the "
-        "body and tracks it, reported ok: ")
-FINDINGS: dict[tuple[str, int], str] = {
-    ("headfixed_larva", 80): LINE + "curve 3.5 104.8 -> 106.1 113.6, 180 px from the snout",
-    ("headfixed_larva", 200): LINE + "curve 5.3 104.3 -> 105.4 113.8, 178 px from the snout",
-    ("headfixed_larva", 240): LINE + "curve 115.5 115.5 -> 162.8 117.6, 77 px from the snout, 0.42 of the length",
-    ("headfixed_larva", 320): "issue 27/28: the excerpt (frames 312-320) starts on frame 316 on the larva joined to "
-                              "the dark line (230-327 px against its 112), reported ok: curve 192.3 175.3 -> 236.5 "
-                              "141.0, 101 px from the snout",
-}
+#: (reference recording, frame) -> what sss does wrong there although the frame is reported ok (measured;
+#: the head-fixed larva's excerpts that started on the dark line at head level were mended in the eleventh
+#: session: the search everywhere takes the largest body that stands out and lies wholly in the frame)
+FINDINGS: dict[tuple[str, int], str] = {}
 
 
 @pytest.mark.parametrize("name, frame", list(reference_cases(REFERENCES, FINDINGS, name=str)))
@@ -188,14 +181,9 @@ def test_reference_frame_is_flagged_or_right(runs, name, frame):
 
 
 #: recordings with an ok reference frame whose tail is cut off (measured)
-CUT_FINDINGS: dict[str, str] = {
-    "headfixed_larva": "issue 27/28: frame 240 is ok at 0.42 of the reference (its curve lies on the dark line at head level)",
-}
+CUT_FINDINGS: dict[str, str] = {}
 #: recordings with too few ok reference frames (measured)
 OK_FINDINGS: dict[str, str] = {
-    "headfixed_larva": "issue 27/28: 6 of 12 ok, and 3 of those (80, 200, 240) on the dark line at head level; "
-                       "flagged low_contrast (100, 160, 340), touches_border;end_unrefined (140, 380), not_the_body "
-                       "(320), where the whole recording's run is 97.8 % ok",
     "drosophila_chambers": "issue 27/28: every excerpt stops: 'the body fills the first frame from edge to edge' (the "
                            "defaults find no larva, one body or six)",
     "planaria_dish": "issue 27/28: 0 of 13 ok: one animal tracked, empty_mask on every frame (no worm in the mask)",

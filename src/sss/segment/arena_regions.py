@@ -311,7 +311,10 @@ def _fit_circle(p: np.ndarray):
         q0 = q.mean(axis=0)  # centred, for a well-conditioned 3 x 3 system of normal equations
         d = q - q0
         A = np.column_stack([2 * d, np.ones(len(d))])
-        s = np.linalg.solve(A.T @ A, A.T @ (d ** 2).sum(1))
+        try:
+            s = np.linalg.solve(A.T @ A, A.T @ (d ** 2).sum(1))
+        except np.linalg.LinAlgError:  # points on a line (a floor cut straight across): no circle
+            s = np.linalg.lstsq(A, (d ** 2).sum(1), rcond=None)[0]  # fits them, badly: judged as such
         return q0[0] + s[0], q0[1] + s[1], float(np.sqrt(max(s[2] + s[0] ** 2 + s[1] ** 2, 0.0)))
     cx, cy, r = kasa(p)
     res = np.hypot(p[:, 0] - cx, p[:, 1] - cy) - r

@@ -19,6 +19,10 @@ from .regions import hsv_mask, morphology, region_mask, remove_colour
 from .threshold import auto_polarity, foreground
 
 
+#: the largest components of a frame's foreground that the search everywhere judges for the body
+CANDIDATES = 4
+
+
 class Segmenter:
     """Body masks of consecutive frames for the parameters ``params`` (a :class:`sss.params.SkeletonParams`).
 
@@ -112,8 +116,7 @@ class Segmenter:
         # not those of the rest of the frame, then set the thresholds)
         allowed = self._allowed_box(gray.shape)
         fg, used = self._foreground(image, bgr, given, polarity, seed, allowed)
-        seg = body_mask(fg, seed, min_area=min_area, origin=allowed[:2], frame_shape=gray.shape,
-                        hole_fraction=p.max_hole_fraction)
+        seg = self._standing_out(fg, seed, min_area, allowed[:2], gray.shape, image, used, given)
         self.last_box = None if seg is None else seg.box
         deciding = self.polarity == "auto" and self.uses_image_threshold()
         if deciding and seg is not None:
@@ -133,6 +136,31 @@ class Segmenter:
         if deciding and seg is not None and seg.low_contrast:
             self.polarity = self.raw_polarity = "auto"  # a blank or noise frame decides nothing
         return seg
+
+    def _standing_out(self, fg, seed, min_area, origin, shape, image, polarity, given):
+        """The body in the foreground ``fg`` of everywhere it may be (its corner at ``origin``): the
+        component under the ``seed``; else, of the CANDIDATES largest, the largest that stands out from
+        the background around it (:meth:`_with_contrast`) and lies wholly in the frame, else the
+        largest that stands out, else the largest (flagged ``low_contrast``); None when there is none.
+        The largest part of a frame's foreground may be the edge of a band of light, or a line of the
+        scene that runs off the frame, beside a smaller animal that stands out whole (the automatic
+        start needs both of the body's ends, and a body cut by the frame's edge has lost one)."""
+        def component(fg, seed=None):
+            return body_mask(fg, seed, min_area=min_area, origin=origin, frame_shape=shape,
+                             hole_fraction=self.p.max_hole_fraction)
+        if seed is not None:
+            return component(fg, seed)
+        found = []
+        for _ in range(CANDIDATES):
+            seg = component(fg)
+            if seg is None:
+                break
+            found.append(self._with_contrast(seg, image, polarity, given))
+            if not (seg.low_contrast or seg.touches_border):
+                return seg
+            fg = without(fg, origin, seg)
+        standing = [seg for seg in found if not seg.low_contrast]
+        return (standing or found or [None])[0]
 
     def _foreground(self, image, bgr, given, polarity, seed, window):
         """(uint8 0/255 foreground of ``window`` (x0, y0, x1, y1; None: the frame), polarity used)."""
@@ -230,3 +258,15 @@ def outside_neutral(cut: np.ndarray, inside: np.ndarray) -> np.ndarray:
     if inside.all() or not inside.any():
         return cut
     return np.where(inside, cut, np.uint8(np.median(cut[inside]))).astype(cut.dtype)
+
+
+def without(fg: np.ndarray, origin, seg) -> np.ndarray:
+    """A copy of the foreground ``fg`` (its corner at frame pixel ``origin``) without the body ``seg``
+    (whose box, grown by a margin, may reach beyond ``fg``)."""
+    x0, y0, x1, y1 = seg.box
+    ox, oy = origin
+    X0, Y0 = max(x0, ox), max(y0, oy)
+    X1, Y1 = min(x1, ox + fg.shape[1]), min(y1, oy + fg.shape[0])
+    out = fg.copy()
+    out[Y0 - oy:Y1 - oy, X0 - ox:X1 - ox][seg.mask[Y0 - y0:Y1 - y0, X0 - x0:X1 - x0]] = 0
+    return out
