@@ -2,6 +2,7 @@
 import subprocess
 import sys
 
+import cv2
 import numpy as np
 import pandas as pd
 import pytest
@@ -35,6 +36,19 @@ def test_corrupt_video(tmp_path):
     bad = tmp_path / "broken.avi"
     bad.write_bytes(b"RIFF\x00\x00\x00\x00AVI garbage" * 100)
     assert_one_line_error(run_cli("skeletonize", bad, "-o", tmp_path / "o"), "broken.avi")
+
+
+def test_too_few_arm_ends_for_the_automatic_start_says_so(tmp_path):
+    # a round blob has no three separate arm ends: the run says so (it used to stop on a TypeError,
+    # the message meant for a basal point given off the body formatting the None of one not given)
+    frames = tmp_path / "blob"
+    frames.mkdir()
+    for k in range(3):
+        image = np.full((100, 120), 200, np.uint8)
+        cv2.circle(image, (60, 50), 25, 40, -1)
+        cv2.imwrite(str(frames / f"{k:03d}.png"), image)
+    assert_one_line_error(run_cli("skeletonize", frames, "-o", tmp_path / "o", "--arms", "3", "--no-progress"),
+                          "fewer than 3 separate arm ends", "--arms")
 
 
 def test_start_point_outside_the_body(s_video, tmp_path):

@@ -88,6 +88,8 @@ def first_points(mask, D, offset, frame_shape, params, mode, basal, tips, guesse
         given = None if basal is None else basal - offset
         try:
             chosen_basal, anchor, chosen_tips = automatic_start(mask, D, params.arms, params.alpha, mode, given)
+        except InputError:  # (one of ValueError's: its own message, as it is)
+            raise
         except ValueError:  # the fast-marching front found no body at the given basal point
             raise InputError(f"the basal point ({basal[0]:.1f}, {basal[1]:.1f}) is not on the body "
                              "in the first frame; pick a point on the body or leave it out") from None
