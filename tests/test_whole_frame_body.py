@@ -1,7 +1,8 @@
 """The body found on the whole frame with no point to start from (the automatic start, the survey, the
 threshold's decision): the largest component of the foreground that stands out from the background around
 it and lies wholly in the frame, not a larger line of the scene that runs off the frame (the head-fixed
-larva's agarose edge) nor a larger faint blob (the edge of a band of light in an adaptive mask)."""
+larva's agarose edge) nor a larger faint blob (the edge of a band of light in an adaptive mask); and a
+curve of the fewest points allowed."""
 from __future__ import annotations
 
 import cv2
@@ -59,3 +60,22 @@ def test_a_larger_part_of_the_foreground_that_does_not_stand_out_is_passed_over(
     # with nothing else in the frame, the part that does not stand out is what there is (flagged)
     alone = segmenter._standing_out(foreground & ~body, None, 20, (0, 0), SHAPE, image, "dark", None)
     assert alone.low_contrast and alone.area == 6000
+
+
+def test_a_curve_of_two_points_is_the_body_s_two_ends(tmp_path):
+    # n_points = 2 (the least allowed): each frame's curve is its two ends (a head-fixed check took
+    # the "basal third" of the curve, none of two points, and stopped the run)
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for k in range(4):
+        image = np.full(SHAPE, FLOOR, np.float32)
+        cv2.line(image, (100, 140 + k), (170, 140 + k), FLOOR - 80, 2 * RADIUS + 1)
+        noise = np.random.default_rng(k).normal(0, NOISE, SHAPE)
+        cv2.imwrite(str(frames / f"{k:03d}.png"), np.clip(image + noise, 0, 255).astype(np.uint8))
+    params = SkeletonParams(n_points=2)
+    data = np.load(skeletonize_video(frames, tmp_path / "out", params, progress=False, preview=False))
+    assert data["ok"].all() and data["points"].shape[-2] == 2
+    for k, ends in enumerate(data["points"][:, 0]):
+        truth = np.array([[100.0, 140 + k], [170.0, 140 + k]])
+        off = min(np.hypot(*(ends - truth).T).max(), np.hypot(*(ends - truth[::-1]).T).max())
+        assert off <= RADIUS + 1.5

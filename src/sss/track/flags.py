@@ -162,7 +162,7 @@ def held_still(curve, last_curve) -> bool:
     moves is its free end."""
     if last_curve is None:
         return False
-    third = len(curve) // 3
+    third = max(len(curve) // 3, 1)  # (a curve of two points: its basal point)
     return bool(quick_median(np.hypot(*(curve[:third] - last_curve[:third]).T)) < STILL)
 
 
