@@ -79,3 +79,15 @@ def test_a_curve_of_two_points_is_the_body_s_two_ends(tmp_path):
         truth = np.array([[100.0, 140 + k], [170.0, 140 + k]])
         off = min(np.hypot(*(ends - truth).T).max(), np.hypot(*(ends - truth[::-1]).T).max())
         assert off <= RADIUS + 1.5
+
+
+def test_a_body_that_enters_from_the_frame_s_edge_stays_the_body_beside_a_speck_wholly_in_view():
+    rng = np.random.default_rng(1)
+    image = np.clip(FLOOR + rng.normal(0, NOISE, SHAPE), 0, 255).astype(np.uint8)
+    foreground = np.zeros(SHAPE, np.uint8)
+    cv2.line(foreground, (0, 100), (120, 110), 255, 11)  # an arm from the left edge, about 1,400 px
+    cv2.circle(foreground, (220, 60), 5, 255, -1)  # a dark speck, 80 px, wholly in view
+    image[foreground > 0] -= 80
+    seg = Segmenter(SkeletonParams(threshold="hysteresis", polarity="dark"))._standing_out(
+        foreground, None, 20, (0, 0), SHAPE, image, "dark", None)
+    assert seg.touches_border and seg.box[0] == 0 and seg.area > 1000

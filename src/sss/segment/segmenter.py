@@ -21,6 +21,10 @@ from .threshold import auto_polarity, foreground
 
 #: the largest components of a frame's foreground that the search everywhere judges for the body
 CANDIDATES = 4
+#: ... and the least share of the largest that stands out that a body wholly in the frame must have to
+#: be taken instead: an arm that enters from the frame's edge stays the body beside a speck of dirt
+#: (the automatic start's area gate, START_RATIO in sss.track.start, allows a body half the recording's)
+WHOLE_SHARE = 0.5
 
 
 class Segmenter:
@@ -139,12 +143,13 @@ class Segmenter:
 
     def _standing_out(self, fg, seed, min_area, origin, shape, image, polarity, given):
         """The body in the foreground ``fg`` of everywhere it may be (its corner at ``origin``): the
-        component under the ``seed``; else, of the CANDIDATES largest, the largest that stands out from
-        the background around it (:meth:`_with_contrast`) and lies wholly in the frame, else the
-        largest that stands out, else the largest (flagged ``low_contrast``); None when there is none.
-        The largest part of a frame's foreground may be the edge of a band of light, or a line of the
-        scene that runs off the frame, beside a smaller animal that stands out whole (the automatic
-        start needs both of the body's ends, and a body cut by the frame's edge has lost one)."""
+        component under the ``seed``; else, of the CANDIDATES largest, those that stand out from the
+        background around it (:meth:`_with_contrast`): the largest of them that lies wholly in the
+        frame and is at least WHOLE_SHARE of the largest, else the largest; the largest of all (flagged
+        ``low_contrast``) when none stands out; None when there is none. The largest part of a frame's
+        foreground may be the edge of a band of light, or a line of the scene that runs off the frame,
+        beside a smaller animal that stands out whole (the automatic start needs both of the body's
+        ends, and a body cut by the frame's edge has lost one)."""
         def component(fg, seed=None):
             return body_mask(fg, seed, min_area=min_area, origin=origin, frame_shape=shape,
                              hole_fraction=self.p.max_hole_fraction)
@@ -157,10 +162,11 @@ class Segmenter:
                 break
             found.append(self._with_contrast(seg, image, polarity, given))
             if not (seg.low_contrast or seg.touches_border):
-                return seg
+                break  # the largest that stands out whole: no smaller one can be chosen
             fg = without(fg, origin, seg)
         standing = [seg for seg in found if not seg.low_contrast]
-        return (standing or found or [None])[0]
+        whole = [seg for seg in standing if not seg.touches_border and seg.area >= WHOLE_SHARE * standing[0].area]
+        return (whole or standing or found or [None])[0]
 
     def _foreground(self, image, bgr, given, polarity, seed, window):
         """(uint8 0/255 foreground of ``window`` (x0, y0, x1, y1; None: the frame), polarity used)."""
