@@ -144,7 +144,7 @@ class Segmenter:
     def _standing_out(self, fg, seed, min_area, origin, shape, image, polarity, given):
         """The body in the foreground ``fg`` of everywhere it may be (its corner at ``origin``): the
         component under the ``seed``; else, of the CANDIDATES largest, those that stand out from the
-        background around it (:meth:`_with_contrast`): the largest of them that lies wholly in the
+        background around them (:meth:`_with_contrast`): the largest of them that lies wholly in the
         frame and is at least WHOLE_SHARE of the largest, else the largest; the largest of all (flagged
         ``low_contrast``) when none stands out; None when there is none. The largest part of a frame's
         foreground may be the edge of a band of light, or a line of the scene that runs off the frame,
