@@ -156,14 +156,16 @@ class Segmenter:
         if seed is not None:
             return component(fg, seed)
         found = []
-        for _ in range(CANDIDATES):
+        for k in range(CANDIDATES):
             seg = component(fg)
             if seg is None:
                 break
             found.append(self._with_contrast(seg, image, polarity, given))
             if not (seg.low_contrast or seg.touches_border):
                 break  # the largest that stands out whole: no smaller one can be chosen
-            fg = without(fg, origin, seg)
+            if k == 0:
+                fg = fg.copy()  # (the caller's foreground is left as it is)
+            erase(fg, origin, seg)
         standing = [seg for seg in found if not seg.low_contrast]
         whole = [seg for seg in standing if not seg.touches_border and seg.area >= WHOLE_SHARE * standing[0].area]
         return (whole or standing or found or [None])[0]
@@ -266,13 +268,11 @@ def outside_neutral(cut: np.ndarray, inside: np.ndarray) -> np.ndarray:
     return np.where(inside, cut, np.uint8(np.median(cut[inside]))).astype(cut.dtype)
 
 
-def without(fg: np.ndarray, origin, seg) -> np.ndarray:
-    """A copy of the foreground ``fg`` (its corner at frame pixel ``origin``) without the body ``seg``
-    (whose box, grown by a margin, may reach beyond ``fg``)."""
+def erase(fg: np.ndarray, origin, seg) -> None:
+    """Take the body ``seg`` out of the foreground ``fg`` (its corner at frame pixel ``origin``), in
+    place (the body's box, grown by a margin, may reach beyond ``fg``)."""
     x0, y0, x1, y1 = seg.box
     ox, oy = origin
     X0, Y0 = max(x0, ox), max(y0, oy)
     X1, Y1 = min(x1, ox + fg.shape[1]), min(y1, oy + fg.shape[0])
-    out = fg.copy()
-    out[Y0 - oy:Y1 - oy, X0 - ox:X1 - ox][seg.mask[Y0 - y0:Y1 - y0, X0 - x0:X1 - x0]] = 0
-    return out
+    fg[Y0 - oy:Y1 - oy, X0 - ox:X1 - ox][seg.mask[Y0 - y0:Y1 - y0, X0 - x0:X1 - x0]] = 0

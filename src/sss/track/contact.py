@@ -218,17 +218,22 @@ def own_side(allowed, curves, i, width: float) -> np.ndarray:
     """``allowed`` (bool [H, W]) where it is no farther from ``curves[i]`` than from the nearest other
     curve by more than ``width`` px: the ``i``-th body moved less than that since those curves, so its
     pixels lie there (a crossing's overlap stays in, with stubs of the other body that long)."""
-    return own_sides(allowed, curves, width)[i]
+    return _sides(allowed, curves, width, [i])[0]
 
 
 def own_sides(allowed, curves, width: float) -> list[np.ndarray]:
     """:func:`own_side` of every one of ``curves``, from one distance transform of each."""
+    return _sides(allowed, curves, width, range(len(curves)))
+
+
+def _sides(allowed, curves, width: float, which) -> list[np.ndarray]:
+    """:func:`own_side` of the curves numbered ``which``, the distances to every curve computed once."""
     box = bounding_box(allowed)
     if box is None:
-        return [allowed] * len(curves)
+        return [allowed for _ in which]
     distances = curve_distances(curves, box)
     sides = []
-    for i in range(len(curves)):
+    for i in which:
         side = allowed.copy()
         side[box[1]:box[3], box[0]:box[2]] &= distances[i] <= np.delete(distances, i, axis=0).min(axis=0) + width
         sides.append(side)
