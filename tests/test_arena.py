@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from sss.errors import InputError
+from sss.synth import several as sv
 from sss.segment.arena import (
     Arena,
     arena_from_include,
@@ -298,6 +299,34 @@ def test_dish_with_larvae_one_against_the_rim(rng, noise):
     assert np.hypot(cx - 520, cy - 500) <= 2.0 and abs(r - 450) <= 2.0
     assert_inside(arena, [(400, 400), (700, 650), (300, 700), (940, 500)])  # the last: larva on the rim
     assert_outside(arena, [(520 + 455, 300), (520, 500 - 455), (10, 10)])
+
+
+def test_dish_lit_from_one_side_keeps_its_dim_side(rng):
+    # a lamp above the frame: the dish falls from 200 at its top to 80 at its bottom, below the grey
+    # level of a lit patch of the box's wall above it (150), so Otsu's one level cut the dim side off
+    # (the circle 9 px short, a larva there outside); the floor's edge is the wall's steep step
+    H, W = 768, 1024
+    img = np.full((H, W), OUTSIDE, np.float32)
+    img[0:50, 640:1000] = 150
+    yy, xx = np.mgrid[:H, :W]
+    cx, cy, r = 500, 420, 330
+    disc = (xx - cx) ** 2 + (yy - cy) ** 2 <= r ** 2
+    img[disc] = (200 - 120 * (yy - (cy - r)) / (2 * r))[disc]
+    larva(img, 500, 700, 10, length=60, width=9)
+    arena = find_arena(finish(img, rng))
+    assert arena.kind == "dish"
+    fx, fy, fr = arena.regions[0].circle
+    assert np.hypot(fx - cx, fy - cy) <= 2.0 and abs(fr - r) <= 2.0
+    assert_inside(arena, [(500, 700), (500, 740), (480, 120)])
+    assert_outside(arena, [(800, 25), (500, 770 - 10), (100, 400)])
+
+
+def test_wells_lit_from_one_side_stay_the_wells():
+    # the lamp lights the plastic above the plate to a patch as bright as the far wells; grown over
+    # its light's fade it would be the largest bright part, and the plate no grid (sss.synth.several)
+    frames, count = sv.scene("wells", 6, 60.0, 9, lamp=0.6)
+    arena = find_arena_in(frames)
+    assert arena.kind == "wells" and len(arena.regions) == count and arena.grid == (2, 3)
 
 
 def test_find_arena_in_ignores_moving_animals(rng):

@@ -59,6 +59,13 @@ MIN_REGION_FRACTION = 0.002
 # are not wells of that plate (a highlight, a well cut by the image border to a sliver).
 MIN_WELL_RATIO = 0.4
 
+# The walls of one arena (one plate, one dish, one tank) are alike, and so is the sharpness of the
+# floor's edge on them: a part of the bright class whose grown edge is more than this many times as
+# wide as the sharpest part's is a lit patch of the outside that grew over its light's fade, not a
+# floor up to a wall (lamp-lit plates: the wells' edges 3.6-4.4 working px wide, a lit patch between
+# them 9.7-11.8; one arena's sharpest and softest wall differ by 1.2x).
+WALL_ALIKE = 2.0
+
 # When the regions (filled and closed) leave less than this fraction of the frame outside, there is
 # no arena: a real one's outside is far larger (a dish inscribed in the frame leaves 21 %), and what
 # remains is dark animals or dirt that touch the image border.
@@ -104,7 +111,7 @@ def _find(small: np.ndarray, shape, margin: float) -> Arena:
     threshold, bimodality = otsu_split(small)
     if bimodality < MIN_BIMODALITY:
         return frame_arena((H, W), bimodality)
-    bright = (small > threshold).astype(np.uint8)
+    bright = _floor(small, threshold)
 
     _, labels, stats, _ = cv2.connectedComponentsWithStats(bright, connectivity=8)
     min_area = MIN_REGION_FRACTION * small.size
@@ -160,6 +167,84 @@ def _find(small: np.ndarray, shape, margin: float) -> Arena:
         kind = "dish" if regions[0].shape == "disc" else "tank"
         grid = None
     return Arena(kind, (H, W), tuple(regions), grid, float(bimodality), float(margin))
+
+
+def _floor(small: np.ndarray, threshold: float) -> np.ndarray:
+    """uint8 0/1 [h, w]: the bright floor of the blurred working frame ``small``, whose Otsu split
+    is at ``threshold``: each part of the bright class grown over the darker pixels it reaches before
+    the outside does, up to the wall's steepest edge, never into another part.
+
+    One grey level cannot bound a floor whose light falls off across it (a lamp to one side,
+    vignetting): its dim side is then as dark as a lit part of the outside, and Otsu's split cuts it
+    off. Pixels darker than the dark class's median are surely outside; the pixels between them and
+    the bright class are flooded from both (OpenCV's watershed, in the order of the grey step to a
+    flooded neighbour), so floor and outside meet on the wall's steepest edge whatever its grey
+    level. A lit part of the outside grows too, over its light's fade, to an edge as soft as that
+    fade: the walls of one arena are alike, so a part whose grown edge is more than WALL_ALIKE times
+    as wide as the sharpest one's (:func:`_edge_widths`) keeps its Otsu pixels only. The parts stay
+    apart where they meet (a thin wall between two wells, which Otsu's split parts): a pixel beside
+    another part's is left out."""
+    _, parts = cv2.connectedComponents((small > threshold).astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    parts[parts > 0] += 1
+    outside = float(np.median(small[small <= threshold]))
+    grown = parts.copy()
+    grown[small <= outside] = 1
+    # padded by a pixel: OpenCV's watershed marks the image's outermost pixels as boundaries (-1)
+    grown = cv2.copyMakeBorder(grown, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    cv2.watershed(cv2.cvtColor(cv2.copyMakeBorder(small, 1, 1, 1, 1, cv2.BORDER_REPLICATE), cv2.COLOR_GRAY2BGR),
+                  grown)  # -1 where regions meet
+    grown = np.where(grown[1:-1, 1:-1] >= 2, grown[1:-1, 1:-1], 0)
+    widths = _edge_widths(small, grown, outside)
+    finite = widths[np.isfinite(widths)]
+    soft = ~(widths <= WALL_ALIKE * finite.min()) if finite.size else np.ones(len(widths), bool)
+    grown = np.where(_deep(grown, parts, np.where(soft, np.inf, widths)), grown, parts)
+    labels = grown.astype(np.float32)  # exact in float32 (< 2^24 labels)
+    square = np.ones((3, 3), np.uint8)
+    alone = (cv2.dilate(labels, square) == labels) & (cv2.erode(np.where(grown > 0, labels, 2 ** 24), square) == labels)
+    return ((grown > 0) & alone).astype(np.uint8)
+
+
+def _deep(grown, parts, widths) -> np.ndarray:
+    """bool [h, w]: the pixels that each part grew over (``grown`` != ``parts``, both labels) in
+    stretches thicker than the width of its edge (``widths``, per label; inf: none kept).
+
+    Where Otsu's level lies on a wall, the flooding only moves the edge by a pixel or two, from
+    that level to the same wall's steepest step; a floor cut off by Otsu's level (its dim side) is a
+    stretch many px deep. Only the latter is taken, so that a well-lit arena is what Otsu's split
+    gives."""
+    new = ((grown != parts) & (grown > 0)).astype(np.uint8)
+    count, stretch = cv2.connectedComponents(new, connectivity=8, ltype=cv2.CV_32S)
+    inside = new > 0
+    depth, owner = np.zeros(count), np.zeros(count, np.int64)
+    np.maximum.at(depth, stretch[inside], cv2.distanceTransform(new, cv2.DIST_L2, 5)[inside])
+    owner[stretch[inside]] = grown[inside]
+    keep = 2 * depth > widths[owner]
+    keep[0] = False
+    return keep[stretch]
+
+
+def _edge_widths(small, grown, outside) -> np.ndarray:
+    """float [labels]: the width, working px, over which each large part of ``grown`` (labels >= 2,
+    0 elsewhere) rises from the ``outside`` grey level to its own mean level, on its edge with the
+    outside (not beside another part, nor on the image border): 8 x the rise over the mean Sobel
+    slope there (a linear ramp of width w has a Sobel slope of 8 x rise / w). inf for small parts
+    (under MIN_REGION_FRACTION of the frame) and parts with no such edge."""
+    n = int(grown.max()) + 1
+    labels = grown.astype(np.float32)
+    wide = np.ones((5, 5), np.uint8)
+    alone = (cv2.dilate(labels, wide) == labels) & (cv2.erode(np.where(grown > 0, labels, 2 ** 24), wide) == labels)
+    edge = (grown > 0) & alone & cv2.dilate((grown == 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    edge[0, :] = edge[-1, :] = edge[:, 0] = edge[:, -1] = False
+    level = small.astype(np.float32)
+    slope = np.hypot(cv2.Sobel(level, cv2.CV_32F, 1, 0), cv2.Sobel(level, cv2.CV_32F, 0, 1))
+    area = np.bincount(grown.ravel(), minlength=n)
+    mean = np.bincount(grown.ravel(), weights=level.ravel(), minlength=n) / np.maximum(area, 1)
+    on_edge = np.bincount(grown[edge], minlength=n)
+    steep = np.bincount(grown[edge], weights=slope[edge], minlength=n) / np.maximum(on_edge, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        widths = 8.0 * (mean - outside) / steep
+    widths[(area < MIN_REGION_FRACTION * small.size) | (on_edge == 0) | ~(widths > 0)] = np.inf
+    return widths
 
 
 def find_arena_in(frames, margin: float = DEFAULT_MARGIN, max_frames: int = 9) -> Arena:

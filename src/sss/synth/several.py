@@ -133,18 +133,37 @@ ARENAS = ("open", "dish", "tank", "wells")
 
 
 def scene(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: int = 0, touching: bool = False,
-          style: Style = STYLE):
+          style: Style = STYLE, lamp: float = 0.0):
     """(frames uint8 [H, W] list, the number of animals) of ``count`` larvae of ``length`` px, each
     circling in its own cell of a grid, in an ``arena``: "open" (the lit floor fills the frame), "dish"
     (one lit disc in a dark frame), "tank" (dark walls at the sides), "wells" (one well per animal,
     dark plastic between). ``touching``: the first two swim on crossing straight paths instead (they
     meet a quarter of the way in and have parted, tails clear, by the last sixth), not in wells. ``style``: the look of the floor and the bodies (noise, blur, light).
+    ``lamp``: a lamp above the frame's top edge (:func:`lamp_light`), whose light falls by that
+    fraction to the floor's far side and lights the outside near it.
     The truth per animal: ``swimmers(scene_bodies(arena, count, length, frames, touching), frames)``."""
-    return list(scene_frames(arena, count, length, frames, seed, touching, style)), count
+    return list(scene_frames(arena, count, length, frames, seed, touching, style, lamp)), count
+
+
+def lamp_light(floor: np.ndarray, fall: float) -> tuple[np.ndarray, np.ndarray]:
+    """(the light on the floor, the grey level of the outside), float32, for the 0-1 ``floor`` mask
+    [H, W] lit by a lamp a tenth of the frame's height above its top edge's middle: the floor's light
+    falls by ``fall`` of its brightness to the frame's far corners (quadratically in the distance
+    from the lamp); the outside (grey 35 unlit) is lit near the lamp up to about the floor's dim
+    side (a box's wall facing the lamp, 100 grey levels at ``fall`` 0.5), but a dark band as wide as
+    2 % of the frame's short side stays round the floor (the wall's shadow). 0: an even light."""
+    H, W = floor.shape
+    y, x = np.mgrid[0:H, 0:W].astype(np.float32)
+    far = (x - W / 2) ** 2 + (y + 0.1 * H) ** 2
+    q = far / far.max()
+    band = 0.02 * min(H, W)
+    clear = cv2.distanceTransform((floor < 0.5).astype(np.uint8), cv2.DIST_L2, 5) > band
+    clear = cv2.GaussianBlur(clear.astype(np.float32), (0, 0), band / 2)
+    return 1.0 - fall * q, 35.0 + 130.0 * fall * (1.0 - q) ** 4 * clear
 
 
 def scene_frames(arena: str, count: int, length: float = 60.0, frames: int = 30, seed: int = 0,
-                 touching: bool = False, style: Style = STYLE):
+                 touching: bool = False, style: Style = STYLE, lamp: float = 0.0):
     """The frames of :func:`scene` one at a time (a long recording need not be held in memory)."""
     (H, W), wall, animals = _layout(arena, count, length, frames, touching)
     cell = 3.2 * length
@@ -161,9 +180,10 @@ def scene_frames(arena: str, count: int, length: float = 60.0, frames: int = 30,
             c = np.asarray(a.start) + (0.0, 0.5 * length)
             cv2.circle(floor, tuple(int(v) for v in c), int(0.48 * cell), 1.0, -1, cv2.LINE_AA)
     floor = cv2.GaussianBlur(floor, (0, 0), 1.5)
+    light, outside = lamp_light(floor, lamp)
     for t in range(frames):
-        frame = render_frame([body(a, t) for a in animals], rng, (H, W), style).astype(np.float32)
-        dark = 35 + rng.normal(0, style.noise_sigma, (H, W)).astype(np.float32)
+        frame = render_frame([body(a, t) for a in animals], rng, (H, W), style).astype(np.float32) * light
+        dark = outside + rng.normal(0, style.noise_sigma, (H, W)).astype(np.float32)
         yield np.clip(np.rint(floor * frame + (1 - floor) * dark), 0, 255).astype(np.uint8)
 
 
