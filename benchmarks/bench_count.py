@@ -6,8 +6,8 @@ Usage: python benchmarks/bench_count.py [--frames 30] [--jobs 2] [--write-docs]
 Each recording is :func:`sss.synth.several.scene`: ``count`` larvae of ``length`` px circling in their
 own cells, in an open floor, a dish in a dark frame, a tank with dark walls or a plate with one well
 per animal; "touching" variants send the first two across each other mid-way, and a few are drawn
-noisier, blurrier or with a fainter body (LOOKS, the robustness grid's variations). It is written as a PNG
-folder and run through ``sss.run.skeletonize_video`` with ``SkeletonParams()`` (``animals: auto``),
+noisier, blurrier, with a fainter body (LOOKS, the robustness grid's variations) or lit unevenly by
+a lamp. It is written as a PNG folder and run through ``sss.run.skeletonize_video`` with ``SkeletonParams()`` (``animals: auto``),
 one worker; the table gives the count found, whether the run judged it certain, the counts on the
 16 frames it was judged on, the share of animal-frames reported ok, and the run scored against the
 generator's truth (:func:`sss.synth.animal_scoring.score_animals`): the share of true animal-frames
@@ -39,10 +39,13 @@ from sss.synth.several import ARENAS, STYLE, scene
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_baseline import update_docs  # noqa: E402
 
-#: the looks crossed with a few of the recordings: the default, and the robustness grid's noisier,
-#: blurrier and lower-contrast variations
-LOOKS = {"plain": STYLE, "noise 12": replace(STYLE, noise_sigma=12.0), "blur 2.5": replace(STYLE, blur_sigma=2.5),
-         "contrast 0.3": replace(STYLE, body=STYLE.background - 0.3 * (STYLE.background - STYLE.body))}
+#: the looks crossed with a few of the recordings (what :func:`scene` is given): the default, the
+#: robustness grid's noisier, blurrier and lower-contrast variations, and a lamp above the frame whose
+#: light falls by 60 % across the floor and lights a patch of the outside near it
+LOOKS = {"plain": {}, "noise 12": {"style": replace(STYLE, noise_sigma=12.0)},
+         "blur 2.5": {"style": replace(STYLE, blur_sigma=2.5)},
+         "contrast 0.3": {"style": replace(STYLE, body=STYLE.background - 0.3 * (STYLE.background - STYLE.body))},
+         "lamp 0.6": {"lamp": 0.6}}
 CASES = [(arena, count, length, False, "plain") for arena in ARENAS for count in (1, 3, 6, 14)
          for length in (40.0, 100.0)] + \
         [(arena, count, 60.0, True, "plain") for arena in ("open", "dish", "tank") for count in (2, 3, 6)] + \
@@ -56,7 +59,7 @@ def run_case(case, frames: int, workdir: str) -> dict:
     arena, count, length, touching, look = case
     folder = Path(workdir) / f"{arena}_{count}_{int(length)}_{'touch' if touching else 'apart'}_{look}"
     (folder / "clip").mkdir(parents=True)
-    images, truth = scene(arena, count, length, frames, touching=touching, style=LOOKS[look])
+    images, truth = scene(arena, count, length, frames, touching=touching, **LOOKS[look])
     for k, image in enumerate(images):
         cv2.imwrite(str(folder / "clip" / f"{k:03d}.png"), image)
     tick = time.perf_counter()

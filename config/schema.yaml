@@ -106,7 +106,7 @@ $defs:
       adaptive_block: {type: integer, minimum: 3, maximum: 1001}
       presmooth: {type: number, minimum: 0, maximum: 20}
       polarity: {type: string, enum: [auto, dark, bright]}
-      background: {type: string, description: "none, median, mog2, temporal (the floor as a brightness percentile over time: animals that rest stay in the picture) or the path of a background image"}
+      background: {type: string, description: "none, median, mog2, temporal (the floor as a brightness percentile over time: animals that rest stay in the picture), light (the floor's uneven light alone: a wide spatial median of the median frame) or the path of a background image"}
       colour_range: {anyOf: [{$ref: "#/$defs/hsv_range"}, {type: "null"}]}
       remove_colour: {anyOf: [{$ref: "#/$defs/hsv_range"}, {type: "null"}]}
       include: {anyOf: [{type: array, items: {$ref: "#/$defs/region"}}, {type: "null"}]}

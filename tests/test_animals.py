@@ -170,6 +170,25 @@ def test_faint_larvae_are_found_with_levels_set_inside_their_arena(tmp_path, are
     assert animal_count(npz) == truth and np.load(npz)["ok"].mean() >= 0.75
 
 
+@pytest.mark.parametrize("arena, count", [("open", 6), ("dish", 3), ("wells", 6)])
+def test_larvae_under_a_lamp_are_counted_on_the_frames_less_their_light(tmp_path, arena, count):
+    # a lamp above the frame (sss.synth.several.lamp_light): the floor's light falls by 60 % to its
+    # far side, so the frames' own levels found none of the six larvae on the open floor, one of the
+    # dish's three and a changing count of the wells'; on the frames less their smooth light
+    # (background: light) each is counted, and every ok curve lies on its larva
+    from sss.synth.animal_scoring import scene_truth, score_animals
+
+    frames, truth = sv.scene(arena, count, 60.0, 30, lamp=0.6)
+    npz = skeletonize_video(write_video(tmp_path / "clip.mp4", frames), tmp_path / "out", SkeletonParams(),
+                            progress=False, preview=False)
+    params = json.loads(str(np.load(npz)["params"]))
+    assert params["background"] == "light" and params["animals"] == truth
+    run = load_animals(npz)
+    score = score_animals(run["points"][:, :, 0], run["ok"][:, :, 0], scene_truth(arena, count, 60.0, 30),
+                          run["frame"])
+    assert score["ok_but_wrong"] == 0 and score["fraction_ok_outside"] >= 0.95
+
+
 def test_a_count_that_changes_over_the_recording_is_not_certain():
     from sss.track.count import count_animals
 

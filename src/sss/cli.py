@@ -151,7 +151,7 @@ def add_skeleton_options(parser) -> None:
     sk.add_argument("--presmooth", type=float, help="Gaussian blur of the frame before segmentation, px (default 0)")
     sk.add_argument("--polarity", choices=["auto", "dark", "bright"])
     sk.add_argument("--background", help="none, median, mog2, temporal (a brightness percentile over time, for animals "
-                    "that rest) or a background image file (default none)")
+                    "that rest), light (the floor's uneven light alone) or a background image file (default none)")
     sk.add_argument("--colour-range", type=int, nargs=6, metavar=("H", "S", "V", "H2", "S2", "V2"),
                     help="the body is the pixels in this OpenCV HSV range (H 0-179), instead of a threshold")
     sk.add_argument("--remove-colour", type=int, nargs=6, metavar=("H", "S", "V", "H2", "S2", "V2"),

@@ -15,6 +15,8 @@ from ..errors import InputError
 from ..io.animal_output import AnimalWriter
 from ..io.output import SkeletonWriter
 from ..io.video import open_frames
+from ..segment.background import LightBackground
+from ..segment.segmenter import Segmenter
 from ..track.animals import AnimalTracker
 from ..track.count import count_animals
 from .animal_chunks import stream_animals, track_animals_parallel
@@ -56,8 +58,30 @@ def counted_on_floor(source, params, sample) -> dict | None:
         floor = recording_floor(source, params).for_presmooth(params.presmooth)
     except InputError:  # too short a video for a floor
         return None
-    chosen, _, floor = resolve(source, replace(params, background="temporal"), floor, sample)
-    counted = animals_counted(sample, chosen, floor)
+    return _certain_count(source, replace(params, background="temporal"), floor, sample)
+
+
+def counted_on_light(source, params, sample) -> dict | None:
+    """The count record of :func:`animals_counted` on the frames less their light
+    (:class:`sss.segment.background.LightBackground` of the ``sample``'s frames), for ``params`` (the
+    arena resolved, the threshold not, no background), when it is certain; else None.
+
+    A lamp to one side or vignetting widens the grey levels of a frame until the animals on its dim
+    side (or all of them) no longer stand out of them, and the frames' own count is then too low or
+    changes from frame to frame; on the frames less their smooth light every animal stands out of
+    the camera's noise, moving or resting."""
+    if params.background != "none":
+        return None
+    unblurred = Segmenter(replace(params, presmooth=0.0))
+    light = LightBackground([unblurred.grey(frame)[0] for _, frame in sample], params.presmooth)
+    return _certain_count(source, replace(params, background="light"), light, sample)
+
+
+def _certain_count(source, params, background, sample) -> dict | None:
+    """The count record on ``sample`` with ``background`` (``params`` naming it), its threshold
+    decided there, when the count is certain; else None."""
+    chosen, _, background = resolve(source, params, background, sample)
+    counted = animals_counted(sample, chosen, background)
     return counted if counted["certain"] else None
 
 

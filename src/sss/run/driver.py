@@ -63,7 +63,7 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     in_arena = params
     params, notes, background = resolve(source, params, background, sample)
     if asked.animals == "auto" and sample:  # several animals when their count is certain, else one body
-        from .animals import animals_counted, counted_on_floor, track_animals
+        from .animals import animals_counted, counted_on_floor, counted_on_light, track_animals
         counted = animals_counted(sample, params, background)
         if counted["certain"] and counted["count"] > 1:
             log.info("animals auto: %d, counted on %d frames spread over the recording", counted["count"],
@@ -75,6 +75,14 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
             finally:
                 prefetch.forget()
         per_frame = counted["per_frame"]
+        if asked.background == "none" and (len(set(per_frame)) > 1 or max(per_frame, default=0) == 0):
+            # the frames' count changes from frame to frame, or finds none: uneven light may hide animals
+            on_light = counted_on_light(source, in_arena, sample)
+            if on_light is not None and light_counts_more(counted, on_light):
+                log.warning(light_line(per_frame, on_light))
+                prefetch.forget()
+                return skeletonize_video(source, outdir, replace(asked, background="light"), progress, preview,
+                                         workers)
         if max(per_frame, default=0) > 1:
             on_floor = counted_on_floor(source, in_arena, sample)
             log.warning(uncertain_count_line(per_frame, on_floor))
@@ -92,13 +100,36 @@ def skeletonize_video(source, outdir, params: SkeletonParams | None = None, prog
     return track_parallel(source, params, ranges, outdir, background, progress, preview, frames.fps, notes)
 
 
+def light_line(per_frame, on_light) -> str:
+    """The one line of a run whose frames less their light (``on_light``: that count's record) are
+    counted where the frames themselves (``per_frame``: the counts on the sample frames) were not."""
+    return (f"animals auto: {_bodies_on(per_frame)}; {on_light['count']} on three quarters of them or more less their "
+            "uneven light: tracked so (background: light)")
+
+
+def light_counts_more(counted, on_light) -> bool:
+    """Whether the certain count on the frames less their light (record ``on_light``) finds what the
+    frames' own count (record ``counted``) misses: a body where the frames show none, or several
+    animals where the frames' count is lower or not certain. A recording whose frames show its one
+    body is tracked on them as before (a faint tail, a blur, an empty opening change the frames'
+    count from frame to frame, not the light)."""
+    if max(counted["per_frame"], default=0) == 0:
+        return True
+    return on_light["count"] > 1 and (not counted["certain"] or on_light["count"] > counted["count"])
+
+
 def uncertain_count_line(per_frame, on_floor) -> str:
     """The one line of a run whose animals' count is not certain (``per_frame``: the counts on the
     sample frames; ``on_floor``: the certain count record on the floor seen through them, or None)."""
-    line = (f"animals auto: {min(per_frame)}-{max(per_frame)} bodies on the {len(per_frame)} frames spread over "
-            f"the recording, not the same on three quarters of them")
+    line = f"animals auto: {_bodies_on(per_frame)}, not the same on three quarters of them"
     if on_floor is None:
         return line + ": tracked as one body (give --animals N for several)"
     line += f"; {on_floor['count']} on the floor seen through them: tracked as one body"
     return line + (f" (give --animals {on_floor['count']} --background temporal for several)"
                    if on_floor["count"] > 1 else "")
+
+
+def _bodies_on(per_frame) -> str:
+    """"2-5 bodies on the 16 frames spread over the recording" (one number when they are all alike)."""
+    low, high = min(per_frame), max(per_frame)
+    return f"{low if low == high else f'{low}-{high}'} bodies on the {len(per_frame)} frames spread over the recording"

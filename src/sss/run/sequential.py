@@ -15,7 +15,7 @@ from ..io.output import SkeletonWriter
 from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
-from ..segment import MedianBackground, Mog2Background
+from ..segment import LightBackground, MedianBackground, Mog2Background
 from ..segment.background import OFFSET
 from ..track import Tracker
 from .temporal import sample_frames, temporal_background
@@ -143,12 +143,14 @@ def background_model(params: SkeletonParams, source):
     frames = open_frames(source, params.roi, params.frames, params.channel)
     # blurred as the frames are; offset for the thresholds that measure the floor's noise
     match = {"presmooth": params.presmooth, "offset": OFFSET if params.threshold in NOISE_THRESHOLDS else 0}
-    if params.background not in ("median", "mog2"):
+    if params.background not in ("median", "mog2", "light"):
         return MedianBackground.from_file(params.background, frames.shape, **match)
     sample = sample_frames(source, params, BACKGROUND_SAMPLE, params.frames)
     if not sample:
         raise InputError(f"no frame of {source} decodes, so no {params.background} background can be made")
-    return MedianBackground(sample, **match) if params.background == "median" else Mog2Background(sample)
+    if params.background == "mog2":
+        return Mog2Background(sample)
+    return (MedianBackground if params.background == "median" else LightBackground)(sample, **match)
 
 
 def prefetch(iterable, depth: int = 8):

@@ -13,7 +13,7 @@ core plus its faint parts, and the references that tell when a mask misses part 
 (the body mask, holes, self-contact) and :mod:`.segmenter` (the state carried between frames).
 """
 from .adaptive import adaptive_foreground
-from .background import MedianBackground, Mog2Background
+from .background import LightBackground, MedianBackground, Mog2Background
 from .body import Segmentation, body_mask, bridge_diagonals, fill_holes
 from .hysteresis import (
            CORE_BAND,
@@ -28,8 +28,8 @@ from .regions import hsv_mask, morphology, region_mask, remove_colour
 from .segmenter import Segmenter
 from .threshold import METHODS, auto_polarity, foreground
 
-__all__ = ["CORE_BAND", "FAINT_CONTRAST", "METHODS", "REFERENCE_SMOOTH", "MedianBackground", "Mog2Background",
-           "Segmentation", "Segmenter", "adaptive_foreground", "auto_polarity", "body_bright", "body_mask",
+__all__ = ["CORE_BAND", "FAINT_CONTRAST", "METHODS", "REFERENCE_SMOOTH", "LightBackground", "MedianBackground",
+           "Mog2Background", "Segmentation", "Segmenter", "adaptive_foreground", "auto_polarity", "body_bright", "body_mask",
            "bridge_diagonals", "faint_extension", "fill_holes", "foreground", "hsv_mask", "hysteresis_foreground",
            "keep_connected", "local_background", "morphology", "part_of_a_larger_body", "region_mask",
            "remove_colour", "robust_stats"]

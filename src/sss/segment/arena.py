@@ -47,9 +47,12 @@ WORK_SIZE = 512
 
 # Otsu's effectiveness (between-class / total variance) of the grey-level histogram. A unimodal
 # histogram cannot exceed 0.75 (a uniform one gives 0.75, a normal one 2/pi = 0.64), so a plain
-# background (with a few dark animals on it) stays below; a bright floor against a dark outside is
-# two well separated modes and scores close to 1 (0.94 on the real dish recording).
-MIN_BIMODALITY = 0.8
+# background (with a few dark animals on it) stays below (0.49-0.69 on the open floors of the animal
+# grid, the shared recordings and a strongly vignetted floor); a bright floor against a dark outside is
+# two well separated modes and scores close to 1 (0.90 on the real dish recording), less where light
+# falls unevenly across the floor and spreads its mode (0.82 on the planarians' dish, 0.80 on a
+# dish under a lamp whose light falls by 60 %). Just above the unimodal bound.
+MIN_BIMODALITY = 0.77
 
 # A region of the arena must be large enough to hold an animal: bright components under this
 # fraction of the frame are dirt, reflections, highlights on a wall.

@@ -118,6 +118,45 @@ class TemporalBackground(MedianBackground):
         return np.minimum(out, np.uint8(min(level + SATURATE * spread, 255)))
 
 
+class LightBackground(MedianBackground):
+    """The floor's light without the floor's detail: the median of frames spread over the video
+    (moving animals out), then a spatial median LIGHT_WIDTH of the frame's short side wide (the
+    animals that rest, and whatever else is narrower than half of it, out), so that what is left is
+    the light falling unevenly on the floor (a lamp to one side, vignetting). The frame less it is the
+    body on an even floor, whether the body moves or rests.
+
+    The outside of the arena (:func:`sss.segment.arena.find_arena_in`: a dark rim, the walls, the
+    plastic between wells) is filled from the floor's edge before the spatial median, so that it does
+    not darken the light near the rim. The median is taken at a quarter of the resolution (the light
+    varies slowly). The difference is offset by OFFSET grey levels (the module)."""
+
+    def __init__(self, frames: list[np.ndarray], presmooth: float = 0.0, offset: int | None = None):
+        from .arena import find_arena_in  # (the arena module imports nothing of this one)
+
+        _check(frames, "light")
+        median = np.round(np.median(np.stack(frames), axis=0)).astype(np.uint8)
+        arena = find_arena_in([median])
+        self.raw = smooth_light(median, None if arena.kind == "frame" else arena.mask())
+        self.presmooth, self.image = presmooth, smoothed(self.raw, presmooth)
+        self.offset = OFFSET if offset is None else int(offset)
+
+
+def smooth_light(image: np.ndarray, inside: np.ndarray | None = None) -> np.ndarray:
+    """int16 [H, W]: the spatial median of the uint8 ``image`` over a square LIGHT_WIDTH of its short
+    side wide, taken at a quarter of the resolution, the pixels outside bool ``inside`` (None: none)
+    first filled from the inside (OpenCV's inpainting)."""
+    H, W = image.shape
+    small_size = (max(1, W // 4), max(1, H // 4))
+    small = cv2.resize(image, small_size, interpolation=cv2.INTER_AREA)
+    if inside is not None and not inside.all():
+        outside = cv2.resize(inside.view(np.uint8), small_size, interpolation=cv2.INTER_NEAREST) == 0
+        if not outside.all():
+            small = cv2.inpaint(small, outside.view(np.uint8), 3, cv2.INPAINT_TELEA)
+    k = max(3, int(LIGHT_WIDTH * min(small.shape)) | 1)
+    light = cv2.medianBlur(small, min(k, 255))
+    return np.round(cv2.resize(light.astype(np.float32), (W, H), interpolation=cv2.INTER_LINEAR)).astype(np.int16)
+
+
 class Mog2Background:
     """OpenCV's adaptive Gaussian-mixture background model (MOG2), primed on frames spread over the
     video (else its first outputs are all foreground); the body is bright in its output."""
@@ -142,6 +181,10 @@ FLOOR_PERCENTILE = 90
 #: TemporalBackground: the difference saturates this many noise sigmas above the floor (4 times the
 #: default noise_sigmas: the hysteresis core needs 2 times, its faint level a quarter of the core's)
 SATURATE = 12.0
+#: LightBackground: the width of its spatial median, a fraction of the frame's short side: wider than
+#: twice an animal's width (a 300 px larva is 40 px wide in a 480 px frame: 120 px), narrow enough
+#: that the light is straight across it (its median is then the light at its centre)
+LIGHT_WIDTH = 0.25
 
 
 def percentile(stack: np.ndarray, q: float) -> np.ndarray:
