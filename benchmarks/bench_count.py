@@ -7,10 +7,10 @@ Each recording is :func:`sss.synth.several.scene`: ``count`` larvae of ``length`
 own cells, in an open floor, a dish in a dark frame, a tank with dark walls or a plate with one well
 per animal; "touching" variants send the first two across each other mid-way, and a few are drawn
 noisier, blurrier, with a fainter body (LOOKS, the robustness grid's variations) or lit unevenly by
-a lamp. It is written as a PNG folder and run through ``sss.run.skeletonize_video`` with ``SkeletonParams()`` (``animals: auto``),
-one worker; the table gives the count found, whether the run judged it certain, the counts on the
-16 frames it was judged on, the share of animal-frames reported ok, and the run scored against the
-generator's truth (:func:`sss.synth.animal_scoring.score_animals`): the share of true animal-frames
+a lamp. It is written as a PNG folder and run through ``sss.run.skeletonize_video`` with
+``SkeletonParams()`` (``animals: auto``), one worker; the table gives the count found, whether the
+run judged it certain, the counts on the 16 frames it was judged on, the share of animal-frames
+reported ok, and the run scored against the generator's truth (:func:`sss.synth.animal_scoring.score_animals`): the share of true animal-frames
 outside contacts an ok right curve lies on, the ok curves that are wrong (on no animal, or wrong
 against the one they lie on), those head to tail, and the identity switches (outside contacts / at
 them), with a summary against issue 28's "Done when". ``--write-docs`` writes the table into

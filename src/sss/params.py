@@ -26,6 +26,8 @@ ARENAS = ("auto", "find", "none")
 
 #: how the tip's faint end is traced besides against a floor image file (:mod:`sss.track.faint_end`)
 FAINT_ENDS = ("auto", "floor", "off")
+#: the background models by name (or the path of a background image)
+BACKGROUNDS = ("none", "median", "mog2", "temporal", "light")
 
 BASAL_MODES = ("auto", "end", "max-distance", "fixed-row", "fixed-column", "track")
 
@@ -60,8 +62,9 @@ class SkeletonParams:
         adaptive mixture model, primed on those frames), "temporal" (the floor seen through animals
         that rest: a percentile over time on the floor's side), "light" (the floor's uneven light alone:
         a wide spatial median of the median frame, :class:`sss.segment.background.LightBackground`;
-        chosen by ``animals: auto`` where the frames' own count is not certain and the count on the
-        frames less their light is) or the path of a background image file.
+        chosen by ``animals: auto`` where the count on the frames less their light finds a body that
+        the frames show none of, or several animals that the frames' count misses:
+        :func:`sss.run.driver.light_counts_more`) or the path of a background image file.
     colour_range : {"lower": [h, s, v], "upper": [h, s, v]}: the body is the pixels in this OpenCV HSV
         range (H 0-179) instead of a grey threshold; lower H > upper H wraps round red.
     remove_colour : {"lower": [h, s, v], "upper": [h, s, v]}: pixels in this HSV range (e.g. an overlay
@@ -183,7 +186,7 @@ class SkeletonParams:
         need(_is_int(self.arms) and 1 <= self.arms <= 64, "arms", "must be an integer in [1, 64]")
         need(self.basal_mode in BASAL_MODES, "basal_mode", f"must be one of {', '.join(BASAL_MODES)}")
         need(self.polarity in ("auto", "dark", "bright"), "polarity", "must be auto, dark or bright")
-        need(self.background in ("none", "median", "mog2", "temporal", "light") or (isinstance(self.background, str) and
+        need(self.background in BACKGROUNDS or (isinstance(self.background, str) and
              Path(self.background).suffix.lower() in IMAGE_SUFFIXES), "background",
              "must be none, median, mog2, temporal, light or the path of a background image (png, tif, jpg, bmp)")
         need(self.faint_ends in FAINT_ENDS or (isinstance(self.faint_ends, str) and

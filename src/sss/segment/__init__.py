@@ -29,7 +29,8 @@ from .segmenter import Segmenter
 from .threshold import METHODS, auto_polarity, foreground
 
 __all__ = ["CORE_BAND", "FAINT_CONTRAST", "METHODS", "REFERENCE_SMOOTH", "LightBackground", "MedianBackground",
-           "Mog2Background", "Segmentation", "Segmenter", "adaptive_foreground", "auto_polarity", "body_bright", "body_mask",
-           "bridge_diagonals", "faint_extension", "fill_holes", "foreground", "hsv_mask", "hysteresis_foreground",
+           "Mog2Background", "Segmentation", "Segmenter", "adaptive_foreground", "auto_polarity", "body_bright",
+           "body_mask", "bridge_diagonals", "faint_extension", "fill_holes", "foreground", "hsv_mask",
+           "hysteresis_foreground",
            "keep_connected", "local_background", "morphology", "part_of_a_larger_body", "region_mask",
            "remove_colour", "robust_stats"]

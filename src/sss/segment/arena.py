@@ -6,10 +6,11 @@ median of a few, which also wipes out the moving animals); ``arena_from_include`
 user's rectangles and polygons. ``draw_arena`` outlines it for previews.
 
 The arena is a bright floor lit from below or above (bright-field, as in every recording this
-project handles): the floor is the bright class of an Otsu threshold of a downsampled, blurred frame;
-each large bright connected component, its holes (the animals) filled and notches closed, is a
-candidate region. One candidate is a ``dish`` (round) or a ``tank`` (rectangular); several of about
-the same size, laid out on a grid, are ``wells``; no bright floor with a dark outside is ``frame``
+project handles): the floor is the bright class of an Otsu threshold of a downsampled, blurred frame,
+each part of it grown down to the wall's steep step where light falling off across the floor put its
+dim side in the dark class (:func:`_floor`); each large bright connected component, its holes (the
+animals) filled and notches closed, is a candidate region. One candidate is a ``dish`` (round) or a
+``tank`` (rectangular); several of about the same size, laid out on a grid, are ``wells``; no bright floor with a dark outside is ``frame``
 (the whole frame is the arena). Each region is shrunk ``margin`` px inside the floor's edge so that
 the dark wall is never inside it.
 
@@ -182,11 +183,12 @@ def _floor(small: np.ndarray, threshold: float) -> np.ndarray:
     off. Pixels darker than the dark class's median are surely outside; the pixels between them and
     the bright class are flooded from both (OpenCV's watershed, in the order of the grey step to a
     flooded neighbour), so floor and outside meet on the wall's steepest edge whatever its grey
-    level. A lit part of the outside grows too, over its light's fade, to an edge as soft as that
-    fade: the walls of one arena are alike, so a part whose grown edge is more than WALL_ALIKE times
-    as wide as the sharpest one's (:func:`_edge_widths`) keeps its Otsu pixels only. The parts stay
-    apart where they meet (a thin wall between two wells, which Otsu's split parts): a pixel beside
-    another part's is left out."""
+    level. A part keeps what it grew only in stretches deeper than its edge is wide (:func:`_deep`),
+    and a lit part of the outside, which grows over its light's fade to an edge as soft as that fade,
+    keeps nothing: the walls of one arena are alike, so a part whose grown edge is more than
+    WALL_ALIKE times as wide as the sharpest one's (:func:`_edge_widths`) keeps its Otsu pixels only.
+    The parts stay apart where they meet (a thin wall between two wells, which Otsu's split parts): a
+    pixel beside another part's is left out."""
     _, parts = cv2.connectedComponents((small > threshold).astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
     parts[parts > 0] += 1
     outside = float(np.median(small[small <= threshold]))
@@ -201,10 +203,16 @@ def _floor(small: np.ndarray, threshold: float) -> np.ndarray:
     finite = widths[np.isfinite(widths)]
     soft = ~(widths <= WALL_ALIKE * finite.min()) if finite.size else np.ones(len(widths), bool)
     grown = np.where(_deep(grown, parts, np.where(soft, np.inf, widths)), grown, parts)
+    return ((grown > 0) & _apart(grown, 3)).astype(np.uint8)
+
+
+def _apart(grown, size: int) -> np.ndarray:
+    """bool [h, w]: the pixels of the labels ``grown`` (0: none) with no other label (0 aside) in the
+    ``size`` x ``size`` square around them."""
     labels = grown.astype(np.float32)  # exact in float32 (< 2^24 labels)
-    square = np.ones((3, 3), np.uint8)
-    alone = (cv2.dilate(labels, square) == labels) & (cv2.erode(np.where(grown > 0, labels, 2 ** 24), square) == labels)
-    return ((grown > 0) & alone).astype(np.uint8)
+    square = np.ones((size, size), np.uint8)
+    return (cv2.dilate(labels, square) == labels) & \
+        (cv2.erode(np.where(grown > 0, labels, np.float32(2 ** 24)), square) == labels)
 
 
 def _deep(grown, parts, widths) -> np.ndarray:
@@ -233,10 +241,7 @@ def _edge_widths(small, grown, outside) -> np.ndarray:
     slope there (a linear ramp of width w has a Sobel slope of 8 x rise / w). inf for small parts
     (under MIN_REGION_FRACTION of the frame) and parts with no such edge."""
     n = int(grown.max()) + 1
-    labels = grown.astype(np.float32)
-    wide = np.ones((5, 5), np.uint8)
-    alone = (cv2.dilate(labels, wide) == labels) & (cv2.erode(np.where(grown > 0, labels, 2 ** 24), wide) == labels)
-    edge = (grown > 0) & alone & cv2.dilate((grown == 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    edge = (grown > 0) & _apart(grown, 5) & cv2.dilate((grown == 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     edge[0, :] = edge[-1, :] = edge[:, 0] = edge[:, -1] = False
     level = small.astype(np.float32)
     slope = np.hypot(cv2.Sobel(level, cv2.CV_32F, 1, 0), cv2.Sobel(level, cv2.CV_32F, 0, 1))
