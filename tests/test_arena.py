@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from sss.errors import InputError
-from sss.synth import several as sv
 from sss.segment.arena import (
     Arena,
     arena_from_include,
@@ -15,6 +14,7 @@ from sss.segment.arena import (
     find_arena,
     find_arena_in,
 )
+from sss.synth import several as sv
 
 REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "realdata"
 REAL = REAL if REAL.is_dir() else Path("/work/shared/realdata")

@@ -2,7 +2,6 @@
 known lamp: the light recovered, the resting and the moving body both left in the difference."""
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from sss.segment.background import OFFSET, LightBackground
