@@ -50,7 +50,7 @@ CASES = [(arena, count, length, False, "plain") for arena in ARENAS for count in
          for length in (40.0, 100.0)] + \
         [(arena, count, 60.0, True, "plain") for arena in ("open", "dish", "tank") for count in (2, 3, 6)] + \
         [(arena, count, 60.0, False, look) for arena, count in (("open", 6), ("dish", 3), ("wells", 6), ("tank", 1))
-         for look in LOOKS if look != "plain"]
+         for look in LOOKS if look != "plain"] + [("wells", 14, 40.0, False, "lamp 0.6")]
 
 
 def run_case(case, frames: int, workdir: str) -> dict:

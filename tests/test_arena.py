@@ -321,12 +321,14 @@ def test_dish_lit_from_one_side_keeps_its_dim_side(rng):
     assert_outside(arena, [(800, 25), (500, 770 - 10), (100, 400)])
 
 
-def test_wells_lit_from_one_side_stay_the_wells():
-    # the lamp lights the plastic above the plate to a patch as bright as the far wells; grown over
-    # its light's fade it would be the largest bright part, and the plate no grid (sss.synth.several)
-    frames, count = sv.scene("wells", 6, 60.0, 9, lamp=0.6)
+@pytest.mark.parametrize("count, length, grid", [(6, 60.0, (2, 3)), (14, 40.0, (3, 5))])
+def test_wells_lit_from_one_side_stay_the_wells(count, length, grid):
+    # the lamp lights the plastic above the plate to a patch as bright as the far wells: grown over
+    # its light's fade it would be the largest bright part (6 wells), and about a well's size it
+    # broke the grid (14 small wells: one "dish" was found); either way the plate was no grid
+    frames, _ = sv.scene("wells", count, length, 9, lamp=0.6)
     arena = find_arena_in(frames)
-    assert arena.kind == "wells" and len(arena.regions) == count and arena.grid == (2, 3)
+    assert arena.kind == "wells" and len(arena.regions) == count and arena.grid == grid
 
 
 def test_find_arena_in_ignores_moving_animals(rng):

@@ -10,9 +10,11 @@ project handles): the floor is the bright class of an Otsu threshold of a downsa
 each part of it grown down to the wall's steep step where light falling off across the floor put its
 dim side in the dark class (:func:`_floor`); each large bright connected component, its holes (the
 animals) filled and notches closed, is a candidate region. One candidate is a ``dish`` (round) or a
-``tank`` (rectangular); several of about the same size, laid out on a grid, are ``wells``; no bright floor with a dark outside is ``frame``
-(the whole frame is the arena). Each region is shrunk ``margin`` px inside the floor's edge so that
-the dark wall is never inside it.
+``tank`` (rectangular); several of about the same size, laid out on a grid, are ``wells``; no bright
+floor with a dark outside is ``frame`` (the whole frame is the arena); one bright part about a well's
+size that is no well (a lit patch of the outside) is left out of a plate whose other wells lie on a
+grid. Each region is shrunk ``margin`` px inside the floor's edge so that the dark wall is never
+inside it.
 
 It depends on numpy and OpenCV only; the regions and their geometry are :mod:`.arena_regions`.
 """
@@ -147,14 +149,7 @@ def _find(small: np.ndarray, shape, margin: float) -> Arena:
         areas = np.array([candidates[0]["area"]])
         largest = 0
 
-    wells = [c for c in candidates if c["area"] >= MIN_WELL_RATIO * areas[largest]]
-    grid = None
-    if len(wells) >= 2:
-        found = well_grid([c["centroid"] for c in wells], np.median([c["diameter"] for c in wells]))
-        if found is not None:  # numbered row by row, left to right
-            grid, rows = found
-            order = sorted(range(len(wells)), key=lambda k: (rows[k], wells[k]["centroid"][0]))
-            wells = [wells[k] for k in order]
+    wells, grid = _plate([c for c in candidates if c["area"] >= MIN_WELL_RATIO * areas[largest]])
     if grid is None:
         wells = [candidates[largest]]
 
@@ -171,6 +166,28 @@ def _find(small: np.ndarray, shape, margin: float) -> Arena:
         kind = "dish" if regions[0].shape == "disc" else "tank"
         grid = None
     return Arena(kind, (H, W), tuple(regions), grid, float(bimodality), float(margin))
+
+
+def _plate(wells: list) -> tuple[list, tuple | None]:
+    """(the wells numbered row by row, left to right; the grid (rows, cols)) of the candidate regions
+    ``wells`` that lie on a regular grid (:func:`well_grid`), or (``wells``, None) when they do not.
+    One candidate that is no well of the plate (a lit patch of the outside, a reflection about a
+    well's size) is left out when the others lie on a grid: those farthest from the wells' median area
+    are tried first."""
+    if len(wells) < 2:
+        return wells, None
+    tries = [wells]
+    if len(wells) >= 4:  # (any two or three centres lie on some grid: leave one out of four or more)
+        median_area = np.median([c["area"] for c in wells])
+        odd_first = sorted(wells, key=lambda c: -abs(np.log(c["area"] / median_area)))
+        tries += [[c for c in wells if c is not odd] for odd in odd_first]
+    for kept in tries:
+        found = well_grid([c["centroid"] for c in kept], np.median([c["diameter"] for c in kept]))
+        if found is not None:
+            rows = found[1]
+            order = sorted(range(len(kept)), key=lambda k: (rows[k], kept[k]["centroid"][0]))
+            return [kept[k] for k in order], found[0]
+    return wells, None
 
 
 def _floor(small: np.ndarray, threshold: float) -> np.ndarray:
@@ -241,7 +258,8 @@ def _edge_widths(small, grown, outside) -> np.ndarray:
     slope there (a linear ramp of width w has a Sobel slope of 8 x rise / w). inf for small parts
     (under MIN_REGION_FRACTION of the frame) and parts with no such edge."""
     n = int(grown.max()) + 1
-    edge = (grown > 0) & _apart(grown, 5) & cv2.dilate((grown == 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    by_outside = cv2.dilate((grown == 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    edge = (grown > 0) & _apart(grown, 5) & by_outside
     edge[0, :] = edge[-1, :] = edge[:, 0] = edge[:, -1] = False
     level = small.astype(np.float32)
     slope = np.hypot(cv2.Sobel(level, cv2.CV_32F, 1, 0), cv2.Sobel(level, cv2.CV_32F, 0, 1))
