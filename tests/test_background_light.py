@@ -41,7 +41,7 @@ def test_the_light_is_the_lamp_and_not_the_bodies(rng):
 
 def test_the_frame_less_its_light_holds_both_bodies_at_their_contrast(rng):
     frames = frames_with(rng)
-    background = LightBackground(frames)
+    background = LightBackground(frames, offset=OFFSET)
     difference = background(frames[4], "dark").astype(float) - OFFSET
     assert np.median(difference[177:184, 60:100]) >= 50  # the resting bar
     assert np.median(difference[57:64, 130:170]) >= 50  # the moving one (x 125-175 on frame 4)

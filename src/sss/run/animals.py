@@ -15,7 +15,7 @@ from ..errors import InputError
 from ..io.animal_output import AnimalWriter
 from ..io.output import SkeletonWriter
 from ..io.video import open_frames
-from ..segment.background import LightBackground
+from ..segment.background import OFFSET, LightBackground
 from ..segment.segmenter import Segmenter
 from ..track.animals import AnimalTracker
 from ..track.count import count_animals
@@ -73,7 +73,7 @@ def counted_on_light(source, params, sample) -> dict | None:
     if params.background != "none":
         return None
     unblurred = Segmenter(replace(params, presmooth=0.0))
-    light = LightBackground([unblurred.grey(frame)[0] for _, frame in sample], params.presmooth)
+    light = LightBackground([unblurred.grey(frame)[0] for _, frame in sample], params.presmooth, OFFSET)
     return _certain_count(source, replace(params, background="light"), light, sample)
 
 

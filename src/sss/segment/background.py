@@ -128,17 +128,16 @@ class LightBackground(MedianBackground):
     The outside of the arena (:func:`sss.segment.arena.find_arena_in`: a dark rim, the walls, the
     plastic between wells) is filled from the floor's edge before the spatial median, so that it does
     not darken the light near the rim. The median is taken at a quarter of the resolution (the light
-    varies slowly). The difference is offset by OFFSET grey levels (the module)."""
+    varies slowly). The difference is offset by ``offset`` grey levels, as a median's."""
 
-    def __init__(self, frames: list[np.ndarray], presmooth: float = 0.0, offset: int | None = None):
+    def __init__(self, frames: list[np.ndarray], presmooth: float = 0.0, offset: int = 0):
         from .arena import find_arena_in  # (the arena module imports nothing of this one)
 
-        _check(frames, "light")
-        median = np.round(np.median(np.stack(frames), axis=0)).astype(np.uint8)
+        super().__init__(frames, presmooth, offset)  # the median (self.raw)
+        median = self.raw.astype(np.uint8)
         arena = find_arena_in([median])
         self.raw = smooth_light(median, None if arena.kind == "frame" else arena.mask())
-        self.presmooth, self.image = presmooth, smoothed(self.raw, presmooth)
-        self.offset = OFFSET if offset is None else int(offset)
+        self.image = smoothed(self.raw, presmooth)
 
 
 def smooth_light(image: np.ndarray, inside: np.ndarray | None = None) -> np.ndarray:
