@@ -84,3 +84,60 @@ def test_no_eyes_are_looked_for_round_a_centre_off_the_box():
     from sss.track.curves import _two_eyes
     D = np.ones((20, 20), np.float32)
     assert _two_eyes(D, np.zeros((20, 20), np.float32), np.array([-50.0, -50.0]), 5.0, 2.0) is None
+
+
+def capsule_frame(blur: float, rng=None, contrast: float = 100.0):
+    """A dark bar of half-width 4 px on the axis y = 40 from x = 30 to x = 90 (its round cap reaches
+    x = 26), blurred ``blur`` px, on a floor of 200; the mask held at a twentieth of its contrast (a
+    threshold set low for a faint part: it holds the blur's halo)."""
+    yy, xx = np.mgrid[0:80, 0:120].astype(float)
+    inside = np.hypot(np.clip(xx, 30, 90) - xx, yy - 40) <= 4.0
+    frame = 200.0 - contrast * inside
+    if blur:
+        import cv2
+        frame = cv2.GaussianBlur(frame, (0, 0), blur)
+    if rng is not None:
+        frame = frame + rng.normal(0, 1, frame.shape)
+    frame = np.clip(np.round(frame), 0, 255).astype(np.uint8)
+    mask = 200.0 - frame >= 0.05 * contrast
+    return frame, mask
+
+
+def path_from_the_left_end(mask):
+    row = np.flatnonzero(mask[40])
+    return np.column_stack([np.arange(row[0], 60.0), np.full(60 - row[0], 40.0)])
+
+
+def test_a_blurred_end_is_pulled_back_from_the_halo_onto_its_edge():
+    from sss.track.curves import EDGE_SLACK, end_at_edge
+
+    frame, mask = capsule_frame(blur=3.0, rng=np.random.default_rng(1))
+    path = path_from_the_left_end(mask)
+    assert path[0, 0] < 26.0 - 2.5  # the low threshold's mask reaches well into the halo
+    moved = end_at_edge(path, distance_field(mask), frame, "dark")
+    # the half-maximum of the blurred cap (a little inside the cap's extreme: blur rounds it) + the slack
+    assert 26.0 - 1.5 <= moved[0, 0] <= 26.0 + EDGE_SLACK, moved[0]
+    assert np.allclose(moved[1:, 1], 40.0) and np.all(np.diff(moved[:, 0]) > 0)
+
+
+def test_a_sharp_end_and_a_bright_body_on_its_dark_floor_are_handled_alike():
+    from sss.track.curves import end_at_edge
+
+    frame, mask = capsule_frame(blur=0.0)
+    path = path_from_the_left_end(mask)
+    assert end_at_edge(path, distance_field(mask), frame, "dark") is path  # the mask's end is the edge
+    blurred, mask = capsule_frame(blur=3.0)
+    path = path_from_the_left_end(mask)
+    dark = end_at_edge(path, distance_field(mask), blurred, "dark")
+    bright = end_at_edge(path, distance_field(mask), 255 - blurred, "bright")
+    assert np.allclose(dark, bright)
+
+
+def test_an_end_whose_contrast_is_in_the_noise_is_left_alone():
+    from sss.track.curves import end_at_edge
+
+    frame, _ = capsule_frame(blur=3.0, rng=np.random.default_rng(2), contrast=3.0)  # 3 grey levels, noise 1
+    mask = np.zeros(frame.shape, bool)
+    mask[34:47, 18:95] = True  # a mask far larger than the body
+    path = path_from_the_left_end(mask)
+    assert end_at_edge(path, distance_field(mask), frame, "dark") is path

@@ -8,6 +8,7 @@ import numpy as np
 from .. import backtrack as bt
 from ..curve import curve_length, moving_average, resample
 from ..fields import BOUNDARY_D, travel_time
+from ..segment.levels import robust_stats
 
 
 def travel_time_from(mask, D, source, params):
@@ -150,6 +151,67 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
         return path
     snout = run[inside[-1]]
     return np.vstack((_line(snout, middle)[:-1], _line(middle, start), path[i_near + 1:]))
+
+
+#: a body tapers to its tip when its head end is TAPER times as wide as its tip end or more (a larva's fin
+#: fold 1.8-2.5, a fish's tail 2.5-4; a worm's ends are alike, 0.9-1.0): a faint part may continue that tip
+TAPER = 1.5
+#: an end lies at most EDGE_SLACK px beyond the half-maximum of its contrast: the mask's extreme point
+#: lies within a pixel of the edge it was thresholded at, on the pixel grid
+EDGE_SLACK = 1.0
+#: ... looked for where the end's contrast stands 2 * EDGE_SIGMAS noise sigmas out (its half, EDGE_SIGMAS)
+EDGE_SIGMAS = 2.0
+
+
+def end_at_edge(path, D, frame, polarity: str, near: float = 0.2, far: float = 0.5):
+    """``path`` [n, 2] (from a thick end towards the middle, box coordinates, as :func:`end_on_axis`)
+    with its end pulled back to EDGE_SLACK px beyond the body's edge where the mask reaches farther:
+    the edge is where the contrast along the end's axis (from the point a half-width inside to the
+    end, averaged over three lines a pixel apart) falls to half of the most it has between two and one
+    half-widths inside. A threshold set low for a faint part holds the blurred halo around a dark
+    head (blur spreads its contrast beyond its outline); the half-maximum of a blurred edge is where
+    the edge lies, whatever the blur. ``frame``: the box's grey image; the floor is the median grey
+    level outside the mask, the noise its spread there. Any other path is returned as it is (the same
+    object)."""
+    head = _head(path, D, near, far)
+    if head is None or polarity not in ("dark", "bright"):
+        return path
+    half_width = head[3]
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))))
+    axis = path[0] - path[min(int(np.searchsorted(arc, half_width)), len(path) - 1)]
+    if not np.hypot(*axis) > 0:
+        return path
+    axis = axis / np.hypot(*axis)
+    level, spread = robust_stats(frame, D <= 0)
+    body = frame.astype(np.float32) - level if polarity == "bright" else level - frame.astype(np.float32)
+    s = np.arange(-2 * half_width, 1e-9, 0.25)
+    lines = path[0] + s[:, None, None] * axis + np.array([-1.0, 0.0, 1.0])[None, :, None] * [-axis[1], axis[0]]
+    samples = bilinear(body, lines)  # (NaN off the box)
+    seen = np.isfinite(samples).sum(axis=1)
+    profile = np.where(seen > 0, np.nansum(samples, axis=1) / np.maximum(seen, 1), np.nan)
+    inside = s <= -half_width
+    reference = np.nanmax(profile[inside]) if np.isfinite(profile[inside]).any() else np.nan
+    if not reference >= 2 * EDGE_SIGMAS * spread:
+        return path
+    fallen = np.flatnonzero(~inside & (profile < reference / 2))
+    if not len(fallen) or fallen[0] == 0:
+        return path
+    j = fallen[0]  # the half-maximum between samples j - 1 and j
+    edge = s[j - 1] + 0.25 * (profile[j - 1] - reference / 2) / max(profile[j - 1] - profile[j], 1e-9)
+    if edge + EDGE_SLACK >= 0:
+        return path
+    end = path[0] + (edge + EDGE_SLACK) * axis
+    behind = np.flatnonzero((path - end) @ axis < 0)
+    return np.vstack((end, path[behind[0]:])) if len(behind) else path
+
+
+def ends_at_edges(halves, D, frame, polarity: str) -> list:
+    """The two half paths [head end's, tip end's] (each from its end towards the middle, box coordinates)
+    with their ends pulled back onto the body's edge (:func:`end_at_edge`): the head's, and the tip's
+    where the body tapers to it less than TAPER (a worm's, an eel's end: as blunt as the head; a
+    tapering tip may fade along the body, and its faint end is :mod:`sss.track.faint_end`'s to find)."""
+    tip = halves[1] if taper(halves[0], halves[1], D) >= TAPER else end_at_edge(halves[1], D, frame, polarity)
+    return [end_at_edge(halves[0], D, frame, polarity), tip]
 
 
 def _head(path, D, near: float, far: float):

@@ -44,7 +44,7 @@ from .. import backtrack as bt
 from ..curve import curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
-from .curves import bilinear, taper
+from .curves import TAPER, bilinear, taper
 
 #: the blur, px, of frame and floor in which the trace runs (joins a grainy tail's pixels)
 BLUR = 1.5
@@ -69,11 +69,10 @@ BODY_SHARE = 0.25
 #: ... and stops at a point outside the body DEBRIS times as contrasted as the tail or more (specks of
 #: debris beyond Tierpsy's worm: 1.10-1.29 times; a trunk the mask missed: 1.00-1.03)
 DEBRIS = 1.1
-#: the check looks for a faint tail only on a body that tapers to it: its head end TAPER times as wide as
-#: its tail end or more, in the median of its last TAPER_FRAMES checked frames once it has TAPER_LEAST
-#: of them (a faint part is a thin, transparent one: a larva's fin fold 1.8-2.5, a fish's tail 2.5-4;
-#: a worm's ends are alike, 0.9-1.0, and what continues them on agar is its own track)
-TAPER, TAPER_FRAMES, TAPER_LEAST = 1.5, 25, 5
+#: the check looks for a faint tail only on a body that tapers to it (:data:`sss.track.curves.TAPER`), in
+#: the median of its last TAPER_FRAMES checked frames once it has TAPER_LEAST of them (a faint part is a
+#: thin, transparent one; what continues a worm's end on agar is its own track)
+TAPER_FRAMES, TAPER_LEAST = 25, 5
 #: a tip is completed (:func:`complete_tip`) down to EDGE_SHARE of its contrast over the curve's last TIP_PX
 EDGE_SHARE, TIP_PX = 0.5, 6.0
 

@@ -13,7 +13,7 @@ from ..fields import distance_field, extend_outside
 from ..segment.choose import make_segmenter
 from ..endpoints import basal_max_distance, basal_on_line, snap_inside, track_tips
 from . import flags
-from .curves import backtracked_path, end_between_eyes, end_on_axis, smooth_curve, travel_time_from
+from .curves import backtracked_path, end_between_eyes, end_on_axis, ends_at_edges, smooth_curve, travel_time_from
 from .faint_end import FaintFloor, continue_tip, misses_faint_end
 from .motion import EndMotion
 from .orientation import Orientation
@@ -214,7 +214,9 @@ class Tracker:
             gap = np.hypot(*(path - source).T) > bt._bilinear(D, source[0], source[1]) + p.stop_distance
             halves.append(path[gap] if gap.sum() >= 2 else path)
         halves[0] = end_on_axis(halves[0], D, halves[1])  # the basal end is the thicker one: a head between its eyes
-        halves[0] = end_between_eyes(halves[0], D, gray[seg.box[1]:seg.box[3], seg.box[0]:seg.box[2]], self.polarity)
+        box_grey = gray[seg.box[1]:seg.box[3], seg.box[0]:seg.box[2]]
+        halves[0] = end_between_eyes(halves[0], D, box_grey, self.polarity)
+        halves = ends_at_edges(halves, D, box_grey, self.polarity)  # not in a dark head's blurred halo
         curve, length = smooth_curve(np.vstack((halves[0], halves[1][::-1])), offset, p)
         mask_curve, mask_length = curve, length
         curve, length = continue_tip(self.floor, curve, length, gray, D, offset, self.polarity, self.recent_lengths[0],
