@@ -235,3 +235,23 @@ def test_a_tip_end_off_the_frame_is_left_as_it_is():
     D = np.zeros((5, 5), np.float32)
     out, length = complete_tip(gray, curve, 20.0, D, (0.0, 0.0), "dark", 5.0)
     assert out is curve and length == 20.0
+
+
+def test_a_trace_ends_at_the_half_maximum_of_a_sharp_tip_not_on_the_noise_beyond():
+    from statistics import NormalDist
+
+    from sss.track.faint_end import line_end
+
+    # a tip of 30 noise sigmas whose edge, at x = 10, is blurred 1.7 px; then the noise ridge a trace
+    # carries on along (2.3 sigmas) for 6 px: the body ends at the last point above half of the tip
+    x = np.arange(20.0)
+    edge = np.array([30 * NormalDist().cdf((10 - v) / 1.7) for v in x])
+    ridge = np.where(x > 12, 2.3, 0.0)
+    kept = line_end(np.maximum(edge, ridge), 1.0)
+    assert kept == 11 and edge[kept - 1] >= 15 > edge[kept]
+    # a faint part beyond the sharp tip that stands out (5 sigmas, twice the trace's stop level): kept
+    faint = np.maximum(edge, np.where(x > 10, 5.0, 0.0))
+    assert line_end(faint, 1.0) == len(x)
+    # a fin that fades from 10 sigmas to the noise: no sharp fall from a contrasted tip, all of it kept
+    fade = np.concatenate((np.linspace(10, 2.5, 14), np.full(6, 2.3)))
+    assert line_end(fade, 1.0) == len(fade)

@@ -134,9 +134,9 @@ CELLS = {
     # no strict core under the grating's spread: the sensitive mask's body stands out from its local floor
     "larva under a moving projected grating": replace(LARVA, background="projected"),
 }
-FAILING: dict = {"larva under a 60 % gradient of light": pytest.mark.xfail(strict=True, reason=(
-    "issue 27: 1 of 24 frames (the last) ok 13 % too long, an end 2.4 px beyond the tolerance and a point "
-    "5.6 px off the centreline; 0 of 60 frames in the grid's cell"))}
+#: cells known to fail, as strict xfails (the 60 % gradient's last frame, 13 % too long, the noise beyond
+#: its sharp tail traced on: right since the trace ends at a sharp fall, sss.track.faint_end.line_end)
+FAILING: dict = {}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=FAILING[n]) if n in FAILING else n for n in CELLS])

@@ -10,7 +10,8 @@ above STOP noise sigmas; then it is cut back to its last point above KEEP sigmas
 the frame's edge, on re-entering the body, and where the body would be longer than USUAL times its
 usual length (the median of its recent good frames; MAX_FRACTION of the mask's curve before). A trace
 that ends within the blurred edge of the tip's own contrast (:func:`blurred_edge`) is that edge's
-fall-off, not a faint part, and is dropped.
+fall-off, not a faint part, and is dropped; one that falls sharply from a contrasted tip ends at that
+fall's half-maximum unless what follows stands out well (:func:`line_end`).
 
 Where the segmentation found no faint body (a hysteresis mask), the floor serves a check instead
 (:func:`misses_faint_end`): the frame is flagged when a trace would add more than ``max_extension``
@@ -75,6 +76,9 @@ DEBRIS = 1.1
 TAPER_FRAMES, TAPER_LEAST = 25, 5
 #: a tip is completed (:func:`complete_tip`) down to EDGE_SHARE of its contrast over the curve's last TIP_PX
 EDGE_SHARE, TIP_PX = 0.5, 6.0
+#: a trace falls sharply where its contrast drops below EDGE_SHARE of its value FALL_SPAN px before (a
+#: step's blur of BLUR px falls from its plateau to its half within two BLURs)
+FALL_SPAN = 3
 
 
 def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=None, corner=(0.0, 0.0),
@@ -110,6 +114,27 @@ def trace_faint_end(contrast: np.ndarray, curve: np.ndarray, sigma: float, D=Non
                   float(np.arctan2(heading[1], heading[0])), body, float(corner[0]), float(corner[1]),
                   int(max(reach, 0) / STEP), TURN, RAY, MAX_TURN, STEP, WINDOW, max(STOP * sigma, least),
                   max(KEEP * sigma, least), most, INSIDE)
+
+
+def line_end(values: np.ndarray, sigma: float) -> int:
+    """How many of a trace's points (``values``: their contrast, in order from the curve's end, noise
+    ``sigma``) are the body: all, but where the trace falls sharply (:data:`FALL_SPAN`) from a value that
+    stood 2 * 2 KEEP sigmas out (a contrasted tip, whose half stands out of the noise as much again: its
+    half-maximum is where its blurred edge lies) and what follows does not stand out twice as far as the
+    trace needs to go on: a continuation at the STOP level is what the memory of the trace's last
+    WINDOW values carries it along the floor's noise. Then the points up to the fall."""
+    for k in range(FALL_SPAN, len(values)):
+        before = values[k - FALL_SPAN]
+        if before >= 4 * KEEP * sigma and values[k] < EDGE_SHARE * before:
+            return k if np.median(values[k:]) < 2 * STOP * sigma else len(values)
+    return len(values)
+
+
+def _last_pixels(curve: np.ndarray, count: int) -> np.ndarray:
+    """The points [count + 1, 2] of ``curve`` (tip last) ``count``, ..., 1 and 0 px before its tip (along it)."""
+    from_tip = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(curve[::-1], axis=0).T))))
+    back = np.arange(count, -1, -1.0)
+    return np.column_stack([np.interp(back, from_tip, curve[::-1, i]) for i in (0, 1)])
 
 
 def tip_contrast(contrast: np.ndarray, tip: np.ndarray) -> float:
@@ -319,9 +344,12 @@ class FaintFloor:
         contrast -= level
         tip = curve - corner
         extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, longest, share)
-        if beyond_blur and len(extension) and \
-                curve_length(np.vstack((tip[-1:], extension))) <= blurred_edge(tip_contrast(contrast, tip), spread):
-            return np.empty((0, 2))
+        if beyond_blur and len(extension):  # a tip's blurred edge, and the noise beyond a sharp one, are no faint part
+            values = bilinear(contrast, np.vstack((_last_pixels(tip, FALL_SPAN), extension)))
+            extension = extension[:max(line_end(values, spread) - FALL_SPAN - 1, 0)]
+            if not len(extension) or \
+                    curve_length(np.vstack((tip[-1:], extension))) <= blurred_edge(tip_contrast(contrast, tip), spread):
+                return np.empty((0, 2))
         return extension + corner
 
 
