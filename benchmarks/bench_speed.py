@@ -496,7 +496,8 @@ def main():
                     help="issue 30's figures only: per video the whole command, the per-frame cost and the "
                     "start-up beside the decode of the same frames, back to back with --previous "
                     "(benchmarks/speed_split.py)")
-    ap.add_argument("--videos", help="with --split: labels to run, comma-separated (default all)")
+    ap.add_argument("--videos", help="with --split: labels to run, comma-separated; a label's start names it "
+                    "('larva' for 'larva, traced tail'; default all)")
     ap.add_argument("--write-docs", action="store_true")
     args = ap.parse_args()
     workdir = Path(args.workdir)
@@ -508,7 +509,7 @@ def main():
         import speed_split
 
         speed_split.make_split_videos(workdir, N_FRAMES)
-        labels = args.videos.split(",") if args.videos else None
+        labels = speed_split.labels_named(args.videos) if args.videos else None
         best, codes, n = speed_split.run_split(workdir, args.repeat, args.previous, labels, N_FRAMES)
         text = "\n".join([f"Timed on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {library_stamp()}; "
                           f"load average {os.getloadavg()[0]:.1f} at the end.", ""] + speed_split.split_table(best, codes, n))

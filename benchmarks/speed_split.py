@@ -34,6 +34,15 @@ SPLIT_VIDEOS = {
 }
 
 
+def labels_named(names: str) -> list[str]:
+    """The SPLIT_VIDEOS labels that the comma-separated ``names`` start (a label may hold a comma itself)."""
+    wanted = [name.strip() for name in names.split(",") if name.strip()]
+    labels = [label for label in SPLIT_VIDEOS if any(label.startswith(name) for name in wanted)]
+    if not labels:
+        raise SystemExit(f"--videos {names!r} names none of {list(SPLIT_VIDEOS)}")
+    return labels
+
+
 def make_split_videos(workdir: Path, frames: int = 1500) -> None:
     """Write the larva and the three-animal videos under ``workdir`` if missing (the others:
     bench_speed's ``make_video``)."""

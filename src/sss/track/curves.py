@@ -183,10 +183,11 @@ def end_at_edge(path, D, frame, polarity: str, near: float = 0.2, far: float = 0
         return path
     axis = axis / np.hypot(*axis)
     level, spread = robust_stats(frame, D <= 0)
-    body = frame.astype(np.float32) - level if polarity == "bright" else level - frame.astype(np.float32)
     s = np.arange(-2 * half_width, 1e-9, 0.25)
     lines = path[0] + s[:, None, None] * axis + np.array([-1.0, 0.0, 1.0])[None, :, None] * [-axis[1], axis[0]]
-    samples = bilinear(body, lines)  # (NaN off the box)
+    samples = bilinear(frame, lines) - level  # (NaN off the box)
+    if polarity == "dark":
+        samples = -samples
     seen = np.isfinite(samples).sum(axis=1)
     profile = np.where(seen > 0, np.nansum(samples, axis=1) / np.maximum(seen, 1), np.nan)
     inside = s <= -half_width
