@@ -159,7 +159,7 @@ TAPER = 1.5
 #: an end lies at most EDGE_SLACK px beyond the half-maximum of its contrast: the mask's extreme point
 #: lies within a pixel of the edge it was thresholded at, on the pixel grid
 EDGE_SLACK = 1.0
-#: ... looked for where the end's contrast stands 2 * EDGE_SIGMAS noise sigmas out (its half, EDGE_SIGMAS)
+#: ... where the end's contrast stands 2 * EDGE_SIGMAS noise sigmas out (its half-maximum EDGE_SIGMAS)
 EDGE_SIGMAS = 2.0
 
 
@@ -170,9 +170,10 @@ def end_at_edge(path, D, frame, polarity: str, near: float = 0.2, far: float = 0
     end, averaged over three lines a pixel apart) falls to half of the most it has between two and one
     half-widths inside. A threshold set low for a faint part holds the blurred halo around a dark
     head (blur spreads its contrast beyond its outline); the half-maximum of a blurred edge is where
-    the edge lies, whatever the blur. ``frame``: the box's grey image; the floor is the median grey
-    level outside the mask, the noise its spread there. Any other path is returned as it is (the same
-    object)."""
+    the edge lies, whatever the blur. Only where that most stands 2 EDGE_SIGMAS noise sigmas out (its
+    half, EDGE_SIGMAS: a half-maximum the noise cannot move far). ``frame``: the box's grey image; the
+    floor is the median grey level outside the mask, the noise its spread there. Any other path is
+    returned as it is (the same object)."""
     head = _head(path, D, near, far)
     if head is None or polarity not in ("dark", "bright"):
         return path
