@@ -5,6 +5,7 @@ discs (radius 6 px) beside the axis at y = 92 and y = 108 that reach 3 px furthe
 the thick end splits into two lobes with a notch between them. The head end must be the notch on the
 axis, (65, 100), on every frame, while the body behind it swims.
 """
+import cv2
 import numpy as np
 import pytest
 
@@ -94,7 +95,6 @@ def capsule_frame(blur: float, rng=None, contrast: float = 100.0):
     inside = np.hypot(np.clip(xx, 30, 90) - xx, yy - 40) <= 4.0
     frame = 200.0 - contrast * inside
     if blur:
-        import cv2
         frame = cv2.GaussianBlur(frame, (0, 0), blur)
     if rng is not None:
         frame = frame + rng.normal(0, 1, frame.shape)

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from .. import backtrack as bt
-from ..curve import curve_length, moving_average, resample
+from ..curve import arc_length, curve_length, moving_average, resample
 from ..fields import BOUNDARY_D, travel_time
 from ..segment.levels import robust_stats
 
@@ -178,8 +178,7 @@ def end_at_edge(path, D, frame, polarity: str, near: float = 0.2, far: float = 0
     if head is None or polarity not in ("dark", "bright"):
         return path
     half_width = head[3]
-    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))))
-    axis = path[0] - path[min(int(np.searchsorted(arc, half_width)), len(path) - 1)]
+    axis = path[0] - path[min(int(np.searchsorted(arc_length(path), half_width)), len(path) - 1)]
     if not np.hypot(*axis) > 0:
         return path
     axis = axis / np.hypot(*axis)

@@ -42,7 +42,7 @@ import numba
 import numpy as np
 
 from .. import backtrack as bt
-from ..curve import curve_length, resample
+from ..curve import arc_length, curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
 from .curves import TAPER, bilinear, taper
@@ -132,8 +132,7 @@ def line_end(values: np.ndarray, sigma: float) -> int:
 
 def _last_pixels(curve: np.ndarray, count: int) -> np.ndarray:
     """The points [count + 1, 2] of ``curve`` (tip last) ``count``, ..., 1 and 0 px before its tip (along it)."""
-    from_tip = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(curve[::-1], axis=0).T))))
-    back = np.arange(count, -1, -1.0)
+    from_tip, back = arc_length(curve[::-1]), np.arange(count, -1, -1.0)
     return np.column_stack([np.interp(back, from_tip, curve[::-1, i]) for i in (0, 1)])
 
 
