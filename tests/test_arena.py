@@ -321,6 +321,25 @@ def test_dish_lit_from_one_side_keeps_its_dim_side(rng):
     assert_outside(arena, [(800, 25), (500, 770 - 10), (100, 400)])
 
 
+def test_lit_patches_of_the_box_that_touch_a_dish_are_outside_it(rng):
+    # the planarians' set-up: a lamp lights two patches of the box's wall as bright as the dish, and
+    # they touch its rim (top right, left), so the bright floor is the dish and the patches in one
+    # part; a dish is round, and what of that part bulges beyond its wall's circle is no floor
+    H, W = 768, 1024
+    img = np.full((H, W), OUTSIDE, np.float32)
+    cx, cy, r = 500, 400, 340
+    cv2.rectangle(img, (620, 0), (980, 120), FLOOR - 20, -1)  # along the box's top edge
+    cv2.ellipse(img, ((185, 380), (120, 200), 0), FLOOR - 30, -1)  # on its left wall
+    cv2.circle(img, (cx, cy), r, FLOOR, -1)
+    larva(img, 500, 690, 10, length=60, width=9)
+    arena = find_arena(finish(img, rng))
+    assert arena.kind == "dish"
+    fx, fy, fr = arena.regions[0].circle
+    assert np.hypot(fx - cx, fy - cy) <= 2.0 and abs(fr - r) <= 2.0
+    assert_inside(arena, [(500, 690), (cx, cy - r + 10), (cx - r + 10, cy)])
+    assert_outside(arena, [(900, 40), (760, 30), (140, 380), (150, 330)])
+
+
 @pytest.mark.parametrize("count, length, grid", [(6, 60.0, (2, 3)), (14, 40.0, (3, 5))])
 def test_wells_lit_from_one_side_stay_the_wells(count, length, grid):
     # the lamp lights the plastic above the plate to a patch as bright as the far wells: grown over
