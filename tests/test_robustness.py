@@ -173,13 +173,13 @@ def test_a_threshold_the_user_gives_flags_a_dropped_faint_tail(tmp_path):
 
 def test_a_tail_the_mask_drops_on_most_frames_is_flagged_where_one_frames_check_misses_it(tmp_path):
     # a tail at a tenth of the head's contrast (4.6 noise sigmas) under a hysteresis the user chose: the
-    # floor's check on one frame sees it on most frames, not all; the mask ends at the same place on all
-    from sss.track.faint_end import TAPER_LEAST
-
+    # floor's check on one frame sees it on most frames, not all (not on the first three); the mask
+    # ends at the same place on all, and the first frames are judged with the ones after them
     run = v.run_cell(v.Cell("faint_0.1", "test", "", replace(v.default_recording("larva", 60), faint=0.1)), tmp_path,
                      ("hysteresis",))["runs"]["hysteresis"]
     assert run["error"] == ""
-    assert run["ok_but_wrong"] <= TAPER_LEAST, run["wrong_reasons"]  # only before the recording has shown it
+    assert run["ok_but_wrong"] == 0, run["wrong_reasons"]
+    assert run["flags"].get("faint_extension", 0) >= 55
 
 
 def test_a_body_shorter_than_twice_the_default_search_radius_is_tracked_with_half_its_length(tmp_path):

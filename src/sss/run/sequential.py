@@ -47,6 +47,20 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
     tracker = Tracker(params, track, background)
     writer = SkeletonWriter(outdir, params.arms, params.n_points)
     first, complete, error = None, False, None
+    opening = OpeningFrames(tracker.floor, params.max_extension)
+
+    def write(index, result, gray):
+        nonlocal first
+        writer.add(index, result)
+        if first is None and gray is not None:
+            first = (gray, result)
+            if preview:
+                from ..plots.preview import save_preview
+                save_preview(Path(outdir) / "preview.png", *first)
+        if counter is not None and len(writer.records) % 25 == 0:
+            with counter.get_lock():
+                counter.value += 25
+
     threads = one_opencv_thread()
     try:
         bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
@@ -64,15 +78,8 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             else:
                 result = tracker(gray, index, given)
             result.ms = 1e3 * (time.perf_counter() - tick)
-            writer.add(index, result)
-            if first is None and gray is not None:
-                first = (gray, result)
-                if preview:
-                    from ..plots.preview import save_preview
-                    save_preview(Path(outdir) / "preview.png", *first)
-            if counter is not None and len(writer.records) % 25 == 0:
-                with counter.get_lock():
-                    counter.value += 25
+            for index, result, gray in opening(index, result, gray):
+                write(index, result, gray)
         else:
             complete = True
     except BaseException as exc:
@@ -80,6 +87,8 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             raise
         error = exc
     finally:
+        for index, result, gray in opening.release():
+            write(index, result, gray)
         cv2.setNumThreads(threads)
         used = asdict(params)
         used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
@@ -97,6 +106,32 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
         if final:
             raise summary["error"]
     return summary
+
+
+class OpeningFrames:
+    """The results of a run's first frames, held until the check of a faint end against the floor
+    can judge them with the frames after them (:meth:`sss.track.faint_end.FaintFloor.judge_opening`):
+    a tail a few noise sigmas out of the floor that one frame's check does not see is missed on most
+    frames where the mask ends at the same place, and the first frames have no recent ones to be
+    judged with. Nothing is held where the floor traces the faint end, or there is none."""
+
+    def __init__(self, floor, reach: float):
+        self.floor = floor if floor is not None and not floor.trace else None
+        self.reach, self.held = reach, []
+
+    def __call__(self, index: int, result, gray) -> list:
+        """The (index, result, grey frame) of the frames ready to be written, in order."""
+        if self.floor is None:
+            return [(index, result, gray)]
+        self.held.append((index, result, gray))
+        return self.release() if self.floor.can_judge_the_opening() else []
+
+    def release(self) -> list:
+        """The frames held, judged with those checked since; nothing is held after."""
+        if self.floor is not None:
+            self.floor.judge_opening([result for _, result, _ in self.held], self.reach)
+        held, self.held, self.floor = self.held, [], None
+        return held
 
 
 def one_opencv_thread() -> int:

@@ -302,12 +302,28 @@ class FaintFloor:
         why, length = result.reasons[0], float(result.lengths[0])
         if set(why) - {"faint_extension"} or not length > 0:
             return
-        missed = [past for past, miss in self.checked if miss]
-        if not why and len(missed) >= TAPER_LEAST and 2 * len(missed) > len(self.checked) \
-                and length <= (1 + reach) * statistics.median(missed):
+        if not why and self._missed_as_the_recent(length, reach):
             why.append("faint_extension")  # (no evidence of its own: not remembered)
         else:
             self.checked.append((length, bool(why)))
+
+    def can_judge_the_opening(self) -> bool:
+        """Whether the frames checked so far are enough to judge the first ones by
+        (:meth:`judge_opening`): TAPER_LEAST of them missed a faint part, or TAPER_FRAMES are known."""
+        return sum(miss for _, miss in self.checked) >= TAPER_LEAST or len(self.checked) == self.checked.maxlen
+
+    def judge_opening(self, results, reach: float) -> None:
+        """The ok ``results`` of a run's first frames, checked before TAPER_LEAST frames were known,
+        judged as :meth:`judge_with_the_recent` judges a frame, with the frames checked since."""
+        for result in results:
+            if not result.reasons[0] and result.lengths[0] > 0 \
+                    and self._missed_as_the_recent(float(result.lengths[0]), reach):
+                result.reasons[0].append("faint_extension")
+
+    def _missed_as_the_recent(self, length: float, reach: float) -> bool:
+        missed = [past for past, miss in self.checked if miss]
+        return len(missed) >= TAPER_LEAST and 2 * len(missed) > len(self.checked) \
+            and length <= (1 + reach) * statistics.median(missed)
 
     @classmethod
     def of(cls, params, frame_blur: float = 0.0) -> "FaintFloor | None":
