@@ -255,3 +255,41 @@ def test_a_trace_ends_at_the_half_maximum_of_a_sharp_tip_not_on_the_noise_beyond
     # a fin that fades from 10 sigmas to the noise: no sharp fall from a contrasted tip, all of it kept
     fade = np.concatenate((np.linspace(10, 2.5, 14), np.full(6, 2.3)))
     assert line_end(fade, 1.0) == len(fade)
+
+
+class _Result:
+    """The part of a FrameResult the floor's judgement reads: one arm's reasons and length."""
+
+    def __init__(self, length, why=()):
+        self.reasons, self.lengths = [list(why)], np.array([float(length)])
+
+
+def test_the_first_frames_are_judged_with_the_frames_after_them():
+    # a mask 66 px long on every frame; the check sees the faint tail beyond it from the fourth frame
+    # on: the first three, ok on their own, are flagged once five frames have missed it, and a first
+    # frame as long as the whole body (80 px, beyond max_extension of 66) stays ok
+    from sss.run.sequential import OpeningFrames
+
+    floor = FaintFloor(np.full(SHAPE, 170.0), trace=False)
+    opening = OpeningFrames(floor, 0.1)
+    written = []
+    results = [_Result(80)] + [_Result(66) for _ in range(3)] + [_Result(66, ["faint_extension"]) for _ in range(5)]
+    for k, result in enumerate(results):
+        floor.judge_with_the_recent(result, 0.1)  # as the tracker's check does, frame by frame
+        written += opening(k, result, None)
+        assert len(written) == (0 if k < 8 else 9)  # held until the fifth miss
+    assert [w[0] for w in written] == list(range(9))
+    assert [r.reasons[0] for _, r, _ in written[:4]] == [[]] + [["faint_extension"]] * 3
+    later = _Result(66)
+    assert opening(9, later, None) == [(9, later, None)]  # nothing held after
+
+
+def test_no_more_first_frames_are_held_than_the_floor_judges_by():
+    from sss.run.sequential import OpeningFrames
+    from sss.track.faint_end import TAPER_FRAMES
+
+    floor = FaintFloor(np.full(SHAPE, 170.0), trace=False)
+    opening = OpeningFrames(floor, 0.1)
+    out = [opening(k, _Result(0, ["empty_mask"]), None) for k in range(TAPER_FRAMES)]  # (checked: none)
+    assert all(not o for o in out[:-1]) and len(out[-1]) == TAPER_FRAMES
+    assert OpeningFrames(FaintFloor(np.full(SHAPE, 170.0)), 0.1)(0, "r", None) == [(0, "r", None)]  # a traced floor

@@ -18,6 +18,7 @@ from ..params import SkeletonParams
 from ..segment import LightBackground, MedianBackground, Mog2Background
 from ..segment.background import OFFSET
 from ..track import Tracker
+from ..track.faint_end import TAPER_FRAMES
 from .temporal import sample_frames, temporal_background
 
 #: frames a median or MOG2 background is made from
@@ -113,7 +114,8 @@ class OpeningFrames:
     can judge them with the frames after them (:meth:`sss.track.faint_end.FaintFloor.judge_opening`):
     a tail a few noise sigmas out of the floor that one frame's check does not see is missed on most
     frames where the mask ends at the same place, and the first frames have no recent ones to be
-    judged with. Nothing is held where the floor traces the faint end, or there is none."""
+    judged with. At most TAPER_FRAMES frames are held (the frames flagged for another reason are not
+    checked); nothing is held where the floor traces the faint end, or there is none."""
 
     def __init__(self, floor, reach: float):
         self.floor = floor if floor is not None and not floor.trace else None
@@ -124,7 +126,8 @@ class OpeningFrames:
         if self.floor is None:
             return [(index, result, gray)]
         self.held.append((index, result, gray))
-        return self.release() if self.floor.can_judge_the_opening() else []
+        ready = self.floor.can_judge_the_opening() or len(self.held) >= TAPER_FRAMES  # (memory bounded)
+        return self.release() if ready else []
 
     def release(self) -> list:
         """The frames held, judged with those checked since; nothing is held after."""
