@@ -73,6 +73,19 @@ def test_a_head_end_on_an_eye_rim_moves_to_the_snout_between_the_eyes():
     assert np.allclose(moved[-1], path[-1])  # the trunk is kept
 
 
+def test_two_dark_blobs_along_the_head_are_no_pair_of_eyes():
+    # a small larva's eye and its trunk's dark core behind it: two blobs of its most contrasted
+    # pixels (4 px discs at (24, 35) and (36, 41)) one behind the other along the head; their bisector
+    # runs across the body, and the "snout" on it was the body's side (26, 46). Eyes lie side by side
+    # across the head: the end is left alone
+    yy, xx = np.mgrid[0:80, 0:140].astype(float)
+    blobs = (np.hypot(xx - 24, yy - 35) <= 4) | (np.hypot(xx - 36, yy - 41) <= 4)
+    mask = (xx >= 26) & (xx <= 130) & (np.abs(yy - 40) <= 6) | (np.hypot(xx - 26, yy - 40) <= 6) | blobs
+    body = np.where(mask, 120.0, 20.0) + np.where(blobs, 100.0, 0.0)
+    path = np.vstack((np.linspace([21.0, 35.0], [26.0, 40.0], 8)[:-1], np.linspace([26.0, 40.0], [120.0, 40.0], 190)))
+    assert end_between_eyes(path, distance_field(mask), 255 - body, "dark") is path
+
+
 def test_without_dark_eyes_the_head_end_is_left_alone():
     # a head whose most contrasted pixels are not two blobs darker than the rest (a worm, a trout)
     D, body, _ = flat_fronted_head(eye_darkness=0.0)

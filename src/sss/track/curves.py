@@ -119,11 +119,18 @@ def _hooks(path, axis, exit_point, half_width: float) -> bool:
 EYE_SHARE, EYE_HOLD, EYE_TOP = 0.2, 0.9, 0.02
 
 
+#: a larva's eyes lie side by side across its head: the line ahead between them points away from the
+#: trunk (the body's middle) within 60 degrees (the head turns from the trunk by less than that; two
+#: blobs along the head, an eye and the trunk's dark core of a small larva, point across it)
+EYES_ACROSS = np.cos(np.deg2rad(60.0))
+
+
 def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: float = 0.5):
     """``path`` [n, 2] (from a thick end, box coordinates, as :func:`end_on_axis`) with its end moved
     between two eyes when it lies on one of them: the head (the body within reach of the stretch
     from the end to the ``near`` point) holds two blobs of its most contrasted pixels in ``frame``
-    (the box's grey image; a larva's eyes), the end lies off the line that bisects them, and
+    (the box's grey image; a larva's eyes) side by side across the head (EYES_ACROSS), the end lies
+    off the line that bisects them, and
     the end is then the body's farthest point on that line ahead of the eyes' midpoint (away from
     the trunk, the ``far`` point), within the eyes' distance of it: the snout between the eyes.
     Any other path is returned as it is.
@@ -143,6 +150,8 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
     middle, across = (eyes[0] + eyes[1]) / 2, eyes[1] - eyes[0]
     ahead = np.array([-across[1], across[0]]) / np.hypot(*across)
     ahead = ahead if (middle - trunk) @ ahead > 0 else -ahead
+    if (middle - trunk) @ ahead < EYES_ACROSS * np.hypot(*(middle - trunk)):
+        return path  # two blobs along the head (an eye and the trunk's dark core), not side by side across it
     if abs((end - middle) @ (across / np.hypot(*across))) <= half_width:
         return path  # the end is on the midline already
     run = middle + 0.5 * np.arange(int(2 * np.hypot(*across)) + 1)[:, None] * ahead
