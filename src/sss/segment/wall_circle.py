@@ -53,10 +53,10 @@ def seen_share(p, keep, circle, shape) -> float:
     return np.isin(in_frame, seen).mean() if in_frame.size else 0.0
 
 
-def without_bulges(comp, disc, tolerance) -> np.ndarray:
-    """0/1 ``comp`` without the parts of it outside the 0/1 ``disc`` that reach ``tolerance`` (0/1,
-    the disc grown by its edge's noise) or beyond."""
+def without_bulges(comp, disc, grown) -> np.ndarray:
+    """0/1 ``comp`` without the parts of it outside the 0/1 ``disc`` that reach beyond ``grown`` (0/1:
+    the disc grown by its edge's noise)."""
     outside = comp & (1 - disc)
-    n, parts = cv2.connectedComponents(outside, connectivity=8)
-    bulging = np.unique(parts[(outside > 0) & (tolerance == 0)])
+    _, parts = cv2.connectedComponents(outside, connectivity=8)
+    bulging = np.unique(parts[(outside > 0) & (grown == 0)])
     return np.where(np.isin(parts, bulging[bulging > 0]), 0, comp).astype(np.uint8)

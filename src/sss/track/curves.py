@@ -130,9 +130,9 @@ def end_between_eyes(path, D, frame, polarity: str, near: float = 0.2, far: floa
     between two eyes when it lies on one of them: the head (the body within reach of the stretch
     from the end to the ``near`` point) holds two blobs of its most contrasted pixels in ``frame``
     (the box's grey image; a larva's eyes) side by side across the head (EYES_ACROSS), the end lies
-    off the line that bisects them, and
-    the end is then the body's farthest point on that line ahead of the eyes' midpoint (away from
-    the trunk, the ``far`` point), within the eyes' distance of it: the snout between the eyes.
+    off the line that bisects them, and the end is then the body's farthest point on that line ahead
+    of the eyes' midpoint (away from the trunk, the ``far`` point), within the eyes' distance of it:
+    the snout between the eyes.
     Any other path is returned as it is.
 
     :func:`end_on_axis` moves an end into a notch ahead of the trunk's axis; where the front between
