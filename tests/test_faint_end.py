@@ -272,24 +272,27 @@ def test_the_first_frames_are_judged_with_the_frames_after_them():
 
     floor = FaintFloor(np.full(SHAPE, 170.0), trace=False)
     opening = OpeningFrames(floor, 0.1)
-    written = []
     results = [_Result(80)] + [_Result(66) for _ in range(3)] + [_Result(66, ["faint_extension"]) for _ in range(5)]
     for k, result in enumerate(results):
         floor.judge_with_the_recent(result, 0.1)  # as the tracker's check does, frame by frame
-        written += opening(k, result, None)
-        assert len(written) == (0 if k < 8 else 9)  # held until the fifth miss
-    assert [w[0] for w in written] == list(range(9))
-    assert [r.reasons[0] for _, r, _ in written[:4]] == [[]] + [["faint_extension"]] * 3
+        opening.add(k, result, None)
+        assert len(opening.ready) == (0 if k < 8 else 9)  # held until the fifth miss
+    assert [index for index, _, _ in opening.ready] == list(range(9))
+    assert [r.reasons[0] for _, r, _ in list(opening.ready)[:4]] == [[]] + [["faint_extension"]] * 3
     later = _Result(66)
-    assert opening(9, later, None) == [(9, later, None)]  # nothing held after
+    opening.add(9, later, None)
+    assert opening.ready[-1] == (9, later, None) and not opening.held  # nothing held after
 
 
 def test_no_more_first_frames_are_held_than_the_floor_judges_by():
     from sss.run.sequential import OpeningFrames
     from sss.track.faint_end import TAPER_FRAMES
 
-    floor = FaintFloor(np.full(SHAPE, 170.0), trace=False)
-    opening = OpeningFrames(floor, 0.1)
-    out = [opening(k, _Result(0, ["empty_mask"]), None) for k in range(TAPER_FRAMES)]  # (checked: none)
-    assert all(not o for o in out[:-1]) and len(out[-1]) == TAPER_FRAMES
-    assert OpeningFrames(FaintFloor(np.full(SHAPE, 170.0)), 0.1)(0, "r", None) == [(0, "r", None)]  # a traced floor
+    opening = OpeningFrames(FaintFloor(np.full(SHAPE, 170.0), trace=False), 0.1)
+    for k in range(TAPER_FRAMES):
+        assert not opening.ready
+        opening.add(k, _Result(0, ["empty_mask"]), None)  # (checked: none)
+    assert len(opening.ready) == TAPER_FRAMES
+    traced = OpeningFrames(FaintFloor(np.full(SHAPE, 170.0)), 0.1)  # a floor that traces: nothing held
+    traced.add(0, "r", None)
+    assert list(traced.ready) == [(0, "r", None)]

@@ -202,3 +202,35 @@ def test_an_interrupt_that_lands_inside_compiled_code_still_exits_as_interrupted
     monkeypatch.setattr(cli, "_skeletonize", lambda args: (_ for _ in ()).throw(SystemError("a real bug")))
     with pytest.raises(SystemError):
         cli.main(["skeletonize", str(tmp_path / "in.mp4"), "-o", str(tmp_path / "out")])
+
+
+def test_a_signal_while_a_frame_is_written_is_handled_once_it_is_written(tmp_path):
+    # Ctrl-C (SIGINT) while a frame's curves are flushed to disk: the frame is written whole (its
+    # rows in frames.csv and its curves), then the KeyboardInterrupt comes, and skeleton.npz holds
+    # exactly the frames of frames.csv, the interrupted one too
+    from sss.io.output import SkeletonWriter
+    from sss.track.result import flagged_result
+
+    class InterruptedFlush:
+        def __init__(self, raw):
+            self.raw = raw
+
+        def write(self, data):
+            return self.raw.write(data)
+
+        def flush(self):
+            self.raw.flush()
+            os.kill(os.getpid(), signal.SIGINT)  # delivered at once: the handler runs before the next line
+
+        def close(self):
+            self.raw.close()
+
+    writer = SkeletonWriter(tmp_path, 1, 5)
+    result = flagged_result(1, 5, ["empty_mask"])
+    result.ms = 0.0
+    writer.add(0, result)
+    writer.raw = InterruptedFlush(writer.raw)
+    with pytest.raises(KeyboardInterrupt):
+        writer.add(1, result)
+    data = np.load(writer.close(10.0, {}))
+    assert list(data["frame"]) == [0, 1] == csv_frames(tmp_path / "frames.csv")

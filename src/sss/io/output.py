@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import csv
 import json
+import signal
+import threading
 import zipfile
 from array import array
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +72,29 @@ class Records:
                 "frame": np.frombuffer(self.index, np.int64).copy()}
 
 
+@contextmanager
+def signals_held():
+    """SIGINT and SIGTERM held while the block runs, then handled as they would have been (a
+    KeyboardInterrupt raised after it): a frame is written whole. Only in the main thread, the one
+    Python's signal handlers run in; elsewhere nothing is held."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    came = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {number: signal.signal(number, lambda number, _frame: came.append(number)) for number in held}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        for number in dict.fromkeys(came):
+            if callable(previous[number]):
+                previous[number](number, None)
+            elif previous[number] == signal.SIG_DFL:
+                signal.raise_signal(number)
+
+
 class SkeletonWriter:
     """Streams the results of consecutive frames to ``outdir``.
 
@@ -90,22 +116,24 @@ class SkeletonWriter:
         self._adding = None  # (frames kept, frames.csv position) while ``add`` runs
 
     def add(self, index: int, r) -> None:
-        """Append one frame (a :class:`sss.track.FrameResult`).
-
-        The frame counts once it is in ``records``; a run stopped (Ctrl-C) before that leaves at most
-        a part of its rows in frames.csv, which :meth:`close_files` cuts off, and a raw frame more.
+        """Append one frame (a :class:`sss.track.FrameResult`), whole: Ctrl-C or SIGTERM while it is
+        written is handled once it is (:func:`signals_held`), so a frame whose rows a user sees in
+        frames.csv is in skeleton.npz. A frame counts once it is in ``records``; an error part-way
+        leaves at most a part of its rows in frames.csv, which :meth:`close_files` cuts off, and a
+        raw frame more.
         """
-        self._adding = (len(self.records), self.csv_file.tell())
-        self.raw.write(np.asarray(r.points, np.float32).tobytes())
-        self.raw.flush()  # on disk before its frames.csv rows: a killed run leaves them consistent
-        for arm in range(self.arms):
-            why = r.reasons[arm]
-            self.csv.writerow([index, arm + 1, "flagged" if why else "ok", ";".join(why),
-                               f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
-                               f"{r.ms:.2f}"])
-        self.csv_file.flush()
-        self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
-        self._adding = None
+        with signals_held():
+            self._adding = (len(self.records), self.csv_file.tell())
+            self.raw.write(np.asarray(r.points, np.float32).tobytes())
+            self.raw.flush()  # on disk before its frames.csv rows: a killed run leaves them consistent
+            for arm in range(self.arms):
+                why = r.reasons[arm]
+                self.csv.writerow([index, arm + 1, "flagged" if why else "ok", ";".join(why),
+                                   f"{r.lengths[arm]:.3f}", r.mask_area, *_fmt(r.basal), *_fmt(r.tips[arm]),
+                                   f"{r.ms:.2f}"])
+            self.csv_file.flush()
+            self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
+            self._adding = None
 
     def close_files(self) -> None:
         """Close frames.csv and the raw curves (kept: a chunk of a parallel run is read back)."""

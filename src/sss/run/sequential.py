@@ -4,6 +4,7 @@ computed kept when a run stops part-way."""
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import asdict
 from pathlib import Path
 
@@ -62,6 +63,15 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             with counter.get_lock():
                 counter.value += 25
 
+    def write_ready():
+        """The frames the opening has ready, in order, each written once: one is dropped from the
+        queue only once written, so a run stopped in this loop writes the rest in ``finally``."""
+        while opening.ready:
+            index, result, gray = opening.ready[0]
+            if not len(writer.records) or writer.records.index[-1] < index:
+                write(index, result, gray)
+            opening.ready.popleft()
+
     threads = one_opencv_thread()
     try:
         bar = tqdm(frames.with_damaged(), total=len(frames), unit="frame", mininterval=1.0, desc="skeletonize",
@@ -79,8 +89,8 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             else:
                 result = tracker(gray, index, given)
             result.ms = 1e3 * (time.perf_counter() - tick)
-            for index, result, gray in opening(index, result, gray):
-                write(index, result, gray)
+            opening.add(index, result, gray)
+            write_ready()
         else:
             complete = True
     except BaseException as exc:
@@ -88,8 +98,8 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             raise
         error = exc
     finally:
-        for index, result, gray in opening.release():
-            write(index, result, gray)
+        opening.release()
+        write_ready()
         cv2.setNumThreads(threads)
         used = asdict(params)
         used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
@@ -115,26 +125,28 @@ class OpeningFrames:
     a tail a few noise sigmas out of the floor that one frame's check does not see is missed on most
     frames where the mask ends at the same place, and the first frames have no recent ones to be
     judged with. At most TAPER_FRAMES frames are held (the frames flagged for another reason are not
-    checked); nothing is held where the floor traces the faint end, or there is none."""
+    checked); nothing is held where the floor traces the faint end, or there is none. ``ready``: the
+    (index, result, grey frame) of the frames to be written, in order."""
 
     def __init__(self, floor, reach: float):
         self.floor = floor if floor is not None and not floor.trace else None
-        self.reach, self.held = reach, []
+        self.reach, self.held, self.ready = reach, [], deque()
 
-    def __call__(self, index: int, result, gray) -> list:
-        """The (index, result, grey frame) of the frames ready to be written, in order."""
+    def add(self, index: int, result, gray) -> None:
+        """A frame's result: ready at once, or held until the first frames can be judged."""
         if self.floor is None:
-            return [(index, result, gray)]
+            self.ready.append((index, result, gray))
+            return
         self.held.append((index, result, gray))
-        ready = self.floor.can_judge_the_opening() or len(self.held) >= TAPER_FRAMES  # (memory bounded)
-        return self.release() if ready else []
+        if self.floor.can_judge_the_opening() or len(self.held) >= TAPER_FRAMES:  # (memory bounded)
+            self.release()
 
-    def release(self) -> list:
-        """The frames held, judged with those checked since; nothing is held after."""
+    def release(self) -> None:
+        """The frames held judged with those checked since, and made ready; nothing is held after."""
         if self.floor is not None:
             self.floor.judge_opening([result for _, result, _ in self.held], self.reach)
-        held, self.held, self.floor = self.held, [], None
-        return held
+        self.ready.extend(self.held)
+        self.held, self.floor = [], None
 
 
 def one_opencv_thread() -> int:
