@@ -234,3 +234,36 @@ def test_a_signal_while_a_frame_is_written_is_handled_once_it_is_written(tmp_pat
         writer.add(1, result)
     data = np.load(writer.close(10.0, {}))
     assert list(data["frame"]) == [0, 1] == csv_frames(tmp_path / "frames.csv")
+
+
+def test_a_write_that_fails_part_way_leaves_the_frames_before_it_whole(tmp_path):
+    # a full disk while a frame's curves are flushed: that frame is cut, the writer says it is broken
+    # (the driver then adds nothing more: the frames it still held are not written after it), and
+    # skeleton.npz holds exactly the frames of frames.csv before it
+    from sss.io.output import SkeletonWriter
+    from sss.track.result import flagged_result
+
+    class FullDisk:
+        def __init__(self, raw):
+            self.raw = raw
+
+        def write(self, data):
+            return self.raw.write(data)
+
+        def flush(self):
+            raise OSError(28, "No space left on device")
+
+        def close(self):
+            self.raw.close()
+
+    writer = SkeletonWriter(tmp_path, 1, 5)
+    result = flagged_result(1, 5, ["empty_mask"])
+    result.ms = 0.0
+    writer.add(0, result)
+    assert not writer.broken
+    writer.raw = FullDisk(writer.raw)
+    with pytest.raises(OSError):
+        writer.add(1, result)
+    assert writer.broken
+    data = np.load(writer.close(10.0, {}))
+    assert list(data["frame"]) == [0] == csv_frames(tmp_path / "frames.csv")

@@ -135,6 +135,11 @@ class SkeletonWriter:
             self.records.append(index, r.basal, r.tips, r.reasons, r.lengths, r.mask_area, r.ms)
             self._adding = None
 
+    @property
+    def broken(self) -> bool:
+        """A frame's write failed part-way (a full disk): nothing more can be added."""
+        return self._adding is not None
+
     def close_files(self) -> None:
         """Close frames.csv and the raw curves (kept: a chunk of a parallel run is read back)."""
         if self._adding is not None and len(self.records) == self._adding[0]:  # stopped inside add

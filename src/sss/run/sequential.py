@@ -64,8 +64,9 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
                 counter.value += 25
 
     def write_ready():
-        """The frames the opening has ready, in order, each written once: one is dropped from the
-        queue only once written, so a run stopped in this loop writes the rest in ``finally``."""
+        """The frames the opening has ready, in order, each written once: one leaves the queue only
+        once written, so a run stopped in this loop writes the rest in ``finally`` (not after a write
+        that failed part-way, a full disk: nothing more can be added then)."""
         while opening.ready:
             index, result, gray = opening.ready[0]
             if not len(writer.records) or writer.records.index[-1] < index:
@@ -98,19 +99,22 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
             raise
         error = exc
     finally:
-        opening.release()
-        write_ready()
-        cv2.setNumThreads(threads)
-        used = asdict(params)
-        used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
-                    source=str(source), complete=complete and not frames.cut_short(), **frames.report(),
-                    **(notes or {}))
-        summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir),
-                   "complete": complete, "error": error}
-        if final:
-            summary["path"] = writer.close(frames.fps, used)
-        else:
-            writer.close_files()
+        try:
+            if not writer.broken:  # the run ended or stopped between two frames' writes
+                opening.release()
+                write_ready()
+        finally:
+            cv2.setNumThreads(threads)
+            used = asdict(params)
+            used.update(tracker.start_points or {}, basal_mode=tracker.mode, polarity=tracker.polarity,
+                        source=str(source), complete=complete and not frames.cut_short(), **frames.report(),
+                        **(notes or {}))
+            summary = {"params": used, "records": writer.records, "raw": writer.raw_path, "dir": Path(outdir),
+                       "complete": complete, "error": error}
+            if final:
+                summary["path"] = writer.close(frames.fps, used)
+            else:
+                writer.close_files()
     if first is None and complete:
         summary.update(complete=False, error=InputError(f"no frame of {source} could be read in the "
                                                         f"range {start}:{stop}"))
