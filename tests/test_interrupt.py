@@ -204,32 +204,41 @@ def test_an_interrupt_that_lands_inside_compiled_code_still_exits_as_interrupted
         cli.main(["skeletonize", str(tmp_path / "in.mp4"), "-o", str(tmp_path / "out")])
 
 
-def test_a_signal_while_a_frame_is_written_is_handled_once_it_is_written(tmp_path):
-    # Ctrl-C (SIGINT) while a frame's curves are flushed to disk: the frame is written whole (its
-    # rows in frames.csv and its curves), then the KeyboardInterrupt comes, and skeleton.npz holds
-    # exactly the frames of frames.csv, the interrupted one too
+class RawFile:
+    """A writer's raw curves file whose flush does ``on_flush`` after flushing (a signal, a full disk)."""
+
+    def __init__(self, raw, on_flush):
+        self.raw, self.on_flush = raw, on_flush
+
+    def write(self, data):
+        return self.raw.write(data)
+
+    def flush(self):
+        self.raw.flush()
+        self.on_flush()
+
+    def close(self):
+        self.raw.close()
+
+
+def writer_of_one_frame(tmp_path, on_flush):
+    """(a SkeletonWriter with frame 0 written, whose raw file then does ``on_flush``, a result)."""
     from sss.io.output import SkeletonWriter
     from sss.track.result import flagged_result
-
-    class InterruptedFlush:
-        def __init__(self, raw):
-            self.raw = raw
-
-        def write(self, data):
-            return self.raw.write(data)
-
-        def flush(self):
-            self.raw.flush()
-            os.kill(os.getpid(), signal.SIGINT)  # delivered at once: the handler runs before the next line
-
-        def close(self):
-            self.raw.close()
 
     writer = SkeletonWriter(tmp_path, 1, 5)
     result = flagged_result(1, 5, ["empty_mask"])
     result.ms = 0.0
     writer.add(0, result)
-    writer.raw = InterruptedFlush(writer.raw)
+    writer.raw = RawFile(writer.raw, on_flush)
+    return writer, result
+
+
+def test_a_signal_while_a_frame_is_written_is_handled_once_it_is_written(tmp_path):
+    # Ctrl-C (SIGINT) while a frame's curves are flushed to disk: the frame is written whole (its
+    # rows in frames.csv and its curves), then the KeyboardInterrupt comes, and skeleton.npz holds
+    # exactly the frames of frames.csv, the interrupted one too
+    writer, result = writer_of_one_frame(tmp_path, lambda: os.kill(os.getpid(), signal.SIGINT))  # (delivered at once)
     with pytest.raises(KeyboardInterrupt):
         writer.add(1, result)
     data = np.load(writer.close(10.0, {}))
@@ -240,28 +249,11 @@ def test_a_write_that_fails_part_way_leaves_the_frames_before_it_whole(tmp_path)
     # a full disk while a frame's curves are flushed: that frame is cut, the writer says it is broken
     # (the driver then adds nothing more: the frames it still held are not written after it), and
     # skeleton.npz holds exactly the frames of frames.csv before it
-    from sss.io.output import SkeletonWriter
-    from sss.track.result import flagged_result
+    def full_disk():
+        raise OSError(28, "No space left on device")
 
-    class FullDisk:
-        def __init__(self, raw):
-            self.raw = raw
-
-        def write(self, data):
-            return self.raw.write(data)
-
-        def flush(self):
-            raise OSError(28, "No space left on device")
-
-        def close(self):
-            self.raw.close()
-
-    writer = SkeletonWriter(tmp_path, 1, 5)
-    result = flagged_result(1, 5, ["empty_mask"])
-    result.ms = 0.0
-    writer.add(0, result)
+    writer, result = writer_of_one_frame(tmp_path, full_disk)
     assert not writer.broken
-    writer.raw = FullDisk(writer.raw)
     with pytest.raises(OSError):
         writer.add(1, result)
     assert writer.broken

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
-from ..io.output import SkeletonWriter
+from ..io.output import SkeletonWriter, signals_held
 from ..io.tracks import read_track
 from ..io.video import open_frames
 from ..params import SkeletonParams
@@ -64,14 +64,12 @@ def track_range(source, params, start, stop, outdir, background, progress=True, 
                 counter.value += 25
 
     def write_ready():
-        """The frames the opening has ready, in order, each written once: one leaves the queue only
-        once written, so a run stopped in this loop writes the rest in ``finally`` (not after a write
+        """The frames the opening has ready, in order: each is written and leaves the queue with
+        signals held, so a run stopped in this loop writes the rest in ``finally`` (not after a write
         that failed part-way, a full disk: nothing more can be added then)."""
         while opening.ready:
-            index, result, gray = opening.ready[0]
-            if not len(writer.records) or writer.records.index[-1] < index:
-                write(index, result, gray)
-            opening.ready.popleft()
+            with signals_held():
+                write(*opening.ready.popleft())
 
     threads = one_opencv_thread()
     try:

@@ -267,12 +267,13 @@ def region_of_component(c, small_shape, scales, shape, margin) -> Region | None:
     box = cv2.boxPoints(cv2.minAreaRect(edge.astype(np.float32)))
     cv2.fillPoly(rect_img, [fixed_point(box)], 1, cv2.LINE_8, SHIFT)
     rect_iou = iou(rect_img)
-    circle_iou = 0.0 if circle is None else iou(disc(circle[2]))
+    circle_img = None if circle is None else disc(circle[2])
+    circle_iou = 0.0 if circle is None else iou(circle_img)
     kind = "disc" if circle_iou >= rect_iou else "rect"
     if max(circle_iou, rect_iou) < 0.8:  # neither shape describes it: say so
         kind = "polygon"
     if kind == "disc" and seen_share(points, on_wall, circle, shape) >= WALL_SEEN:
-        comp = without_bulges(comp, disc(circle[2]), disc(circle[2] + noise))
+        comp = without_bulges(comp, circle_img, disc(circle[2] + noise))
 
     # The margin: shrink inside the edge (not from the image border: the floor goes on beyond it).
     m = margin * min(sx, sy)
