@@ -86,33 +86,6 @@ def test_a_tip_is_continued_only_by_a_faint_part_not_by_its_own_blurred_edge():
     assert np.hypot(*(longer[-1] - line[479])) <= 3.0 and length > curve_length(curve) + 10
 
 
-def test_a_mask_that_runs_on_into_the_noise_beyond_the_tip_is_cut_back_to_it():
-    # a sensitive mask holds specks of noise beyond a tip; its curve then runs on 19 px past the body,
-    # whose round cap fills the pixels up to x = 143 (its edge at 143.5): cut back to that edge (the
-    # tip's half-maximum), within the pixel the curve is sampled at
-    floor, line = grainy_floor(), centreline(0.0)
-    curve = line[:476]
-    for k in range(5):
-        cut, length = extend_tip(FaintFloor(floor), curve, curve_length(curve), frame_of(floor, line, 400, 0, seed=k),
-                                 None, (0.0, 0.0), "dark")
-        assert abs(cut[-1, 0] - 143.5) <= 1.0 and abs(length - curve_length(cut)) < 1e-6
-        assert np.allclose(cut[0], curve[0]) and len(cut) == len(curve)
-
-
-def test_a_mask_end_the_floor_cannot_judge_is_left_as_it_is():
-    floor, line = grainy_floor(), centreline(0.0)
-    curve = line[:476]
-    frame = frame_of(floor, line, 400, 0)
-    # a body that rests where it is lies in its floor (here: another frame of it): only noise stands out
-    resting_floor = frame_of(floor, line, 400, 0, seed=99).astype(np.float32)
-    resting, _ = extend_tip(FaintFloor(resting_floor), curve, curve_length(curve), frame, None, (0.0, 0.0), "dark")
-    # a body half a noise sigma dark, 2.6 sigmas of the noise the floor's blur leaves: its half-maximum,
-    # where its edge lies, does not stand out as far as a trace keeps to
-    faint = frame_of(floor, line, 400, 0, trunk=0.5 * NOISE)
-    too_faint, _ = extend_tip(FaintFloor(floor), curve, curve_length(curve), faint, None, (0.0, 0.0), "dark")
-    assert resting is curve and too_faint is curve
-
-
 def test_a_bright_body_is_traced_too():
     floor, line = grainy_floor(), centreline(0.0)
     bright = (340 - frame_of(floor, line, 400, 480).astype(float)).clip(0, 255).astype(np.uint8)

@@ -24,8 +24,7 @@ a faint part is a thin one, and what continues a worm's end (its ends alike) is 
 Where nothing is traced, a tip that a threshold cut short is completed from the frame itself
 (:func:`complete_tip`): the same trace against the window's own median grey level, down to half the
 tip's contrast, kept only where it stops within ``max_extension`` of the body (a faint end that goes
-on is a dropped part, for the checks to flag). Where a trace adds nothing, a curve that runs on beyond
-its tip (a sensitive mask's specks of noise) is cut back there (:meth:`FaintFloor.stands_out_to`).
+on is a dropped part, for the checks to flag).
 
 Only the tip end (mode "end": the thin end, a fish's tail) is traced. The floor is an image file
 (``faint_ends`` resolved by the video driver, :func:`sss.run.temporal.resolve_faint_ends`); the
@@ -43,7 +42,7 @@ import numba
 import numpy as np
 
 from .. import backtrack as bt
-from ..curve import arc_length, curve_length, of_length, resample
+from ..curve import arc_length, curve_length, resample
 from ..errors import InputError
 from ..segment.levels import robust_stats
 from .curves import TAPER, bilinear, taper
@@ -202,17 +201,17 @@ def _trace(contrast, x, y, angle, D, dx, dy, steps, turns, ray, max_turn, step, 
 
 
 def extend_tip(floor, curve: np.ndarray, length: float, gray, D, offset, polarity: str, recent=()) -> tuple:
-    """(``curve`` [N, 2] (frame px, basal end first, smoothed) with its tip continued along its faint end,
-    resampled to N points; its length): :meth:`FaintFloor.extend`, stopped INSIDE px deep in ``D`` (at
-    ``offset``) and at USUAL times the ``recent`` good lengths' median; where nothing continues it, cut
-    back to its tip if it runs on beyond (:meth:`FaintFloor.stands_out_to`); as it is without a tracing floor."""
+    """(``curve`` [N, 2] (frame pixels, basal end first, smoothed) with its tip continued along its
+    faint end and resampled to N points, its length): :meth:`FaintFloor.extend`, stopped where it
+    re-enters the body (more than INSIDE px deep in ``D``, the box's distance field at ``offset``)
+    and where the body would be longer than USUAL times its usual length (the median of the
+    ``recent`` good frames' lengths). As it is when ``floor`` is None, only checks, or nothing continues it."""
     if floor is None or not floor.trace:
         return curve, length
     extension = floor.extend(gray, curve, polarity, D, offset, USUAL * float(np.median(recent)) if recent else None,
                              beyond_blur=True)
     if not len(extension):
-        held = floor.stands_out_to(gray, curve, polarity)
-        return (curve, length) if held >= length else (of_length(curve, held, from_start=True), held)
+        return curve, length
     curve = resample(np.vstack((curve, extension)), len(curve))
     return curve, curve_length(curve)
 
@@ -328,7 +327,8 @@ class FaintFloor:
 
     @classmethod
     def of(cls, params, frame_blur: float = 0.0) -> "FaintFloor | None":
-        """The floor of resolved ``params``: ``faint_ends`` (its image) to trace, else ``faint_check``; or None."""
+        """The floor of resolved ``params``: ``faint_ends`` (the path of its image) to trace, else
+        ``faint_check`` to check against; None when there is none."""
         if params.faint_ends not in (None, "auto", "floor", "off"):
             return cls(read_floor(str(params.faint_ends)), frame_blur)
         if params.faint_check:
@@ -344,38 +344,6 @@ class FaintFloor:
         (:func:`blurred_edge`): that is the edge's fall-off, not a faint part of the body."""
         if gray.shape != self.floor.shape or polarity not in ("dark", "bright"):
             return np.empty((0, 2))
-        contrast, spread, corner = self._contrast_round(gray, curve, polarity)
-        tip = curve - corner
-        extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, longest, share)
-        if beyond_blur and len(extension):  # a tip's blurred edge, and the noise beyond a sharp one, are no faint part
-            values = bilinear(contrast, np.vstack((_last_pixels(tip, FALL_SPAN), extension)))
-            extension = extension[:max(line_end(values, spread) - FALL_SPAN - 1, 0)]
-            if not len(extension) or \
-                    curve_length(np.vstack((tip[-1:], extension))) <= blurred_edge(tip_contrast(contrast, tip), spread):
-                return np.empty((0, 2))
-        return extension + corner
-
-    def stands_out_to(self, gray: np.ndarray, curve: np.ndarray, polarity: str) -> float:
-        """px along ``curve`` [n, 2] (frame px, tip last) to where the body ends if the curve runs on into
-        the floor: the half-maximum of its tip (the most contrast over TIP_PX from its last point KEEP sigmas
-        out, within MAX_FRACTION of its end). All of it where its end stands out, where that half-maximum
-        does not (a body resting in its floor), or where the stretch beyond does not fall below it."""
-        length = curve_length(curve)
-        if gray.shape != self.floor.shape or polarity not in ("dark", "bright") or not length > 0:
-            return length
-        contrast, spread, corner = self._contrast_round(gray, curve, polarity)
-        back = np.arange(0.0, MAX_FRACTION * length, STEP)
-        values = bilinear(contrast, _last_pixels(curve - corner, len(back) - 1)[::-1])
-        out = np.flatnonzero(values >= KEEP * spread)
-        if not len(out) or out[0] == 0:
-            return length
-        edge = EDGE_SHARE * float(np.nanmax(values[out[0]:out[0] + int(TIP_PX / STEP) + 1]))
-        if not (edge >= KEEP * spread and np.nanmean(values[:out[0]]) < edge):
-            return length
-        return length - back[out[0] + int(np.argmax(values[out[0]:] >= edge))]
-
-    def _contrast_round(self, gray: np.ndarray, curve: np.ndarray, polarity: str) -> tuple:
-        """(contrast with the floor less its median round ``curve``'s end; its noise; the corner, frame px)."""
         reach = int(np.ceil(MAX_FRACTION * curve_length(curve) + 4 * BLUR + RAY[-1]))
         h, w = gray.shape
         x0, y0 = (max(int(v) - reach, 0) for v in curve[-1])
@@ -387,8 +355,17 @@ class FaintFloor:
         if polarity == "bright":
             contrast = -contrast
         level, spread = robust_stats(contrast)
+        corner = np.array([x0, y0], float)
         contrast -= level
-        return contrast, spread, np.array([x0, y0], float)
+        tip = curve - corner
+        extension = trace_faint_end(contrast, tip, spread, D, np.asarray(offset, float) - corner, longest, share)
+        if beyond_blur and len(extension):  # a tip's blurred edge, and the noise beyond a sharp one, are no faint part
+            values = bilinear(contrast, np.vstack((_last_pixels(tip, FALL_SPAN), extension)))
+            extension = extension[:max(line_end(values, spread) - FALL_SPAN - 1, 0)]
+            if not len(extension) or \
+                    curve_length(np.vstack((tip[-1:], extension))) <= blurred_edge(tip_contrast(contrast, tip), spread):
+                return np.empty((0, 2))
+        return extension + corner
 
 
 @lru_cache(maxsize=4)
