@@ -62,7 +62,6 @@ FINDINGS = {
     ("trackter/sunfish_pect.avi", 30): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/sunfish_pect.avi", 60): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/sunfish_pect.avi", 119): "the head end slides 12 px down the blunt nose's rim, off the midline",
-    ("wormtracer/WT_grayscale.avi", 50): "the curve's end folds back 9 px inside the hooked end (length +14 %)",
     ("inoue/dead_trout.gif", 88): "ok, but the grey caudal fin beyond the inpainted line is not reached (tail 26 px "
                                   "short; the lenient check, which now runs on hysteresis masks too, does not reach the fin "
                                   "across the inpainted gap on this excerpt)",

@@ -10,9 +10,10 @@ import statistics
 
 import numpy as np
 
-from ..curve import count_near, curve_length
+from ..curve import arc_length, count_near, curve_length
 from ..segment import faint_extension
 from ..segment.levels import quick_median
+from .curves import bilinear
 
 #: reason -> what it means (the guide's table of quality flags, docs/reference/flags.md)
 REASONS = {
@@ -41,6 +42,10 @@ REASONS = {
                   "hopped sideways by more than 6 % of the length while the body stayed put (between a larva's two eyes)",
     "folded": "both ends found on the same end of the body: they lie within a tenth of the recent length, "
               "or the curve is under half of it",
+    "retraced": "mode `end`: the curve runs back along itself inside the body (down a tight curl and out "
+                "again): two of its points, more than half a turn of the tightest bend apart along it, lie closer "
+                "together than three quarters of the body's half-width there and run opposite ways (two parts of a "
+                "body that touch lie their two half-widths apart)",
     "orientation_unsure": "mode `end`, after a restart the last ends could not orient (or out of a fold): which "
                           "end is basal is not yet decided (a body with a thick end: the thicker end the same on 3 "
                           "frames in a row; a worm that crawls towards one end on most frames: the end it moves "
@@ -190,6 +195,42 @@ def folded(basal, tip, length: float, recent_lengths, area: float, D) -> bool:
     reference = float(statistics.median(list(recent_lengths)[-RECENT:])) if recent_lengths else length
     return bool(np.hypot(*(basal - tip)) < max(3.0, 0.1 * reference) or length < 0.5 * reference
                 or length < 0.5 * body_length(area, D))
+
+
+#: two stretches of a curve run opposite ways where their directions differ by more than RETRACE_ANGLE
+RETRACE_ANGLE = np.deg2rad(120)
+#: ... and one runs back along the other where they lie closer than RETRACE_GAP of the larger
+#: half-width at them: two parts of a body that touch lie their two half-widths apart, and even a thin
+#: tip pressed against the body's side (a half-width near 0) lies the side's half-width off it
+RETRACE_GAP = 0.75
+#: the most points of a curve :func:`retraced` compares pairwise
+MOST_POINTS = 400
+
+
+def retraced(curve, D, offset) -> bool:
+    """retraced: the ``curve`` [N, 2] (frame px) runs back along itself inside the body whose distance
+    field ``D`` has its pixel (0, 0) at frame pixel ``offset``: two of its points lie closer together
+    than RETRACE_GAP of the body's half-width at them (D there), more than pi such half-widths apart
+    along it (half a turn of the tightest bend a body of that width can make), and run opposite ways.
+    Two parts of a body that touch lie farther apart, so a curve that does this went down a stretch
+    of the body and back up it (the path folded into a curled end)."""
+    curve = np.asarray(curve, float)
+    s = arc_length(curve)
+    depth = bilinear(D, curve - offset)
+    if not len(curve) > 2 or not s[-1] > 0 or not np.nanmax(depth, initial=0.0) > 0:
+        return False
+    # four points a half-width (so the nearest point of the other stretch lies within an eighth of
+    # one along it), and no more than MOST_POINTS in all
+    step = max(0.25 * float(np.nanmedian(depth)), s[-1] / MOST_POINTS, 0.25)
+    picked = np.unique(np.searchsorted(s, np.arange(0.0, s[-1], step)))
+    points, along, half = curve[picked], s[picked], np.nan_to_num(depth[picked])
+    heading = np.gradient(points, axis=0)
+    heading /= np.maximum(np.hypot(*heading.T), 1e-9)[:, None]
+    wider = np.maximum(half[:, None], half[None, :])
+    gaps = np.hypot(*(points[:, None] - points[None, :]).transpose(2, 0, 1))
+    back = (gaps < RETRACE_GAP * wider) & (np.abs(along[:, None] - along[None, :]) > np.pi * wider) & \
+        (heading @ heading.T < np.cos(RETRACE_ANGLE))
+    return bool(back.any())
 
 
 def share_tips(tips, reasons, distance: float) -> None:

@@ -229,6 +229,8 @@ class Tracker:
             why.append("basal_jump")
         if flags.folded(basal, tip, length, self.recent_lengths[0], seg.area, D):
             why.append("folded")
+        elif flags.retraced(curve, D, offset):
+            why.append("retraced")
         if not ({"tip_jump", "basal_jump", "folded"} & set(why)):
             self.anchor = curve[len(curve) // 2].copy()  # the middle by arc length (equally spaced)
         if not why and misses_faint_end(self.floor, mask_curve, mask_length, gray, D, offset, self.polarity,
