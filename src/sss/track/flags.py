@@ -9,6 +9,7 @@ from __future__ import annotations
 import statistics
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..curve import arc_length, count_near, curve_length
 from ..segment import faint_extension
@@ -205,32 +206,52 @@ RETRACE_ANGLE = np.deg2rad(120)
 RETRACE_GAP = 0.75
 #: the most points of a curve :func:`retraced` compares pairwise
 MOST_POINTS = 400
+#: px: the body's half-width at a point of its curve is the deepest D within this many px of it (a
+#: curve may run a pixel or two off the ridge of a thin curled end, where D falls to the edge)
+RIDGE_PX = 2
 
 
 def retraced(curve, D, offset) -> bool:
     """retraced: the ``curve`` [N, 2] (frame px) runs back along itself inside the body whose distance
     field ``D`` has its pixel (0, 0) at frame pixel ``offset``: two of its points lie closer together
-    than RETRACE_GAP of the body's half-width at them (D there), more than pi such half-widths apart
-    along it (half a turn of the tightest bend a body of that width can make), and run opposite ways.
+    than RETRACE_GAP of the body's half-width at them (the deepest D within RIDGE_PX), more than pi
+    such half-widths apart along it (half a turn of the tightest bend a body of that width can make),
+    and run opposite ways.
     Two parts of a body that touch lie farther apart, so a curve that does this went down a stretch
     of the body and back up it (the path folded into a curled end)."""
     curve = np.asarray(curve, float)
-    s = arc_length(curve)
-    depth = bilinear(D, curve - offset)
-    if not len(curve) > 2 or not s[-1] > 0 or not np.nanmax(depth, initial=0.0) > 0:
+    length = curve_length(curve)
+    typical = bilinear(D, curve[::max(1, len(curve) // 50)] - offset)  # the half-width, from 50 points or so
+    if not len(curve) > 2 or not length > 0 or not np.nanmax(typical, initial=0.0) > 0:
         return False
-    # four points a half-width (so the nearest point of the other stretch lies within an eighth of
-    # one along it), and no more than MOST_POINTS in all
-    step = max(0.25 * float(np.nanmedian(depth)), s[-1] / MOST_POINTS, 0.25)
-    picked = np.unique(np.searchsorted(s, np.arange(0.0, s[-1], step)))
-    points, along, half = curve[picked], s[picked], np.nan_to_num(depth[picked])
+    # about four points a half-width (the curve's points are about equally spaced: the nearest point
+    # of the other stretch then lies within an eighth of one along it), and no more than MOST_POINTS
+    step = max(0.25 * float(np.nanmedian(typical)), length / MOST_POINTS)
+    points = curve[::max(1, int(step / (length / (len(curve) - 1))))]
     heading = np.gradient(points, axis=0)
-    heading /= np.maximum(np.hypot(*heading.T), 1e-9)[:, None]
-    wider = np.maximum(half[:, None], half[None, :])
-    gaps = np.hypot(*(points[:, None] - points[None, :]).transpose(2, 0, 1))
-    back = (gaps < RETRACE_GAP * wider) & (np.abs(along[:, None] - along[None, :]) > np.pi * wider) & \
-        (heading @ heading.T < np.cos(RETRACE_ANGLE))
+    direction = np.unwrap(np.arctan2(heading[:, 1], heading[:, 0]))
+    if np.ptp(direction) <= RETRACE_ANGLE:  # it never turns so far: no two stretches run opposite ways
+        return False
+    along, half = arc_length(points), deepest_near(D, points - offset, RIDGE_PX)
+    pairs = cKDTree(points).query_pairs(RETRACE_GAP * float(half.max()), output_type="ndarray")
+    if not len(pairs):
+        return False
+    i, j = pairs.T
+    wider = np.maximum(half[i], half[j])
+    back = (np.hypot(*(points[i] - points[j]).T) < RETRACE_GAP * wider) & \
+        (np.abs(along[i] - along[j]) > np.pi * wider) & (np.cos(direction[i] - direction[j]) < np.cos(RETRACE_ANGLE))
     return bool(back.any())
+
+
+def deepest_near(D, points, radius: int) -> np.ndarray:
+    """[n]: the largest value of ``D`` within the square of ``radius`` px round each of ``points``
+    [n, 2] (x, y, D's pixels; 0 for a point whose square lies outside D)."""
+    h, w = D.shape
+    x, y = np.rint(points).astype(int).T
+    offsets = np.arange(-radius, radius + 1)
+    xs, ys = x[None, None, :] + offsets[None, :, None], y[None, None, :] + offsets[:, None, None]
+    inside = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
+    return np.where(inside, D[ys.clip(0, h - 1), xs.clip(0, w - 1)], 0.0).max(axis=(0, 1))
 
 
 def share_tips(tips, reasons, distance: float) -> None:
