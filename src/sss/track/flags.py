@@ -216,9 +216,8 @@ def retraced(curve, D, offset) -> bool:
     field ``D`` has its pixel (0, 0) at frame pixel ``offset``: two of its points lie closer together
     than RETRACE_GAP of the body's half-width at them (the deepest D within RIDGE_PX), more than pi
     such half-widths apart along it (half a turn of the tightest bend a body of that width can make),
-    and run opposite ways.
-    Two parts of a body that touch lie farther apart, so a curve that does this went down a stretch
-    of the body and back up it (the path folded into a curled end)."""
+    and run opposite ways. Two parts of a body that touch lie farther apart, so a curve that does this
+    went down a stretch of the body and back up it (the path folded into a curled end)."""
     curve = np.asarray(curve, float)
     length = curve_length(curve)
     typical = bilinear(D, curve[::max(1, len(curve) // 50)] - offset)  # the half-width, from 50 points or so
