@@ -6,7 +6,7 @@ from itertools import product
 import pytest
 
 from sss.params import SkeletonParams
-from sss.segment.choose import DECISION_FRAMES, Evidence, choose, decided
+from sss.segment.choose import BLOCK_HALF_WIDTHS, DECISION_FRAMES, Evidence, body_block, choose, decided
 
 
 def evidence(misses) -> list[Evidence]:
@@ -20,6 +20,17 @@ def evidence(misses) -> list[Evidence]:
 ])
 def test_the_sensitive_candidate_needs_half_the_frames_and_two(misses, expected):
     assert choose(SkeletonParams(), evidence(misses))[1]["chosen"] == expected
+
+
+def test_the_sensitive_window_follows_a_wide_body_and_keeps_a_users():
+    default = SkeletonParams()
+    assert body_block(default, 51 / BLOCK_HALF_WIDTHS) == 51  # no body narrower than the default's own changes it
+    assert body_block(default, 2.0) == 51
+    assert body_block(default, 12.4) == 87  # 7 half-widths of 12.4 px: 86.8, the next odd size
+    assert body_block(SkeletonParams(adaptive_block=31), 12.4) == 31  # a user's block is the user's
+    frames = [Evidence(k, 100.0, 30.0, 1.0, 3.0, True, block) for k, block in enumerate([75, 87, 91, 0])]
+    chosen, record = choose(default, frames)
+    assert chosen.threshold == "adaptive" and chosen.adaptive_block == record["adaptive_block"] == 87
 
 
 #: every sequence of evidence up to this many frames is tried (2^13 sequences; all 16 would take minutes)

@@ -2,8 +2,8 @@
 larva's first frames rotated by a quarter turn, inverted in grey level, or with a border round them,
 run with no options, against the original frames' run mapped through the transform (the known answer:
 the geometry of the transform). How the body is found must not depend on the frame's orientation,
-the body's polarity or the scene's border. The full table, with the sizes that still fail, is
-benchmarks/bench_metamorphic.py.
+the body's polarity, the scene's border or the body's size in pixels (twice as large). The full
+table, with the sizes that still fail, is benchmarks/bench_metamorphic.py.
 """
 from __future__ import annotations
 
@@ -48,11 +48,10 @@ def test_the_larva_seen_another_way_gives_the_same_curves(larva, name):
     assert len(seen["only_here"]) + len(seen["only_original"]) <= 1
 
 
-@pytest.mark.xfail(strict=True, reason="issue 27: the larva at twice its size (174 px long) is flagged "
-                                       "faint_extension on every frame: threshold auto chooses hysteresis "
-                                       "(the sensitive candidate's blur, 1.5 px, and block, 51 px, are fixed in "
-                                       "pixels), benchmarks/bench_metamorphic.py")
 def test_the_larva_at_twice_its_size_is_found(larva):
+    # at 174 px the sensitive candidate's 51 px window hollowed the head between the eyes, threshold
+    # auto chose hysteresis and every frame was flagged faint_extension: the window follows the
+    # body's greatest half-width (sss.segment.choose.body_block)
     frames, tmp, original = larva
     seen = compare(original, _run(frames, "double", tmp), TRANSFORMS["double"], frames[0].shape)
     assert seen["ok"] >= 0.9 * seen["ok_original"] and seen["far"] == []

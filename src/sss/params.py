@@ -54,7 +54,8 @@ class SkeletonParams:
         (a local threshold for uneven light); see :func:`sss.segment.foreground`.
     noise_sigmas : hysteresis / adaptive: robust standard deviations of the background's noise a faint
         body pixel must stand out by (the core twice as many); also the contrast a body needs.
-    adaptive_block : adaptive: side of the local window, px (odd).
+    adaptive_block : adaptive: side of the local window, px (odd); left at its default, ``threshold: auto``
+        widens its sensitive candidate's to 7 of the body's greatest half-widths where 51 px splits the body.
     presmooth : standard deviation, px, of a Gaussian blur of the grey frame before segmentation (joins
         a dithered or grainy faint part, e.g. a GIF's thin tentacles); 0 = off.
     polarity : "auto", "dark" (body darker than background) or "bright".

@@ -35,6 +35,7 @@ from ..fields import distance_field, travel_time
 from ..endpoints import argmax_in
 from .background import MedianBackground
 from .levels import body_bright, local_background, robust_stats
+from ..params import SkeletonParams
 from .segmenter import Segmenter
 
 #: the strict mask must lie inside the sensitive one for this fraction of its pixels
@@ -57,6 +58,13 @@ DECISION_FRAMES = 16
 #: cylinder's wake), which then flags a third of the video faint_extension; the larvae miss on 6 and
 #: 8 of 8
 MIN_MISSING = 0.5
+#: where the default window split a body's sensitive mask, the window is widened to this many of the
+#: body's greatest half-widths (a default ``adaptive_block`` only): 51 px is 7.2 of the free larva's
+#: 7.1 px, the widest body split by none of its frames. A wider body gets a window wider in proportion,
+#: so that as much floor surrounds its widest part at any scale: at twice the larva's size the 51 px
+#: window hollowed its head between the eyes and split it from the trunk (the sensitive mask's
+#: evidence on 2 of 12 decision frames against 9 of 12 at its own size; 81 px, 10 of 12)
+BLOCK_HALF_WIDTHS = 7.0
 
 
 def candidates(params) -> dict:
@@ -82,6 +90,7 @@ class Evidence:
     contained: float
     extension_sigmas: float
     misses_body: bool
+    block: int = 0  # px: the sensitive candidate's adaptive window on this frame (0: none measured)
 
     def summary(self) -> dict:
         return {k: (round(v, 2) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -103,10 +112,17 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None, sprea
     length, end_a, end_b = longest_path(S)
     if length < params.epsilon:
         return None
+    D = distance_field(S)
+    seed, block = argmax_in(D, S), cands["adaptive"].adaptive_block
     smooth, sbgr = sensitive_seg.grey(frame)
-    sensitive = sensitive_seg.segment(smooth, sbgr, seed=argmax_in(distance_field(S), S))
+    sensitive = sensitive_seg.segment(smooth, sbgr, seed=seed)
+    wider = body_block(params, float(D.max()))
+    if wider != block and _split(sensitive, S):
+        block = wider
+        sensitive_seg = Segmenter(replace(cands["adaptive"], adaptive_block=block), sensitive_seg.background)
+        sensitive = sensitive_seg.segment(smooth, sbgr, seed=seed)
     if sensitive is None:
-        return Evidence(index, length, 0.0, 0.0, 0.0, False)
+        return Evidence(index, length, 0.0, 0.0, 0.0, False, block)
     A = in_frame(sensitive, gray.shape) | S
     contained = float(np.count_nonzero(S & A) / max(np.count_nonzero(S), 1))
     reach = _reach_beyond(A, end_a, end_b)
@@ -115,7 +131,39 @@ def frame_evidence(frame: np.ndarray, index: int, params, background=None, sprea
         smooth = sensitive_seg.background(smooth, sensitive_seg.polarity)
     sigmas = _extension_sigmas(smooth, S, A, "bright" if subtracted else strict_seg.polarity)
     misses = contained >= CONTAINED and reach > params.max_extension * length and sigmas >= EXTENSION_SIGMAS
-    return Evidence(index, length, reach, contained, sigmas, bool(misses))
+    return Evidence(index, length, reach, contained, sigmas, bool(misses), block)
+
+
+def _split(sensitive, S) -> bool:
+    """Whether the sensitive mask ``sensitive`` (a Segmentation, or None) holds less than CONTAINED of
+    the strict mask ``S`` (bool, the frame's size): its window was too narrow for the body, and its
+    local level, set by the body itself, hollowed it (a wide head between its eyes, split from the
+    trunk)."""
+    if sensitive is None:
+        return True
+    return np.count_nonzero(in_frame(sensitive, S.shape) & S) < CONTAINED * np.count_nonzero(S)
+
+
+def body_block(params, half_width: float) -> int:
+    """The sensitive candidate's adaptive window, px (odd), for a body whose greatest half-width is
+    ``half_width`` px and whose mask the default window split (:func:`_split`): ``params.adaptive_block``,
+    widened to BLOCK_HALF_WIDTHS of the half-width where the body is wider than that allows and the block
+    was left at its default (a user's is the user's)."""
+    block = params.adaptive_block
+    if block != SkeletonParams.adaptive_block:
+        return block
+    wanted = int(np.ceil(BLOCK_HALF_WIDTHS * half_width))
+    return max(block, wanted + 1 - wanted % 2)
+
+
+def decided_block(params, evidence: list) -> int:
+    """The adaptive window the run's sensitive candidate uses: the median of the decision frames'
+    (:func:`body_block`), odd; ``params.adaptive_block`` where no frame measured one."""
+    blocks = [e.block for e in evidence if e.block]
+    if not blocks:
+        return params.adaptive_block
+    median = int(np.median(blocks))
+    return median + 1 - median % 2
 
 
 def _missed_whole(frame, index: int, params, sensitive_seg, spread=None) -> Evidence | None:
@@ -199,7 +247,9 @@ def choose(params, evidence: list[Evidence]) -> tuple:
               "rule": "sensitive mask contains the strict one and continues the body beyond an end by more than "
                       f"max_extension, at >= {EXTENSION_SIGMAS:g} noise sigmas, on >= {MIN_MISSING:.0%} of the "
                       "decision frames (and two)"}
-    return replace(candidates(params)[name], second_look=name == "hysteresis"), record
+    block = decided_block(params, evidence)
+    record["adaptive_block"] = block
+    return replace(candidates(replace(params, adaptive_block=block))[name], second_look=name == "hysteresis"), record
 
 
 def in_frame(seg, shape) -> np.ndarray:

@@ -27,8 +27,9 @@ PAD = 60
 
 @dataclass(frozen=True)
 class Transform:
-    """``frame(image, index) -> image`` (``index``: the frame's, which seeds its noise) and ``points(xy [..., 2], (h, w) of the original) -> xy`` (pixel
-    centres at integers); ``scale``: px of the transformed frame per px of the original."""
+    """``frame(image, index) -> image`` (``index``: the frame's, which seeds its noise) and
+    ``points(xy [..., 2], (h, w) of the original) -> xy`` (pixel centres at integers); ``scale``: px of
+    the transformed frame per px of the original."""
 
     name: str
     frame: Callable
