@@ -33,9 +33,9 @@ import numpy as np
 
 from ..fields import distance_field, travel_time
 from ..endpoints import argmax_in
+from ..params import SkeletonParams
 from .background import MedianBackground
 from .levels import body_bright, local_background, robust_stats
-from ..params import SkeletonParams
 from .segmenter import Segmenter
 
 #: the strict mask must lie inside the sensitive one for this fraction of its pixels
