@@ -59,6 +59,8 @@ CUT_TAIL = 0.85
 
 #: frames where sss is wrong although the frame is reported ok (findings, see the report of issue 9)
 FINDINGS = {
+    ("trackter/sunfish_pect.avi", 0): "the head end slides 10 px down the blunt nose's rim, off the midline "
+                                      "(flagged before the seventeenth session: its start stalled)",
     ("trackter/sunfish_pect.avi", 30): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/sunfish_pect.avi", 60): "the head end slides 12 px down the blunt nose's rim, off the midline",
     ("trackter/sunfish_pect.avi", 119): "the head end slides 12 px down the blunt nose's rim, off the midline",

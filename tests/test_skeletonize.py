@@ -114,3 +114,22 @@ def test_region_of_interest_keeps_frame_coordinates_of_the_crop(s_video, tmp_pat
                                     progress=False))["points"]
     # points are in the coordinates of the region of interest
     assert np.allclose(roi + [50, 100], full, atol=0.05)
+
+
+def test_automatic_start_finds_the_ends_of_a_body_filmed_close(rng):
+    # a fish filmed close: 36 px in half-width at its head, 800 px long. The speed exp(alpha D) then
+    # spans 1e7 and its travel time is flat in the middle: the start's path from end to end stalled
+    # near the head, the start's ends came out wrong and the first frame was flagged as a jump from
+    # them (sss.track.start.geodesic)
+    t = np.linspace(0.0, 1.0, 400)[:, None]
+    centreline = np.hstack((60 + 800 * t, 200 + 30 * np.sin(np.pi * t)))
+    radius = 36.0 - 28.0 * t[:, 0]
+    arms = [(centreline, radius)]
+    tracker = Tracker(SkeletonParams())
+    result = tracker(shapes.render(arms, rng, shape=(416, 960)), 0)
+    assert result.ok.all(), result.reasons
+    head = centreline[0] - radius[0] * (centreline[1] - centreline[0]) / np.hypot(*(centreline[1] - centreline[0]))
+    for found in (result.basal, tracker.start_points["basal"]):
+        assert np.hypot(*(np.asarray(found) - head)) < 3.0
+    for found in (result.tips[0], tracker.start_points["tips"][0]):
+        assert np.hypot(*(np.asarray(found) - shapes.extreme_point(*arms[0]))) < 3.0

@@ -51,10 +51,32 @@ def automatic_start(mask, D, arms, alpha, mode, given_basal=None):
 
 
 def geodesic(mask, D, source, start, alpha):
-    """The minimal path [n, 2] (x, y) from ``start`` to ``source`` through the body (eq. 3)."""
+    """The minimal path [n, 2] (x, y) from ``start`` to ``source`` through the body (eq. 3).
+
+    The speed exp(alpha D) spans exp(alpha D.max()): 1e8 across a body 37 px in half-width (a fish
+    filmed close), whose travel time from one end is then so flat over the wide body that the
+    descent from the other end stalls on it, and a path stopped there and joined straight to the
+    source put the start's ends and middle anywhere (the sunfish's first frame). Where the descent
+    stops more than 3 px short, the path is the two descents from the ends to the body's deepest
+    point in its travel time, joined there: the source the tracker itself uses in mode "end", from
+    which the front fills the wide body first and each descent runs down a steep slope."""
     T = extend_outside(travel_time(mask, D, source, alpha), mask)
-    path, _ = bt.descend(T, start[0], start[1], source[0], source[1], 0.5, 1.0, int(8 * sum(mask.shape)), 40)
+    path, reached = _descent(T, start, source, mask.shape)
+    if not reached:
+        middle = argmax_in(D, mask)
+        T = extend_outside(travel_time(mask, D, middle, alpha), mask)
+        (first, first_reached), (second, second_reached) = (_descent(T, end, middle, mask.shape)
+                                                            for end in (start, source))
+        if first_reached and second_reached:
+            return np.vstack((first, middle, second[::-1]))
     return np.vstack((path, source))
+
+
+def _descent(T, start, goal, shape) -> tuple[np.ndarray, bool]:
+    """(the descent of ``T`` from ``start`` towards ``goal``, goal not included; whether it came within
+    3 px of it, as :func:`sss.track.curves.backtracked_path` takes a stalled descent)."""
+    path, status = bt.descend(T, start[0], start[1], goal[0], goal[1], 0.5, 1.0, int(8 * sum(shape)), 40)
+    return path, status == bt.REACHED or bool(np.hypot(*(path[-1] - goal)) <= 3.0)
 
 
 def anchor_point(D, curve):
