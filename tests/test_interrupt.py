@@ -234,7 +234,16 @@ def writer_of_one_frame(tmp_path, on_flush):
     return writer, result
 
 
-def test_a_signal_while_a_frame_is_written_is_handled_once_it_is_written(tmp_path):
+@pytest.fixture
+def python_sigint():
+    """SIGINT with Python's own handler (a KeyboardInterrupt) while the test runs: a test runner
+    started in the background hands its processes SIGINT ignored (see RUN)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_a_signal_while_a_frame_is_written_is_handled_once_it_is_written(tmp_path, python_sigint):
     # Ctrl-C (SIGINT) while a frame's curves are flushed to disk: the frame is written whole (its
     # rows in frames.csv and its curves), then the KeyboardInterrupt comes, and skeleton.npz holds
     # exactly the frames of frames.csv, the interrupted one too
