@@ -152,8 +152,7 @@ def body_block(params, half_width: float) -> int:
     block = params.adaptive_block
     if block != SkeletonParams.adaptive_block:
         return block
-    wanted = int(np.ceil(BLOCK_HALF_WIDTHS * half_width))
-    return max(block, wanted + 1 - wanted % 2)
+    return max(block, _odd(int(np.ceil(BLOCK_HALF_WIDTHS * half_width))))
 
 
 def decided_block(params, evidence: list) -> int:
@@ -162,8 +161,12 @@ def decided_block(params, evidence: list) -> int:
     blocks = [e.block for e in evidence if e.block]
     if not blocks:
         return params.adaptive_block
-    median = int(np.median(blocks))
-    return median + 1 - median % 2
+    return _odd(int(np.median(blocks)))
+
+
+def _odd(n: int) -> int:
+    """``n``, or the next odd number (an adaptive window's side)."""
+    return n if n % 2 else n + 1
 
 
 def _missed_whole(frame, index: int, params, sensitive_seg, spread=None) -> Evidence | None:
